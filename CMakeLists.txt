@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(millviz VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Determinism: no fast-math, no FMA contraction (results must not depend on the compiler's fusing
+# choices), no -march=native (the binary's results must not depend on the build machine's CPU).
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
+
+find_package(OpenMP REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+find_package(OpenSSL REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+
+# Git revision for the manifest (fixed at configure time; "unknown" outside a checkout).
+execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE MILLVIZ_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT MILLVIZ_GIT_REVISION)
+  set(MILLVIZ_GIT_REVISION "unknown")
+endif()
+
+enable_testing()
+
+add_subdirectory(scenes)
+add_subdirectory(sim)
+add_subdirectory(app)
+add_subdirectory(tests)
+add_subdirectory(bench)

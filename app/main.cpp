@@ -1,0 +1,89 @@
+// millviz command line (CLI11). `millviz run01 ...` is shorthand for `millviz run run01 ...`.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "io.h"
+#include "run.h"
+#include "scene.h"
+#include "simulation.h"
+
+using namespace millviz;
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  const std::set<std::string> commands = {"run", "list", "check", "bench", "help"};
+  if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
+
+  CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
+               "self-sustaining reaction (Cincotti et al. 2020)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(MILLVIZ_VERSION));
+
+  RunRequest run;
+  std::string out_dir;
+  auto* run_cmd = app.add_subcommand("run", "simulate a scene and write its outputs to out/<scene>/");
+  run_cmd->add_option("scene", run.scene_arg, "embedded scene name (see `millviz list`) or path to a .toml file")->required();
+  run_cmd->add_option("--t-end", run.t_end_s, "simulated time [s] (default: the scene's [integration] t_end_s)")
+      ->check(CLI::Range(0.0, 1e4));
+  run_cmd->add_option("--threads", run.threads, "worker threads (results are identical for any count)")
+      ->check(CLI::Range(1, 256));
+  run_cmd->add_option("--out", out_dir, "output folder (default out/<scene>)");
+  bool no_progress = false;
+  run_cmd->add_flag("--no-progress", no_progress, "no progress line on stderr");
+
+  auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
+
+  std::string check_scene;
+  double check_dt = -1;
+  auto* check_cmd = app.add_subcommand("check", "print per contact class the stability and accuracy figures");
+  check_cmd->add_option("scene", check_scene, "scene name or path")->required();
+  check_cmd->add_option("--dt", check_dt, "time step [s] to analyse instead of the scene's")->check(CLI::Range(1e-12, 1e-3));
+
+  int bench_threads = 1, bench_reps = 3;
+  long bench_steps = 20000;
+  std::string bench_reading = "design";
+  auto* bench_cmd = app.add_subcommand("bench", "particle-steps per second on the paper scene after relaxation");
+  bench_cmd->add_option("--threads", bench_threads, "worker threads")->check(CLI::Range(1, 256));
+  bench_cmd->add_option("--reading", bench_reading, "contact assignment")->check(CLI::IsMember({"design", "literal"}));
+  bench_cmd->add_option("--steps", bench_steps, "timed steps per repetition")->check(CLI::Range(1L, 100000000L));
+  bench_cmd->add_option("--reps", bench_reps, "repetitions (the median is reported)")->check(CLI::Range(1, 101));
+
+  std::vector<char*> cargs;
+  std::string prog = argv[0];
+  cargs.push_back(prog.data());
+  for (auto& a : args) cargs.push_back(a.data());
+  try {
+    app.parse(static_cast<int>(cargs.size()), cargs.data());
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? 0 : kBadInput;
+  }
+  try {
+    if (*run_cmd) {
+      run.out_dir = out_dir;
+      run.progress = !no_progress;
+      return run_command(run);
+    }
+    if (*list_cmd) return list_command();
+    if (*check_cmd) return check_command(check_scene, check_dt);
+    if (*bench_cmd) return bench_command(bench_threads, bench_reading, bench_steps, bench_reps);
+  } catch (const SceneError& e) {
+    std::cerr << "millviz: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const OutputError& e) {
+    std::cerr << "millviz: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const UnstableSchemeError& e) {
+    std::cerr << "millviz: " << e.what() << "\n";
+    return kRefused;
+  } catch (const std::exception& e) {
+    std::cerr << "millviz: error: " << e.what() << "\n";
+    return kRuntimeFailure;
+  }
+  return kOk;
+}

@@ -1,0 +1,24 @@
+#include "hash.h"
+
+#include <openssl/evp.h>
+
+#include <stdexcept>
+
+namespace millviz {
+
+std::string sha256_hex(const void* data, std::size_t size) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  if (EVP_Digest(data, size, md, &len, EVP_sha256(), nullptr) != 1) throw std::runtime_error("SHA-256 failed");
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < len; ++i) {
+    out += hex[md[i] >> 4];
+    out += hex[md[i] & 15];
+  }
+  return out;
+}
+
+std::string sha256_hex(std::string_view data) { return sha256_hex(data.data(), data.size()); }
+
+}  // namespace millviz

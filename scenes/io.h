@@ -1,0 +1,29 @@
+// Output files: every write goes to a temporary file in the target folder and is renamed over the
+// target, so a reader never sees a half-written file and a failed run never damages an old one.
+#pragma once
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace millviz {
+
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Creates `dir` (and parents) and checks that a file can be created in it. Throws OutputError
+// naming the folder and the reason.
+void ensure_writable_dir(const std::filesystem::path& dir);
+
+// Writes `content` to `path` atomically (temporary file + fsync + rename). Throws OutputError.
+void write_file_atomic(const std::filesystem::path& path, std::string_view content);
+
+// Reads a whole file; throws OutputError naming the file when it cannot be read.
+std::string read_file(const std::filesystem::path& path);
+
+// Formats a double with the shortest text that reads back to the same value.
+std::string fmt(double v);
+
+}  // namespace millviz

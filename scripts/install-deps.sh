@@ -1,0 +1,24 @@
+#!/bin/sh
+# Installs every Debian 12 package that millviz needs to build, test and benchmark.
+# Idempotent: packages already present are left as they are. Run as root.
+set -eu
+PACKAGES="
+  build-essential cmake pkg-config git ca-certificates
+  libeigen3-dev libglm-dev libstb-dev
+  libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libosmesa6-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
+  libcairo2-dev fonts-dejavu-core
+  libssl-dev
+"
+missing=""
+for p in $PACKAGES; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+if [ -n "$missing" ]; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  # shellcheck disable=SC2086
+  apt-get install -y -qq --no-install-recommends $missing
+fi

@@ -1,0 +1,208 @@
+#include "contact.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace millviz {
+
+Propagator oscillator_propagator(double omega0, double zeta, double tau) {
+  // Solution operator exp(M tau), M = [[0, 1], [-omega0^2, -2 zeta omega0]], written as
+  // e^{-lambda tau} [C I + S (M + lambda I)], lambda = zeta omega0 (standard damped-oscillator algebra).
+  Propagator p;
+  if (tau <= 0.0) return p;
+  const double lambda = zeta * omega0;  // [1/s]
+  const double w2 = omega0 * omega0;
+  const double b = w2 * (zeta * zeta - 1.0);  // [1/s^2] beta^2, < 0 underdamped
+  double EC, ES;                               // e^{-lambda tau} C, e^{-lambda tau} S
+  if (std::abs(b) * tau * tau < 1e-10) {
+    // near-critical: series of cosh/cos and sinh/sin to second order
+    const double E = std::exp(-lambda * tau);
+    EC = E * (1.0 + 0.5 * b * tau * tau);
+    ES = E * tau * (1.0 + b * tau * tau / 6.0);
+  } else if (b < 0.0) {
+    const double wd = std::sqrt(-b);  // damped angular frequency
+    const double E = std::exp(-lambda * tau);
+    EC = E * std::cos(wd * tau);
+    ES = E * std::sin(wd * tau) / wd;
+  } else {
+    // overdamped: separate the two real rates so that nothing overflows for any tau
+    const double beta = std::sqrt(b);
+    const double r_fast = lambda + beta;  // [1/s]
+    const double r_slow = w2 / r_fast;    // product of the rates is omega0^2
+    const double e1 = std::exp(-r_slow * tau), e2 = std::exp(-r_fast * tau);
+    EC = 0.5 * (e1 + e2);
+    ES = (e1 - e2) / (2.0 * beta);
+  }
+  p.p11 = EC + lambda * ES;
+  p.p12 = ES;
+  p.p21 = -w2 * ES;
+  p.p22 = EC - lambda * ES;
+  return p;
+}
+
+void WallLaw::init(double k, double g, double m, double step, bool no_attr) {
+  kappa = k;
+  gamma = g;
+  mass = m;
+  omega0 = std::sqrt(k / m);
+  zeta = g / (2.0 * std::sqrt(k * m));
+  no_attraction = no_attr;
+  dt = step;
+  full = oscillator_propagator(omega0, zeta, dt);
+}
+
+namespace {
+
+inline bool in_contact(const WallLaw& L, double s, double w) {
+  if (!(s < 0.0)) return false;
+  return !L.no_attraction || (-L.kappa * s - L.gamma * w) > 0.0;
+}
+
+inline double contact_energy(const WallLaw& L, double s, double w) {
+  return 0.5 * L.mass * w * w + (s < 0.0 ? 0.5 * L.kappa * s * s : 0.0);
+}
+
+inline void apply(const Propagator& p, double& s, double& w) {
+  const double s1 = p.p11 * s + p.p12 * w;
+  const double w1 = p.p21 * s + p.p22 * w;
+  s = s1;
+  w = w1;
+}
+
+}  // namespace
+
+double wall_flow(const WallLaw& L, double tau, double& s, double& w) {
+  double dissipated = 0.0;
+  double t_left = tau;
+  bool contact = in_contact(L, s, w);
+  for (int event = 0; event < 8 && t_left > 0.0; ++event) {
+    if (!contact) {
+      if (s >= 0.0 && w < 0.0 && s + w * t_left < 0.0) {  // entry within the interval
+        const double t_in = s / (-w);
+        s = 0.0;
+        t_left -= t_in;
+        contact = true;
+      } else {
+        s += w * t_left;  // free motion (also: overlapping but released, no_attraction)
+        return dissipated;
+      }
+    }
+    const double e0 = contact_energy(L, s, w);
+    const Propagator p = (t_left == L.dt) ? L.full : oscillator_propagator(L.omega0, L.zeta, t_left);
+    double s1 = s, w1 = w;
+    apply(p, s1, w1);
+    if (in_contact(L, s1, w1)) {
+      s = s1;
+      w = w1;
+      dissipated += e0 - contact_energy(L, s, w);
+      return dissipated;
+    }
+    // The contact ends inside the interval: locate the end by bisection on the exact solution.
+    double lo = 0.0, hi = t_left;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      double sm = s, wm = w;
+      apply(oscillator_propagator(L.omega0, L.zeta, mid), sm, wm);
+      (in_contact(L, sm, wm) ? lo : hi) = mid;
+    }
+    apply(oscillator_propagator(L.omega0, L.zeta, hi), s, w);
+    if (!L.no_attraction) s = std::max(s, 0.0);
+    dissipated += e0 - 0.5 * L.mass * w * w;  // the spring holds nothing once released
+    t_left -= hi;
+    contact = false;
+  }
+  if (t_left > 0.0) s += w * t_left;
+  return dissipated;
+}
+
+namespace {
+// One step of the explicit scheme for an isolated in-contact oscillator, state (x, v, a).
+Eigen::Matrix3d explicit_step_matrix(double k, double g, double m, double dt) {
+  Eigen::Matrix3d M;
+  for (int c = 0; c < 3; ++c) {
+    double x = c == 0, v = c == 1, a = c == 2;
+    const double vh = v + 0.5 * dt * a;
+    const double x1 = x + dt * vh;
+    const double a1 = (-k * x1 - g * vh) / m;  // dashpot with the half-step velocity
+    const double v1 = vh + 0.5 * dt * a1;
+    M(0, c) = x1;
+    M(1, c) = v1;
+    M(2, c) = a1;
+  }
+  return M;
+}
+}  // namespace
+
+double explicit_spectral_radius(double k, double g, double m, double dt) {
+  Eigen::EigenSolver<Eigen::Matrix3d> es(explicit_step_matrix(k, g, m, dt), false);
+  return es.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+ContactAnalysis analyse_contact(double k, double g, double m, double dt) {
+  ContactAnalysis a;
+  a.kappa = k;
+  a.gamma = g;
+  a.m_eff = m;
+  a.omega0 = std::sqrt(k / m);
+  a.zeta = g / (2.0 * std::sqrt(k * m));
+  if (a.zeta < 1.0) {
+    const double s = std::sqrt(1.0 - a.zeta * a.zeta);
+    a.restitution = std::exp(-a.zeta * M_PI / s);  // e = exp(-zeta pi / sqrt(1 - zeta^2))
+    a.contact_time = M_PI / (a.omega0 * s);      // t_c = pi / omega_d
+  } else {
+    a.restitution = 0.0;
+    a.contact_time = std::numeric_limits<double>::infinity();
+  }
+  a.omega0_dt = a.omega0 * dt;
+  a.gamma_dt_m = g * dt / m;
+  // Largest stable dt: grow dt geometrically until the spectral radius exceeds 1, then bisect.
+  const double tol = 1e-9;
+  double lo = 1e-4 / a.omega0, hi = lo;
+  while (explicit_spectral_radius(k, g, m, hi) <= 1.0 + tol && hi < 1e3) {
+    lo = hi;
+    hi *= 1.25;
+  }
+  for (int it = 0; it < 80; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (explicit_spectral_radius(k, g, m, mid) <= 1.0 + tol ? lo : hi) = mid;
+  }
+  a.explicit_dt_max = lo;
+  a.explicit_stable = dt <= lo;
+  return a;
+}
+
+NumericalCollision numerical_collision(double k, double g, double m, double dt, bool exact, bool no_attraction,
+                                       int phases) {
+  const double v0 = 1.0;  // [m/s] approach speed; the linear law makes e independent of it
+  WallLaw law;
+  law.init(k, g, m, dt, no_attraction);
+  double e_sum = 0, tc_sum = 0;
+  for (int ph = 0; ph < phases; ++ph) {
+    const double s0 = v0 * dt * (ph + 0.5) / phases;  // gap at t = 0
+    const double t_in = s0 / v0;
+    double s = s0, w = -v0, a = 0.0, t_out = -1;
+    for (long n = 0; n < 10000000; ++n) {
+      const double s_prev = s;
+      if (exact) {
+        wall_flow(law, dt, s, w);
+      } else {
+        const double wh = w + 0.5 * dt * a;
+        s += dt * wh;
+        a = (s < 0.0) ? normal_force(k, g, -s, -wh, no_attraction) / m : 0.0;
+        w = wh + 0.5 * dt * a;
+      }
+      if (s_prev < 0.0 && s >= 0.0) {
+        t_out = n * dt + dt * (-s_prev) / (s - s_prev);  // linear interpolation of the crossing
+        break;
+      }
+      if (n > 10 && s >= 0.0 && w >= 0.0 && s_prev >= 0.0) break;  // no longer approaching
+    }
+    e_sum += w / v0;
+    tc_sum += t_out >= 0 ? t_out - t_in : std::numeric_limits<double>::infinity();
+  }
+  return {e_sum / phases, tc_sum / phases};
+}
+
+}  // namespace millviz

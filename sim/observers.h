@@ -1,0 +1,45 @@
+// Observers hang off the step loop and run only when an output needs them (DESIGN.md "Leave out
+// what a scene does not need"). Each reads the simulation after a step; none changes it.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "simulation.h"
+
+namespace millviz {
+
+// Ball-wall impact log: an impact opens when the ball's surface comes within `gap_m` of a wall and
+// closes when it leaves; particles overlapping both the ball and that wall meanwhile are "compressed".
+class ImpactLog {
+ public:
+  explicit ImpactLog(double gap_m) : gap_m_(gap_m) {}
+  void after_step(const Simulation& sim);
+  const std::vector<Impact>& impacts() const { return done_; }
+  std::string csv() const;  // header names column and unit
+
+ private:
+  double gap_m_;
+  bool open_[3] = {false, false, false};
+  Impact cur_[3];
+  std::vector<char> mark_;  // particles already listed for the open impact of each wall
+  std::vector<Impact> done_;
+};
+
+// x-coordinate histogram of the powder (paper Figure 3): bins of `bin_m` over the vial length.
+struct Histogram {
+  double t_s = 0;
+  double x_lo_m = 0, bin_m = 0;
+  std::vector<long> counts;
+};
+Histogram x_histogram(const Simulation& sim, double bin_m);
+std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
+
+// Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, radius [m],
+// velocity [m/s], kind (0 particle, 1 ball), and an optional per-particle scalar.
+std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha = nullptr);
+
+// Steps at which an output requested at times `t_s` is taken: the nearest step to each time.
+std::vector<long> steps_for_times(const std::vector<double>& t_s, double dt_s);
+
+}  // namespace millviz

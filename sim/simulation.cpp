@@ -1,0 +1,748 @@
+#include "simulation.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "io.h"
+
+namespace millviz {
+
+const char* wall_name(int wall) {
+  switch (wall) {
+    case 0: return "base-";
+    case 1: return "base+";
+    case 2: return "lateral";
+  }
+  return "?";
+}
+
+VialMotionParams vial_motion_params(const Scene& s) {
+  VialMotionParams p;
+  p.frequency_hz = s.frequency_hz;
+  p.theta0_rad = s.theta0_rad;
+  p.alpha0_rad = s.alpha0_rad;
+  p.arm_length_m = s.arm_length_m;
+  p.phase_rad = s.phase_rad;
+  p.k_alpha = s.k_alpha;
+  p.gravity_inertial_m_s2 = Eigen::Vector3d(s.gravity_m_s2[0], s.gravity_m_s2[1], s.gravity_m_s2[2]);
+  return p;
+}
+
+std::vector<ClassReport> stability_report(const Scene& s) {
+  std::vector<ClassReport> out;
+  for (int c = 0; c < kPairClassCount; ++c) {
+    auto cls = static_cast<PairClass>(c);
+    ClassReport r;
+    r.cls = cls;
+    const auto& set = s.pair[c];
+    const double m = s.effective_mass_kg(cls);
+    r.analysis = analyse_contact(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s);
+    const bool wall = cls == PairClass::BallWall || cls == PairClass::ParticleWall;
+    const bool exact = wall && s.wall_scheme == WallScheme::Exact;
+    r.scheme = exact ? "exact" : "explicit";
+    r.stable = exact || r.analysis.explicit_stable;
+    const bool no_attr = s.contact_end == ContactEnd::NoAttraction;
+    r.at_dt = numerical_collision(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s, exact, no_attr, 8);
+    out.push_back(r);
+  }
+  return out;
+}
+
+void require_stable(const Scene& s) {
+  std::ostringstream msg;
+  bool bad = false;
+  for (const auto& r : stability_report(s)) {
+    if (r.stable) continue;
+    bad = true;
+    msg << "\n  " << pair_class_name(r.cls) << ": explicit integration is unstable at dt = " << fmt(s.dt_s)
+        << " s (omega0 dt = " << fmt(r.analysis.omega0_dt) << ", gamma dt/m = " << fmt(r.analysis.gamma_dt_m)
+        << "); largest stable dt = " << fmt(r.analysis.explicit_dt_max) << " s";
+  }
+  if (bad) {
+    const bool wall_only = true;
+    (void)wall_only;
+    throw UnstableSchemeError(s.source + ": refused, the explicit scheme is unstable:" + msg.str() +
+                              "\n  use [integration] wall_scheme = \"exact\" (stable for any dt) for wall classes, "
+                              "or a dt below the limit");
+  }
+}
+
+namespace {
+constexpr int kWallBaseMinus = 0, kWallBasePlus = 1, kWallLateral = 2;
+}
+
+Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene), opt_(opt) {
+  require_stable(scene_);
+  n_ = scene_.particle_count;
+  dt_ = scene_.dt_s;
+  motion_ = vial_motion_params(scene_);
+  H_ = scene_.half_length_m();
+  R_ = scene_.vial_radius_m;
+  r_ = scene_.particle_radius_m();
+  Rb_ = scene_.ball_radius_m();
+  m_ = scene_.particle_mass_kg;
+  M_ = scene_.ball_mass_kg;
+  bw_ = scene_.pair[int(PairClass::BallWall)];
+  pw_ = scene_.pair[int(PairClass::ParticleWall)];
+  pp_ = scene_.pair[int(PairClass::ParticleParticle)];
+  pb_ = scene_.pair[int(PairClass::ParticleBall)];
+  no_attraction_ = scene_.contact_end == ContactEnd::NoAttraction;
+  exact_pw_ = exact_bw_ = scene_.wall_scheme == WallScheme::Exact;
+  pw_law_.init(pw_.kappa_kg_s2, pw_.gamma_kg_s, m_, dt_, no_attraction_);
+  bw_law_.init(bw_.kappa_kg_s2, bw_.gamma_kg_s, M_, dt_, no_attraction_);
+
+  // Initial ordered array (DESIGN.md "Initial state"): layers along x, each filling a disc.
+  const double a = scene_.lattice_spacing_m;
+  std::vector<std::pair<double, double>> layer;
+  const int K = static_cast<int>(std::floor(scene_.block_radius_m / a + 1e-9));
+  for (int j = -K; j <= K; ++j)
+    for (int k = -K; k <= K; ++k) {
+      const double yy = j * a, zz = k * a;
+      if (yy * yy + zz * zz <= scene_.block_radius_m * scene_.block_radius_m * (1 + 1e-12)) layer.emplace_back(yy, zz);
+    }
+  if (n_ > 0 && layer.empty())
+    throw SceneError(scene_.source + ": [initial] block_radius_m = " + fmt(scene_.block_radius_m) +
+                     " holds no lattice point at lattice_spacing_m = " + fmt(a));
+  x_.resize(n_);
+  y_.resize(n_);
+  z_.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    const int l = i / static_cast<int>(layer.size());
+    const auto& p = layer[i % layer.size()];
+    x_[i] = scene_.block_x_min_m + l * a;
+    y_[i] = p.first;
+    z_[i] = p.second;
+  }
+  if (n_ > 0) {
+    const double xmax = x_[n_ - 1];
+    if (scene_.block_x_min_m < -H_ + r_ - 1e-12 || xmax > H_ - r_ + 1e-12 ||
+        scene_.block_radius_m > R_ - r_ + 1e-12)
+      notes_.push_back("initial array touches or crosses a wall (x from " + fmt(scene_.block_x_min_m) + " to " +
+                       fmt(xmax) + " m, disc radius " + fmt(scene_.block_radius_m) + " m)");
+    if (a < scene_.particle_diameter_m)
+      notes_.push_back("initial array overlaps: lattice_spacing_m = " + fmt(a) + " < particle diameter");
+    if (xmax > H_ + r_ || scene_.block_radius_m > R_ + r_)
+      throw SceneError(scene_.source + ": the initial array of " + std::to_string(n_) +
+                       " particles does not fit the vial (last layer at x = " + fmt(xmax) + " m; bases at +-" +
+                       fmt(H_) + " m); lower [charge] particle_count or [initial] lattice_spacing_m");
+  }
+  for (int c = 0; c < 3; ++c) bx_[c] = scene_.ball_position_m[c];
+  {
+    const double rho = std::hypot(bx_[1], bx_[2]);
+    if (std::abs(bx_[0]) > H_ - Rb_ || rho > R_ - Rb_)
+      throw SceneError(scene_.source + ": [initial] ball_position_m puts the ball outside the vial");
+  }
+  int ball_overlaps = 0;
+  for (int i = 0; i < n_; ++i) {
+    const double d = std::sqrt((x_[i] - bx_[0]) * (x_[i] - bx_[0]) + (y_[i] - bx_[1]) * (y_[i] - bx_[1]) +
+                               (z_[i] - bx_[2]) * (z_[i] - bx_[2]));
+    ball_overlaps += d < r_ + Rb_;
+  }
+  if (ball_overlaps > 0)
+    notes_.push_back(std::to_string(ball_overlaps) + " particles start overlapping the ball");
+
+  vx_.assign(n_, 0.0);
+  vy_.assign(n_, 0.0);
+  vz_.assign(n_, 0.0);
+  ax_.assign(n_, 0.0);
+  ay_.assign(n_, 0.0);
+  az_.assign(n_, 0.0);
+  xb_ = x_;
+  yb_ = y_;
+  zb_ = z_;
+  ball_contact_step_.assign(n_, -1);
+  const int nblocks = (n_ + kBlock - 1) / kBlock;
+  block_sums_.assign(std::max(nblocks, 1), {});
+  block_max_.assign(std::max(nblocks, 1), {});
+  if (opt_.energy_balance) {
+    for (auto* v : {&efx_, &efy_, &efz_, &edx_, &edy_, &edz_, &dxs_, &dys_, &dzs_}) v->assign(n_, 0.0);
+  }
+
+  // Neighbour grid: cells no smaller than the list cutoff, covering the vial plus one cell.
+  skin_ = scene_.neighbour_skin_m;
+  cutoff_ = 2.0 * r_ + skin_;
+  cell_size_ = cutoff_;
+  grid_lo_[0] = -H_ - cell_size_;
+  grid_lo_[1] = -R_ - cell_size_;
+  grid_lo_[2] = -R_ - cell_size_;
+  ncx_ = static_cast<int>(std::ceil((2 * H_ + 2 * cell_size_) / cell_size_)) + 1;
+  ncy_ = ncz_ = static_cast<int>(std::ceil((2 * R_ + 2 * cell_size_) / cell_size_)) + 1;
+  const long ncells = static_cast<long>(ncx_) * ncy_ * ncz_;
+  if (ncells > 200000000L)
+    throw SceneError(scene_.source + ": neighbour grid of " + std::to_string(ncells) +
+                     " cells is too large; raise [integration] neighbour_skin_m or the particle diameter");
+  cell_head_.assign(ncells, -1);
+  cell_next_.assign(n_, -1);
+  cell_of_.assign(n_, 0);
+  nbr_count_.assign(n_, 0);
+
+  if (opt_.threads > 0) omp_set_num_threads(opt_.threads);
+  build_neighbours();
+  refresh();
+}
+
+Simulation::~Simulation() = default;
+
+double Simulation::ball_kinetic_energy_j() const {
+  return 0.5 * M_ * (bv_[0] * bv_[0] + bv_[1] * bv_[1] + bv_[2] * bv_[2]);
+}
+
+void Simulation::set_body(int i, Vec3 p, Vec3 v) {
+  if (i < 0) {
+    bx_[0] = p.x, bx_[1] = p.y, bx_[2] = p.z;
+    bv_[0] = v.x, bv_[1] = v.y, bv_[2] = v.z;
+  } else {
+    x_[i] = p.x, y_[i] = p.y, z_[i] = p.z;
+    vx_[i] = v.x, vy_[i] = v.y, vz_[i] = v.z;
+  }
+  rebuild_forced_ = true;
+}
+
+void Simulation::refresh() {
+  build_neighbours();
+  compute_forces();
+  if (opt_.energy_balance) {
+    step_work_old_ = step_diss_old_ = step_exact_dissipation_ = 0;
+    update_energy_after_kick();
+    energy_.e0_j = energy_.kinetic_j + energy_.spring_j;
+    energy_.work_fictitious_j = energy_.dissipated_j = energy_.max_abs_residual_j = 0;
+  }
+}
+
+double Simulation::particle_wall_gap(int i, int wall) const {
+  if (wall == kWallBaseMinus) return (x_[i] + H_) - r_;
+  if (wall == kWallBasePlus) return (H_ - x_[i]) - r_;
+  return R_ - std::hypot(y_[i], z_[i]) - r_;
+}
+
+double Simulation::ball_wall_gap(int wall) const {
+  if (wall == kWallBaseMinus) return (bx_[0] + H_) - Rb_;
+  if (wall == kWallBasePlus) return (H_ - bx_[0]) - Rb_;
+  return R_ - std::hypot(bx_[1], bx_[2]) - Rb_;
+}
+
+double Simulation::ball_wall_normal_speed(int wall) const {
+  if (wall == kWallBaseMinus) return -bv_[0];
+  if (wall == kWallBasePlus) return bv_[0];
+  const double rho = std::hypot(bx_[1], bx_[2]);
+  return rho > 0 ? (bx_[1] * bv_[1] + bx_[2] * bv_[2]) / rho : 0.0;
+}
+
+std::size_t Simulation::neighbour_pairs() const {
+  std::size_t s = 0;
+  for (int c : nbr_count_) s += c;
+  return s / 2;
+}
+
+namespace {
+
+// Exact wall flow along one base, for a body at x with velocity vx (DESIGN.md stiff case).
+inline double base_flow(const WallLaw& law, double H, double rad, double dt, double& x, double& vx) {
+  const double sigma = x >= 0.0 ? 1.0 : -1.0;  // nearer base
+  double s = (H - sigma * x) - rad;             // surface gap [m]
+  double w = -sigma * vx;                       // ds/dt [m/s]
+  const double d = wall_flow(law, dt, s, w);
+  x = sigma * (H - rad - s);
+  vx = -sigma * w;
+  return d;
+}
+
+// Exact wall flow against the lateral surface: radial part exact, tangential part free motion.
+inline double lateral_flow(const WallLaw& law, double R, double rad, double dt, double& y, double& z, double& vy,
+                           double& vz) {
+  const double rho = std::hypot(y, z);
+  if (rho == 0.0) {
+    y += dt * vy;
+    z += dt * vz;
+    return 0.0;
+  }
+  const double ny = y / rho, nz = z / rho;  // outward radial unit vector
+  const double vr = vy * ny + vz * nz;
+  const double vty = vy - vr * ny, vtz = vz - vr * nz;
+  double s = (R - rho) - rad;
+  double w = -vr;
+  const double d = wall_flow(law, dt, s, w);
+  double py = y + dt * vty, pz = z + dt * vtz;  // tangential free motion
+  const double rho_t = std::hypot(py, pz);
+  const double rho_new = R - rad - s;
+  y = py / rho_t * rho_new;
+  z = pz / rho_t * rho_new;
+  vy = vty - w * ny;
+  vz = vtz - w * nz;
+  return d;
+}
+
+}  // namespace
+
+void Simulation::kick_drift() {
+  const double h = 0.5 * dt_;
+  const int nblocks = static_cast<int>(block_sums_.size());
+  const bool energy = opt_.energy_balance;
+  const bool exact = exact_pw_;
+  const double H = H_, R = R_, rad = r_, dt = dt_;
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < nblocks; ++b) {
+    const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
+    double diss = 0, w_old = 0, d_old = 0, max_d2 = 0;
+    bool bad = false;
+    for (int i = i0; i < i1; ++i) {
+      vx_[i] += h * ax_[i];
+      vy_[i] += h * ay_[i];
+      vz_[i] += h * az_[i];
+      const double xo = x_[i], yo = y_[i], zo = z_[i];
+      double xn = xo + dt * vx_[i], yn = yo + dt * vy_[i], zn = zo + dt * vz_[i];
+      if (exact) {
+        const double limit = H - rad;
+        if (std::abs(xn) > limit || std::abs(xo) > limit) {
+          xn = xo;
+          diss += base_flow(pw_law_, H, rad, dt, xn, vx_[i]);
+        }
+        const double lr = R - rad;
+        if (yn * yn + zn * zn > lr * lr || yo * yo + zo * zo > lr * lr) {
+          yn = yo;
+          zn = zo;
+          diss += lateral_flow(pw_law_, R, rad, dt, yn, zn, vy_[i], vz_[i]);
+        }
+      }
+      x_[i] = xn;
+      y_[i] = yn;
+      z_[i] = zn;
+      if (energy) {
+        const double dx = xn - xo, dy = yn - yo, dz = zn - zo;
+        dxs_[i] = dx;
+        dys_[i] = dy;
+        dzs_[i] = dz;
+        w_old += efx_[i] * dx + efy_[i] * dy + efz_[i] * dz;
+        d_old -= edx_[i] * dx + edy_[i] * dy + edz_[i] * dz;
+      }
+      const double ex = xn - xb_[i], ey = yn - yb_[i], ez = zn - zb_[i];
+      const double d2 = ex * ex + ey * ey + ez * ez;
+      if (!(d2 <= 1e300)) bad = true;  // NaN or inf
+      max_d2 = std::max(max_d2, d2);
+    }
+    block_sums_[b] = {diss, 0.5 * m_ * w_old, 0.5 * m_ * d_old, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    block_max_[b] = {max_d2, bad ? 1.0 : 0.0, 0, 0};
+  }
+  // ball (one body, serial)
+  for (int c = 0; c < 3; ++c) bv_[c] += h * ba_[c];
+  double bo[3] = {bx_[0], bx_[1], bx_[2]};
+  double diss = 0;
+  for (int c = 0; c < 3; ++c) bx_[c] += dt * bv_[c];
+  if (exact_bw_) {
+    if (std::abs(bx_[0]) > H - Rb_ || std::abs(bo[0]) > H - Rb_) {
+      bx_[0] = bo[0];
+      diss += base_flow(bw_law_, H, Rb_, dt, bx_[0], bv_[0]);
+    }
+    const double lr = R - Rb_;
+    if (bx_[1] * bx_[1] + bx_[2] * bx_[2] > lr * lr || bo[1] * bo[1] + bo[2] * bo[2] > lr * lr) {
+      bx_[1] = bo[1];
+      bx_[2] = bo[2];
+      diss += lateral_flow(bw_law_, R, Rb_, dt, bx_[1], bx_[2], bv_[1], bv_[2]);
+    }
+  }
+  double exact_diss = diss, w_old = 0, d_old = 0;
+  bool bad = false;
+  double max_d2 = 0;
+  for (int b = 0; b < nblocks; ++b) {
+    exact_diss += block_sums_[b][0];
+    w_old += block_sums_[b][1];
+    d_old += block_sums_[b][2];
+    max_d2 = std::max(max_d2, block_max_[b][0]);
+    bad |= block_max_[b][1] != 0.0;
+  }
+  if (energy) {
+    for (int c = 0; c < 3; ++c) ball_dx_[c] = bx_[c] - bo[c];
+    w_old += 0.5 * M_ * (ball_ef_[0] * ball_dx_[0] + ball_ef_[1] * ball_dx_[1] + ball_ef_[2] * ball_dx_[2]);
+    d_old -= 0.5 * M_ * (ball_ed_[0] * ball_dx_[0] + ball_ed_[1] * ball_dx_[1] + ball_ed_[2] * ball_dx_[2]);
+  }
+  step_exact_dissipation_ = exact_diss;
+  step_work_old_ = w_old;
+  step_diss_old_ = d_old;
+  for (int c = 0; c < 3; ++c)
+    if (!std::isfinite(bx_[c]) || !std::isfinite(bv_[c])) bad = true;
+  if (bad) check_finite_at(step_ + 1);
+  // Neighbour decision: rebuild when a particle may have moved half the skin since the last build.
+  if (max_d2 > 0.25 * skin_ * skin_) rebuild_forced_ = true;
+}
+
+void Simulation::check_finite_at(long step) {
+  auto fail = [&](int body, const char* q, double v) {
+    std::ostringstream o;
+    o << "state became non-finite at step " << step << " (t = " << fmt(step * dt_) << " s): "
+      << (body < 0 ? std::string("ball") : "particle " + std::to_string(body)) << " " << q << " = " << v;
+    throw NonFiniteError(o.str(), step, body);
+  };
+  const char* names[6] = {"x [m]", "y [m]", "z [m]", "vx [m/s]", "vy [m/s]", "vz [m/s]"};
+  for (int c = 0; c < 3; ++c) {
+    if (!std::isfinite(bx_[c])) fail(-1, names[c], bx_[c]);
+    if (!std::isfinite(bv_[c])) fail(-1, names[3 + c], bv_[c]);
+  }
+  for (int i = 0; i < n_; ++i) {
+    const double q[6] = {x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i]};
+    for (int c = 0; c < 6; ++c)
+      if (!std::isfinite(q[c])) fail(i, names[c], q[c]);
+  }
+}
+
+bool Simulation::needs_rebuild() { return rebuild_forced_; }
+
+void Simulation::build_neighbours() {
+  ++builds_;
+  rebuild_forced_ = false;
+  const double inv = 1.0 / cell_size_;
+  auto cell_coord = [&](double v, double lo, int n) {
+    int c = static_cast<int>(std::floor((v - lo) * inv));
+    return std::clamp(c, 0, n - 1);
+  };
+  // Insert in descending id order so that each cell's list runs in ascending id order.
+  for (int i = n_ - 1; i >= 0; --i) {
+    const int cx = cell_coord(x_[i], grid_lo_[0], ncx_);
+    const int cy = cell_coord(y_[i], grid_lo_[1], ncy_);
+    const int cz = cell_coord(z_[i], grid_lo_[2], ncz_);
+    const int c = (cz * ncy_ + cy) * ncx_ + cx;
+    cell_of_[i] = c;
+    cell_next_[i] = cell_head_[c];
+    cell_head_[c] = i;
+  }
+  const double cut2 = cutoff_ * cutoff_;
+  for (;;) {
+    if (nbr_.size() < static_cast<std::size_t>(n_) * nbr_cap_) nbr_.resize(static_cast<std::size_t>(n_) * nbr_cap_);
+    int overflow = 0;
+#pragma omp parallel for schedule(static) reduction(max : overflow)
+    for (int i = 0; i < n_; ++i) {
+      const int c = cell_of_[i];
+      const int cx = c % ncx_, cy = (c / ncx_) % ncy_, cz = c / (ncx_ * ncy_);
+      int cnt = 0;
+      int* out = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
+      const double xi = x_[i], yi = y_[i], zi = z_[i];
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int zz = cz + dz;
+        if (zz < 0 || zz >= ncz_) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int yy = cy + dy;
+          if (yy < 0 || yy >= ncy_) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = cx + dx;
+            if (xx < 0 || xx >= ncx_) continue;
+            for (int j = cell_head_[(zz * ncy_ + yy) * ncx_ + xx]; j >= 0; j = cell_next_[j]) {
+              if (j == i) continue;
+              const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
+              if (ex * ex + ey * ey + ez * ez < cut2) {
+                if (cnt < nbr_cap_) out[cnt] = j;
+                ++cnt;
+              }
+            }
+          }
+        }
+      }
+      nbr_count_[i] = std::min(cnt, nbr_cap_);
+      overflow = std::max(overflow, cnt);
+    }
+    if (overflow <= nbr_cap_) break;
+    nbr_cap_ = std::max(2 * nbr_cap_, overflow + 16);  // grow and rebuild (deterministic)
+  }
+  for (int i = 0; i < n_; ++i) cell_head_[cell_of_[i]] = -1;
+  xb_ = x_;
+  yb_ = y_;
+  zb_ = z_;
+}
+
+template <bool Energy, bool ExplicitWalls>
+void Simulation::compute_forces_impl() {
+  const double t = time_s();
+  const VialFrameState vs = vial_frame_state(motion_, t);
+  const FictitiousMap F = fictitious_map(motion_, vs);
+  const int nblocks = static_cast<int>(block_sums_.size());
+  const double d_pp = 2.0 * r_, d_pp2 = d_pp * d_pp;
+  const double d_pb = r_ + Rb_, d_pb2 = d_pb * d_pb;
+  const double inv_m = 1.0 / m_;
+  const double kpp = pp_.kappa_kg_s2, gpp = pp_.gamma_kg_s;
+  const double kpb = pb_.kappa_kg_s2, gpb = pb_.gamma_kg_s;
+  const double kpw = pw_.kappa_kg_s2, gpw = pw_.gamma_kg_s;
+  const bool noatt = no_attraction_;
+  const double bxs = bx_[0], bys = bx_[1], bzs = bx_[2];
+  const double bvx = bv_[0], bvy = bv_[1], bvz = bv_[2];
+  const double H = H_, R = R_, rad = r_;
+  const bool track = opt_.track_ball_contacts;
+  const long step = step_;
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < nblocks; ++b) {
+    const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
+    double fbx = 0, fby = 0, fbz = 0, w_new = 0, d_new = 0, u = 0;
+    double gbx = 0, gby = 0, gbz = 0;  // dashpot part of the reaction on the ball [N]
+    double mo_pp = 0, mo_pb = 0, mo_pw = 0;
+    for (int i = i0; i < i1; ++i) {
+      const double xi = x_[i], yi = y_[i], zi = z_[i];
+      const double vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
+      // Fictitious acceleration, DESIGN.md: -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] + g.
+      const double afx = F.c[0] + F.A[0][0] * xi + F.A[0][1] * yi + F.A[0][2] * zi + F.B[0][1] * vyi + F.B[0][2] * vzi;
+      const double afy = F.c[1] + F.A[1][0] * xi + F.A[1][1] * yi + F.A[1][2] * zi + F.B[1][0] * vxi + F.B[1][2] * vzi;
+      const double afz = F.c[2] + F.A[2][0] * xi + F.A[2][1] * yi + F.A[2][2] * zi + F.B[2][0] * vxi + F.B[2][1] * vyi;
+      double fx = 0, fy = 0, fz = 0;     // contact force [N]
+      double gx = 0, gy = 0, gz = 0;     // its dashpot part [N] (energy balance only)
+      // Particle-particle contacts, Eq. (1), gathered from the full neighbour list.
+      const int* nb = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
+      const int cnt = nbr_count_[i];
+      for (int k = 0; k < cnt; ++k) {
+        const int j = nb[k];
+        const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
+        const double d2 = ex * ex + ey * ey + ez * ez;
+        if (d2 >= d_pp2) continue;
+        const double d = std::sqrt(d2);
+        const double inv_d = d > 0 ? 1.0 / d : 0.0;
+        const double nx = ex * inv_d, ny = ey * inv_d, nz = ez * inv_d;
+        const double delta = d_pp - d;                                                     // overlap [m]
+        const double ddot = -((vxi - vx_[j]) * nx + (vyi - vy_[j]) * ny + (vzi - vz_[j]) * nz);  // [m/s]
+        const double f = normal_force(kpp, gpp, delta, ddot, noatt);
+        fx += f * nx;
+        fy += f * ny;
+        fz += f * nz;
+        mo_pp = std::max(mo_pp, delta);
+        if constexpr (Energy) {
+          const double fd = f - kpp * delta;  // dashpot part (after clipping)
+          gx += fd * nx;
+          gy += fd * ny;
+          gz += fd * nz;
+          u += 0.25 * kpp * delta * delta;  // each pair is visited from both sides
+        }
+      }
+      // Particle-ball contact.
+      {
+        const double ex = xi - bxs, ey = yi - bys, ez = zi - bzs;
+        const double d2 = ex * ex + ey * ey + ez * ez;
+        if (d2 < d_pb2) {
+          const double d = std::sqrt(d2);
+          const double inv_d = d > 0 ? 1.0 / d : 0.0;
+          const double nx = ex * inv_d, ny = ey * inv_d, nz = ez * inv_d;
+          const double delta = d_pb - d;
+          const double ddot = -((vxi - bvx) * nx + (vyi - bvy) * ny + (vzi - bvz) * nz);
+          const double f = normal_force(kpb, gpb, delta, ddot, noatt);
+          fx += f * nx;
+          fy += f * ny;
+          fz += f * nz;
+          fbx -= f * nx;  // reaction on the ball
+          fby -= f * ny;
+          fbz -= f * nz;
+          mo_pb = std::max(mo_pb, delta);
+          if (track) ball_contact_step_[i] = step;
+          if constexpr (Energy) {
+            const double fd = f - kpb * delta;
+            gx += fd * nx;
+            gy += fd * ny;
+            gz += fd * nz;
+            u += 0.5 * kpb * delta * delta;
+            gbx -= fd * nx;
+            gby -= fd * ny;
+            gbz -= fd * nz;
+          }
+        }
+      }
+      // Particle-wall contacts (signed distance: a body past the wall is still pushed back).
+      if constexpr (ExplicitWalls) {
+        const double sx = H - std::abs(xi) - rad;  // gap to the nearer base
+        if (sx < 0.0) {
+          const double sg = xi >= 0 ? 1.0 : -1.0;
+          const double delta = -sx, ddot = sg * vxi;
+          const double f = normal_force(kpw, gpw, delta, ddot, noatt);
+          fx -= sg * f;
+          mo_pw = std::max(mo_pw, delta);
+          if constexpr (Energy) {
+            gx -= sg * (f - kpw * delta);
+            u += 0.5 * kpw * delta * delta;
+          }
+        }
+        const double rho2 = yi * yi + zi * zi, lr = R - rad;
+        if (rho2 > lr * lr) {
+          const double rho = std::sqrt(rho2);
+          const double ny = yi / rho, nz = zi / rho;  // outward
+          const double delta = rho - lr, ddot = vyi * ny + vzi * nz;
+          const double f = normal_force(kpw, gpw, delta, ddot, noatt);
+          fy -= f * ny;
+          fz -= f * nz;
+          mo_pw = std::max(mo_pw, delta);
+          if constexpr (Energy) {
+            const double fd = f - kpw * delta;
+            gy -= fd * ny;
+            gz -= fd * nz;
+            u += 0.5 * kpw * delta * delta;
+          }
+        }
+      } else {
+        if constexpr (Energy) {
+          const double sx = H - std::abs(xi) - rad;
+          if (sx < 0.0) u += 0.5 * kpw * sx * sx;
+          const double sl = R - std::sqrt(yi * yi + zi * zi) - rad;
+          if (sl < 0.0) u += 0.5 * kpw * sl * sl;
+        }
+        const double sx = H - std::abs(xi) - rad;
+        if (sx < 0.0) mo_pw = std::max(mo_pw, -sx);
+        const double sl = R - std::sqrt(yi * yi + zi * zi) - rad;
+        if (sl < 0.0) mo_pw = std::max(mo_pw, -sl);
+      }
+      ax_[i] = afx + fx * inv_m;
+      ay_[i] = afy + fy * inv_m;
+      az_[i] = afz + fz * inv_m;
+      if constexpr (Energy) {
+        efx_[i] = afx;
+        efy_[i] = afy;
+        efz_[i] = afz;
+        edx_[i] = gx * inv_m;
+        edy_[i] = gy * inv_m;
+        edz_[i] = gz * inv_m;
+        w_new += afx * dxs_[i] + afy * dys_[i] + afz * dzs_[i];
+        d_new -= gx * inv_m * dxs_[i] + gy * inv_m * dys_[i] + gz * inv_m * dzs_[i];
+      }
+    }
+    block_sums_[b] = {fbx, fby, fbz, 0.5 * m_ * w_new, 0.5 * m_ * d_new, u, gbx, gby, gbz, 0, 0, 0};
+    block_max_[b] = {mo_pp, mo_pb, mo_pw, 0};
+  }
+  // Ball: reaction of the powder (summed in fixed block order), fictitious force, walls.
+  double fb[3] = {0, 0, 0}, w_new = 0, d_new = 0, u = 0;
+  double mo_pp = 0, mo_pb = 0, mo_pw = 0;
+  for (int b = 0; b < nblocks; ++b) {
+    fb[0] += block_sums_[b][0];
+    fb[1] += block_sums_[b][1];
+    fb[2] += block_sums_[b][2];
+    w_new += block_sums_[b][3];
+    d_new += block_sums_[b][4];
+    u += block_sums_[b][5];
+    mo_pp = std::max(mo_pp, block_max_[b][0]);
+    mo_pb = std::max(mo_pb, block_max_[b][1]);
+    mo_pw = std::max(mo_pw, block_max_[b][2]);
+  }
+  const Eigen::Vector3d af =
+      fictitious_acceleration(motion_, vs, Eigen::Vector3d(bx_[0], bx_[1], bx_[2]), Eigen::Vector3d(bv_[0], bv_[1], bv_[2]));
+  double g[3] = {0, 0, 0};  // dashpot part of the ball's forces [N]
+  for (int b = 0; b < nblocks; ++b)
+    for (int c = 0; c < 3; ++c) g[c] += block_sums_[b][6 + c];
+  double mo_bw = 0;
+  const double kbw = bw_.kappa_kg_s2, gbw = bw_.gamma_kg_s;
+  {
+    const double sx = H - std::abs(bx_[0]) - Rb_;
+    if (sx < 0.0) {
+      mo_bw = std::max(mo_bw, -sx);
+      if (!exact_bw_) {
+        const double sg = bx_[0] >= 0 ? 1.0 : -1.0;
+        const double f = normal_force(kbw, gbw, -sx, sg * bv_[0], noatt);
+        fb[0] -= sg * f;
+        g[0] -= sg * (f + kbw * sx);
+      }
+      if constexpr (Energy) u += 0.5 * kbw * sx * sx;
+    }
+    const double rho = std::hypot(bx_[1], bx_[2]), lr = R - Rb_;
+    if (rho > lr) {
+      mo_bw = std::max(mo_bw, rho - lr);
+      if (!exact_bw_) {
+        const double ny = bx_[1] / rho, nz = bx_[2] / rho;
+        const double f = normal_force(kbw, gbw, rho - lr, bv_[1] * ny + bv_[2] * nz, noatt);
+        fb[1] -= f * ny;
+        fb[2] -= f * nz;
+        g[1] -= (f - kbw * (rho - lr)) * ny;
+        g[2] -= (f - kbw * (rho - lr)) * nz;
+      }
+      if constexpr (Energy) u += 0.5 * kbw * (rho - lr) * (rho - lr);
+    }
+  }
+  for (int c = 0; c < 3; ++c) ba_[c] = af(c) + fb[c] / M_;
+  if constexpr (Energy) {
+    // Trapezoid line integrals along the step's displacement: (F(n) + F(n+1))/2 . dx.
+    for (int c = 0; c < 3; ++c) {
+      ball_ef_[c] = af(c);
+      ball_ed_[c] = g[c] / M_;
+    }
+    w_new += 0.5 * M_ * (af(0) * ball_dx_[0] + af(1) * ball_dx_[1] + af(2) * ball_dx_[2]);
+    d_new -= 0.5 * (g[0] * ball_dx_[0] + g[1] * ball_dx_[1] + g[2] * ball_dx_[2]);
+    energy_.spring_j = u;
+    energy_.work_fictitious_j += step_work_old_ + w_new;
+    energy_.dissipated_j += step_diss_old_ + d_new + step_exact_dissipation_;
+    step_work_old_ = step_diss_old_ = step_exact_dissipation_ = 0;
+  }
+  const double dmin_pp = 2 * r_, dmin_pb = 2 * r_, dmin_pw = 2 * r_, dmin_bw = 2 * Rb_;
+  max_overlap_[int(PairClass::ParticleParticle)] = std::max(max_overlap_[int(PairClass::ParticleParticle)], mo_pp / dmin_pp);
+  max_overlap_[int(PairClass::ParticleBall)] = std::max(max_overlap_[int(PairClass::ParticleBall)], mo_pb / dmin_pb);
+  max_overlap_[int(PairClass::ParticleWall)] = std::max(max_overlap_[int(PairClass::ParticleWall)], mo_pw / dmin_pw);
+  max_overlap_[int(PairClass::BallWall)] = std::max(max_overlap_[int(PairClass::BallWall)], mo_bw / dmin_bw);
+}
+
+void Simulation::compute_forces() {
+  const bool e = opt_.energy_balance, ex = !exact_pw_;
+  if (e && ex) compute_forces_impl<true, true>();
+  else if (e) compute_forces_impl<true, false>();
+  else if (ex) compute_forces_impl<false, true>();
+  else compute_forces_impl<false, false>();
+}
+
+void Simulation::kick() {
+  const double h = 0.5 * dt_;
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n_; ++i) {
+    vx_[i] += h * ax_[i];
+    vy_[i] += h * ay_[i];
+    vz_[i] += h * az_[i];
+  }
+  for (int c = 0; c < 3; ++c) bv_[c] += h * ba_[c];
+}
+
+void Simulation::update_energy_after_kick() {
+  const int nblocks = static_cast<int>(block_sums_.size());
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < nblocks; ++b) {
+    const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
+    double ke = 0;
+    for (int i = i0; i < i1; ++i) ke += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
+    block_sums_[b][9] = ke;
+  }
+  double ke = 0;
+  for (int b = 0; b < nblocks; ++b) ke += block_sums_[b][9];
+  energy_.kinetic_j = 0.5 * m_ * ke + ball_kinetic_energy_j();
+  energy_.max_abs_residual_j = std::max(energy_.max_abs_residual_j, std::abs(energy_.residual_j()));
+}
+
+void Simulation::step() {
+  kick_drift();                         // v(n+1/2), x(n+1)
+  ++step_;
+  if (needs_rebuild()) build_neighbours();  // neighbour decision
+  compute_forces();                     // a(n+1) from x(n+1), v(n+1/2)
+  kick();                               // v(n+1)
+  if (opt_.energy_balance) update_energy_after_kick();
+}
+
+std::vector<double> Simulation::save_state() const {
+  std::vector<double> s;
+  s.reserve(static_cast<std::size_t>(n_) * 12 + 64);
+  for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_}) s.insert(s.end(), v->begin(), v->end());
+  for (int c = 0; c < 3; ++c) s.push_back(bx_[c]);
+  for (int c = 0; c < 3; ++c) s.push_back(bv_[c]);
+  for (int c = 0; c < 3; ++c) s.push_back(ba_[c]);
+  for (int c = 0; c < kPairClassCount; ++c) s.push_back(max_overlap_[c]);
+  return s;
+}
+
+void Simulation::load_state(long step, const std::vector<double>& s) {
+  const std::size_t expect = static_cast<std::size_t>(n_) * 12 + 9 + kPairClassCount;
+  if (s.size() != expect)
+    throw std::runtime_error("checkpoint state has " + std::to_string(s.size()) + " values, expected " +
+                             std::to_string(expect));
+  std::size_t k = 0;
+  for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_})
+    for (auto& e : *v) e = s[k++];
+  for (int c = 0; c < 3; ++c) bx_[c] = s[k++];
+  for (int c = 0; c < 3; ++c) bv_[c] = s[k++];
+  for (int c = 0; c < 3; ++c) ba_[c] = s[k++];
+  for (int c = 0; c < kPairClassCount; ++c) max_overlap_[c] = s[k++];
+  step_ = step;
+  // The neighbour list is rebuilt from the saved build positions, exactly as the uninterrupted run has it.
+  std::vector<double> xs = x_, ys = y_, zs = z_;
+  x_ = xb_;
+  y_ = yb_;
+  z_ = zb_;
+  build_neighbours();
+  x_ = xs;
+  y_ = ys;
+  z_ = zs;
+}
+
+}  // namespace millviz

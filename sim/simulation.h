@@ -1,0 +1,181 @@
+// The DEM engine: one ball and N powder particles in the vial frame (DESIGN.md section 1).
+// State is structure-of-arrays; the step loop is a short named sequence (kick-drift, neighbour
+// decision, forces, kick, observers) and every observer is switched on only when an output needs it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "contact.h"
+#include "kinematics.h"
+#include "scene.h"
+
+namespace millviz {
+
+// Thrown when the state turns non-finite; names the step, body and quantity.
+class NonFiniteError : public std::runtime_error {
+ public:
+  NonFiniteError(const std::string& what, long step, int body) : std::runtime_error(what), step(step), body(body) {}
+  long step;
+  int body;  // particle id, or -1 for the ball
+};
+
+// Thrown before running when an explicit contact class is beyond its stability limit.
+class UnstableSchemeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Per-class stability and accuracy figures of a scene (what `millviz check` prints).
+struct ClassReport {
+  PairClass cls;
+  ContactAnalysis analysis;
+  std::string scheme;         // "explicit" or "exact"
+  bool stable = false;        // stable with the scheme in use
+  NumericalCollision at_dt;   // restitution and contact time of the scheme at the scene's dt
+};
+std::vector<ClassReport> stability_report(const Scene& s);
+// Throws UnstableSchemeError listing every explicit class beyond its limit, with the largest stable dt.
+void require_stable(const Scene& s);
+
+VialMotionParams vial_motion_params(const Scene& s);
+
+struct Vec3 {
+  double x = 0, y = 0, z = 0;
+};
+
+// A ball-wall impact: a period during which the ball's surface is within impact_gap of one wall.
+struct Impact {
+  double t_start_s = 0, t_end_s = 0;   // [s]
+  int wall = 0;                        // 0: base x = -L/2, 1: base x = +L/2, 2: lateral surface
+  double normal_speed_m_s = 0;         // [m/s] ball speed towards the wall when the impact opens
+  double ke_before_j = 0, ke_after_j = 0;  // [J] ball kinetic energy (vial frame) at open and close
+  double min_gap_m = 0;                // [m] smallest ball-wall surface gap (negative: overlap)
+  std::vector<int> compressed;         // particle ids overlapping both the ball and that wall
+};
+const char* wall_name(int wall);
+
+// Energy balance (DESIGN.md "Accuracy is reported"): E = kinetic + spring energy; W = work of the
+// fictitious forces; D = dashpot dissipation. Residual = (E - E0) - W + D.
+struct EnergyBalance {
+  double kinetic_j = 0, spring_j = 0;       // [J] at the current step
+  double work_fictitious_j = 0;             // [J] cumulative
+  double dissipated_j = 0;                  // [J] cumulative
+  double e0_j = 0;                          // [J] E at the start
+  double max_abs_residual_j = 0;            // [J] over the run
+  double residual_j() const { return kinetic_j + spring_j - e0_j - work_fictitious_j + dissipated_j; }
+};
+
+struct SimOptions {
+  int threads = 1;
+  bool energy_balance = false;  // computed only when requested
+  bool track_ball_contacts = false;  // per-particle "last step in contact with the ball" (impact log)
+};
+
+class Simulation {
+ public:
+  Simulation(const Scene& scene, const SimOptions& opt);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  void step();  // advances one dt
+  long step_index() const { return step_; }
+  double time_s() const { return static_cast<double>(step_) * dt_; }  // t = step dt, never accumulated
+  const Scene& scene() const { return scene_; }
+  int particle_count() const { return n_; }
+
+  // Positions [m] and velocities [m/s] in the vial frame.
+  const std::vector<double>& x() const { return x_; }
+  const std::vector<double>& y() const { return y_; }
+  const std::vector<double>& z() const { return z_; }
+  const std::vector<double>& vx() const { return vx_; }
+  const std::vector<double>& vy() const { return vy_; }
+  const std::vector<double>& vz() const { return vz_; }
+  Vec3 ball_position() const { return {bx_[0], bx_[1], bx_[2]}; }
+  Vec3 ball_velocity() const { return {bv_[0], bv_[1], bv_[2]}; }
+  double ball_kinetic_energy_j() const;
+
+  // Test and tooling access: set a body's state (index -1 = ball).
+  void set_body(int i, Vec3 pos, Vec3 vel);
+  // Re-evaluates accelerations for the current state (after set_body).
+  void refresh();
+
+  // Step at which particle i last overlapped the ball (needs track_ball_contacts), else -1.
+  long last_ball_contact_step(int i) const { return ball_contact_step_[i]; }
+  // Signed surface gap [m] of particle i to wall w (0, 1: bases; 2: lateral); < 0 is overlap.
+  double particle_wall_gap(int i, int wall) const;
+  double ball_wall_gap(int wall) const;
+  double ball_wall_normal_speed(int wall) const;  // [m/s] towards wall w
+
+  const EnergyBalance& energy() const { return energy_; }
+  // Largest overlap ratio seen so far per class: overlap / diameter of the smaller body.
+  const std::array<double, kPairClassCount>& max_overlap_ratio() const { return max_overlap_; }
+  long neighbour_builds() const { return builds_; }
+  std::size_t neighbour_pairs() const;
+  const std::vector<std::string>& notes() const { return notes_; }
+
+  // Raw state for checkpoints: every array that determines the future, in a fixed order.
+  std::vector<double> save_state() const;
+  void load_state(long step, const std::vector<double>& state);
+
+ private:
+  void kick_drift();
+  void kick();
+  bool needs_rebuild();
+  void build_neighbours();
+  template <bool Energy, bool ExplicitWalls>
+  void compute_forces_impl();
+  void compute_forces();
+  void update_energy_after_kick();
+  void check_finite_at(long step);
+
+  Scene scene_;
+  SimOptions opt_;
+  int n_ = 0;
+  double dt_ = 0;
+  long step_ = 0;
+  VialMotionParams motion_;
+  // geometry
+  double H_ = 0, R_ = 0, r_ = 0, Rb_ = 0, m_ = 0, M_ = 0;
+  ContactSet pp_, pb_, pw_, bw_;
+  bool no_attraction_ = false;
+  bool exact_pw_ = true, exact_bw_ = true;
+  WallLaw pw_law_, bw_law_;
+  // particle state (SoA)
+  std::vector<double> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_;
+  std::vector<double> xb_, yb_, zb_;  // positions at the last neighbour build
+  // ball
+  double bx_[3] = {0, 0, 0}, bv_[3] = {0, 0, 0}, ba_[3] = {0, 0, 0};
+  double bxb_[3] = {0, 0, 0};
+  // neighbour list (full, fixed capacity per particle)
+  double skin_ = 0, cutoff_ = 0;
+  int nbr_cap_ = 48;
+  std::vector<int> nbr_, nbr_count_;
+  std::vector<int> cell_head_, cell_next_, cell_of_;
+  int ncx_ = 0, ncy_ = 0, ncz_ = 0;
+  double cell_size_ = 0, grid_lo_[3] = {0, 0, 0};
+  long builds_ = 0;
+  bool rebuild_forced_ = true;
+  // observers' data
+  std::vector<long> ball_contact_step_;
+  // energy balance
+  EnergyBalance energy_;
+  std::vector<double> efx_, efy_, efz_, edx_, edy_, edz_;  // fictitious / dashpot accel at last evaluation
+  std::vector<double> dxs_, dys_, dzs_;                    // displacement of the last drift
+  double ball_ef_[3] = {0, 0, 0}, ball_ed_[3] = {0, 0, 0}, ball_dx_[3] = {0, 0, 0};
+  double step_exact_dissipation_ = 0, step_work_old_ = 0, step_diss_old_ = 0;
+  std::array<double, kPairClassCount> max_overlap_{};
+  std::vector<std::string> notes_;
+  // block partial sums (fixed blocking keeps reductions independent of the thread count)
+  static constexpr int kBlock = 256;
+  std::vector<std::array<double, 12>> block_sums_;
+  std::vector<std::array<double, 4>> block_max_;
+};
+
+}  // namespace millviz
