@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -211,10 +212,12 @@ int check_command(const std::string& scene_arg, double dt_override) {
   for (const auto& r : stability_report(s)) {
     const auto& a = r.analysis;
     all_stable &= r.stable;
-    std::printf("%-18s %10.4g %10.4g %10.4g %10.4g %8.4g %7.4f %9.3g %8.3g %9.3g %9s %-8s %6s %12.3g %8.4f %9.3g\n",
+    std::printf("%-18s %10.4g %10.4g %10.4g %10.4g %8.4g %7.4f %9.3g %8.3g %9.3g %9s %-8s %6s %12.3g ",
                 pair_class_name(r.cls), a.kappa, a.gamma, a.m_eff, a.omega0, a.zeta, a.restitution, a.contact_time,
                 a.omega0_dt, a.gamma_dt_m, s.pair_set_name[int(r.cls)].c_str(), r.scheme.c_str(),
-                r.stable ? "yes" : "NO", a.explicit_dt_max, r.at_dt.restitution, r.at_dt.contact_time);
+                r.stable ? "yes" : "NO", a.explicit_dt_max);
+    if (r.stable) std::printf("%8.4f %9.3g\n", r.at_dt.restitution, r.at_dt.contact_time);
+    else std::printf("%8s %9s\n", "-", "-");
   }
   const double pi = 3.14159265358979323846;
   const double vp = pi / 6 * std::pow(s.particle_diameter_m, 3), vb = pi / 6 * std::pow(s.ball_diameter_m, 3);
@@ -251,7 +254,7 @@ int list_command() {
 }
 
 int bench_command(int threads, const std::string& reading, long steps, int reps) {
-  Scene s = load_scene("run01");
+  Scene s = load_scene(std::getenv("MV_BENCH_SCENE") ? std::getenv("MV_BENCH_SCENE") : "run01");
   if (reading != s.reading) {
     // re-resolve the classes with the other assignment table
     std::string text = "base = \"run01\"\n[contacts]\nreading = \"" + reading + "\"\n";

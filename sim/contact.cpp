@@ -118,15 +118,19 @@ double wall_flow(const WallLaw& L, double tau, double& s, double& w) {
 }
 
 namespace {
-// One step of the explicit scheme for an isolated in-contact oscillator, state (x, v, a).
+// One step of the explicit scheme for an isolated in-contact oscillator, on the dimensionless state
+// (x, v dt, a dt^2) so that the matrix entries stay of order (omega0 dt)^2 and gamma dt / m (a
+// dimensional matrix mixes 1e12 and 1e-21 and ruins the eigenvalues).
 Eigen::Matrix3d explicit_step_matrix(double k, double g, double m, double dt) {
+  const double W = k / m * dt * dt;  // (omega0 dt)^2
+  const double C = g / m * dt;       // gamma dt / m
   Eigen::Matrix3d M;
   for (int c = 0; c < 3; ++c) {
     double x = c == 0, v = c == 1, a = c == 2;
-    const double vh = v + 0.5 * dt * a;
-    const double x1 = x + dt * vh;
-    const double a1 = (-k * x1 - g * vh) / m;  // dashpot with the half-step velocity
-    const double v1 = vh + 0.5 * dt * a1;
+    const double vh = v + 0.5 * a;
+    const double x1 = x + vh;
+    const double a1 = -W * x1 - C * vh;  // dashpot with the half-step velocity
+    const double v1 = vh + 0.5 * a1;
     M(0, c) = x1;
     M(1, c) = v1;
     M(2, c) = a1;
@@ -183,7 +187,7 @@ NumericalCollision numerical_collision(double k, double g, double m, double dt, 
     const double s0 = v0 * dt * (ph + 0.5) / phases;  // gap at t = 0
     const double t_in = s0 / v0;
     double s = s0, w = -v0, a = 0.0, t_out = -1;
-    for (long n = 0; n < 10000000; ++n) {
+    for (long n = 0; n < 200000; ++n) {
       const double s_prev = s;
       if (exact) {
         wall_flow(law, dt, s, w);

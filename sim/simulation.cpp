@@ -45,7 +45,7 @@ std::vector<ClassReport> stability_report(const Scene& s) {
     r.scheme = exact ? "exact" : "explicit";
     r.stable = exact || r.analysis.explicit_stable;
     const bool no_attr = s.contact_end == ContactEnd::NoAttraction;
-    r.at_dt = numerical_collision(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s, exact, no_attr, 8);
+    if (r.stable) r.at_dt = numerical_collision(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s, exact, no_attr, 8);
     out.push_back(r);
   }
   return out;
@@ -161,22 +161,24 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
     for (auto* v : {&efx_, &efy_, &efz_, &edx_, &edy_, &edz_, &dxs_, &dys_, &dzs_}) v->assign(n_, 0.0);
   }
 
-  // Neighbour grid: cells no smaller than the list cutoff, covering the vial plus one cell.
+  // Neighbour search: cells of the list cutoff on a spatial hash (see build_neighbours).
   skin_ = scene_.neighbour_skin_m;
   cutoff_ = 2.0 * r_ + skin_;
-  cell_size_ = cutoff_;
-  grid_lo_[0] = -H_ - cell_size_;
-  grid_lo_[1] = -R_ - cell_size_;
-  grid_lo_[2] = -R_ - cell_size_;
-  ncx_ = static_cast<int>(std::ceil((2 * H_ + 2 * cell_size_) / cell_size_)) + 1;
-  ncy_ = ncz_ = static_cast<int>(std::ceil((2 * R_ + 2 * cell_size_) / cell_size_)) + 1;
-  const long ncells = static_cast<long>(ncx_) * ncy_ * ncz_;
-  if (ncells > 200000000L)
+  cell_size_ = 2.0 * cutoff_;
+  for (int d = 0; d < 3; ++d) {
+    const double half = d == 0 ? H_ : R_;
+    grid_lo_[d] = -half - cell_size_;
+    grid_n_[d] = static_cast<int>(std::ceil(2 * (half + cell_size_) / cell_size_)) + 1;
+  }
+  const long ncells = static_cast<long>(grid_n_[0]) * grid_n_[1] * grid_n_[2];
+  if (ncells > 50000000L)
     throw SceneError(scene_.source + ": neighbour grid of " + std::to_string(ncells) +
-                     " cells is too large; raise [integration] neighbour_skin_m or the particle diameter");
-  cell_head_.assign(ncells, -1);
-  cell_next_.assign(n_, -1);
+                     " cells is too large; raise [integration] neighbour_skin_m");
+  cell_start_.assign(ncells + 2, 0);
+  cell_fill_.assign(n_, 0);
+  sorted_.assign(n_, 0);
   cell_of_.assign(n_, 0);
+  octant_.assign(n_, 0);
   nbr_count_.assign(n_, 0);
 
   if (opt_.threads > 0) omp_set_num_threads(opt_.threads);
@@ -253,7 +255,7 @@ inline double base_flow(const WallLaw& law, double H, double rad, double dt, dou
 // Exact wall flow against the lateral surface: radial part exact, tangential part free motion.
 inline double lateral_flow(const WallLaw& law, double R, double rad, double dt, double& y, double& z, double& vy,
                            double& vz) {
-  const double rho = std::hypot(y, z);
+  const double rho = std::sqrt(y * y + z * z);
   if (rho == 0.0) {
     y += dt * vy;
     z += dt * vz;
@@ -266,7 +268,7 @@ inline double lateral_flow(const WallLaw& law, double R, double rad, double dt, 
   double w = -vr;
   const double d = wall_flow(law, dt, s, w);
   double py = y + dt * vty, pz = z + dt * vtz;  // tangential free motion
-  const double rho_t = std::hypot(py, pz);
+  const double rho_t = std::sqrt(py * py + pz * pz);
   const double rho_new = R - rad - s;
   y = py / rho_t * rho_new;
   z = pz / rho_t * rho_new;
@@ -392,62 +394,61 @@ bool Simulation::needs_rebuild() { return rebuild_forced_; }
 void Simulation::build_neighbours() {
   ++builds_;
   rebuild_forced_ = false;
+  // Dense cell grid over the vial, cells of twice the list cutoff, filled by a counting sort (x
+  // fastest). The neighbours of a body lie in the 2x2x2 cells of its octant, and the two cells along x
+  // are adjacent in the sorted order: four contiguous ranges per body.
   const double inv = 1.0 / cell_size_;
-  auto cell_coord = [&](double v, double lo, int n) {
-    int c = static_cast<int>(std::floor((v - lo) * inv));
-    return std::clamp(c, 0, n - 1);
-  };
-  // Insert in descending id order so that each cell's list runs in ascending id order.
-  for (int i = n_ - 1; i >= 0; --i) {
-    const int cx = cell_coord(x_[i], grid_lo_[0], ncx_);
-    const int cy = cell_coord(y_[i], grid_lo_[1], ncy_);
-    const int cz = cell_coord(z_[i], grid_lo_[2], ncz_);
-    const int c = (cz * ncy_ + cy) * ncx_ + cx;
-    cell_of_[i] = c;
-    cell_next_[i] = cell_head_[c];
-    cell_head_[c] = i;
+  const int nx = grid_n_[0], ny = grid_n_[1], nz = grid_n_[2];
+  auto cpos = [&](double v, double lo, int n) { return std::clamp((v - lo) * inv, 0.0, n - 1e-9); };
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n_; ++i) {
+    const double fx = cpos(x_[i], grid_lo_[0], nx), fy = cpos(y_[i], grid_lo_[1], ny), fz = cpos(z_[i], grid_lo_[2], nz);
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy), cz = static_cast<int>(fz);
+    cell_of_[i] = (cz * ny + cy) * nx + cx;
+    // lower neighbour cell in a direction when the body sits in the lower half of its cell
+    const int ox = std::max(cx - (fx - cx < 0.5 ? 1 : 0), 0);
+    const int oy = std::max(cy - (fy - cy < 0.5 ? 1 : 0), 0);
+    const int oz = std::max(cz - (fz - cz < 0.5 ? 1 : 0), 0);
+    octant_[i] = (oz * ny + oy) * nx + ox;
   }
+  // counting sort by cell, ascending id within a cell
+  std::fill(cell_start_.begin(), cell_start_.end(), 0);
+  for (int i = 0; i < n_; ++i) cell_fill_[i] = cell_start_[cell_of_[i] + 1]++;  // rank within the cell
+  const int ncell = nx * ny * nz;
+  for (int c = 0; c <= ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+  for (int i = 0; i < n_; ++i) sorted_[cell_start_[cell_of_[i]] + cell_fill_[i]] = i;
   const double cut2 = cutoff_ * cutoff_;
   for (;;) {
     if (nbr_.size() < static_cast<std::size_t>(n_) * nbr_cap_) nbr_.resize(static_cast<std::size_t>(n_) * nbr_cap_);
     int overflow = 0;
 #pragma omp parallel for schedule(static) reduction(max : overflow)
     for (int i = 0; i < n_; ++i) {
-      const int c = cell_of_[i];
-      const int cx = c % ncx_, cy = (c / ncx_) % ncy_, cz = c / (ncx_ * ncy_);
+      const int c0 = octant_[i];
       int cnt = 0;
       int* out = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
       const double xi = x_[i], yi = y_[i], zi = z_[i];
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int zz = cz + dz;
-        if (zz < 0 || zz >= ncz_) continue;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int yy = cy + dy;
-          if (yy < 0 || yy >= ncy_) continue;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int xx = cx + dx;
-            if (xx < 0 || xx >= ncx_) continue;
-            for (int j = cell_head_[(zz * ncy_ + yy) * ncx_ + xx]; j >= 0; j = cell_next_[j]) {
-              if (j == i) continue;
-              const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
-              if (ex * ex + ey * ey + ez * ez < cut2) {
-                if (cnt < nbr_cap_) out[cnt] = j;
-                ++cnt;
-              }
+      for (int dz = 0; dz <= 1; ++dz)
+        for (int dy = 0; dy <= 1; ++dy) {
+          const int c = c0 + (dz * ny + dy) * nx;
+          if (c >= ncell) continue;  // a clamped body past the last row: nothing lies beyond
+          for (int k = cell_start_[c], e = cell_start_[c + 2]; k < e; ++k) {  // cells c and c + 1 (x)
+            const int j = sorted_[k];
+            const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
+            if (ex * ex + ey * ey + ez * ez < cut2 && j != i) {
+              if (cnt < nbr_cap_) out[cnt] = j;
+              ++cnt;
             }
           }
         }
-      }
       nbr_count_[i] = std::min(cnt, nbr_cap_);
       overflow = std::max(overflow, cnt);
     }
     if (overflow <= nbr_cap_) break;
     nbr_cap_ = std::max(2 * nbr_cap_, overflow + 16);  // grow and rebuild (deterministic)
   }
-  for (int i = 0; i < n_; ++i) cell_head_[cell_of_[i]] = -1;
-  xb_ = x_;
-  yb_ = y_;
-  zb_ = z_;
+  std::copy(x_.begin(), x_.end(), xb_.begin());
+  std::copy(y_.begin(), y_.end(), yb_.begin());
+  std::copy(z_.begin(), z_.end(), zb_.begin());
 }
 
 template <bool Energy, bool ExplicitWalls>

@@ -105,6 +105,10 @@ class Simulation {
   void set_body(int i, Vec3 pos, Vec3 vel);
   // Re-evaluates accelerations for the current state (after set_body).
   void refresh();
+  // Rebuilds the neighbour list now (the step loop does it when the skin requires it).
+  void build_neighbours();
+  // Evaluates the accelerations for the current state (one force pass of the step loop).
+  void compute_forces();
 
   // Step at which particle i last overlapped the ball (needs track_ball_contacts), else -1.
   long last_ball_contact_step(int i) const { return ball_contact_step_[i]; }
@@ -128,10 +132,8 @@ class Simulation {
   void kick_drift();
   void kick();
   bool needs_rebuild();
-  void build_neighbours();
   template <bool Energy, bool ExplicitWalls>
   void compute_forces_impl();
-  void compute_forces();
   void update_energy_after_kick();
   void check_finite_at(long step);
 
@@ -157,9 +159,10 @@ class Simulation {
   double skin_ = 0, cutoff_ = 0;
   int nbr_cap_ = 48;
   std::vector<int> nbr_, nbr_count_;
-  std::vector<int> cell_head_, cell_next_, cell_of_;
-  int ncx_ = 0, ncy_ = 0, ncz_ = 0;
-  double cell_size_ = 0, grid_lo_[3] = {0, 0, 0};
+  std::vector<int> cell_start_, cell_fill_, cell_of_, sorted_, octant_;
+  int grid_n_[3] = {0, 0, 0};
+  double grid_lo_[3] = {0, 0, 0};
+  double cell_size_ = 0;
   long builds_ = 0;
   bool rebuild_forced_ = true;
   // observers' data
