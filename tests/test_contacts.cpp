@@ -1,0 +1,154 @@
+// One binary collision per pair class, run through the engine: the rebound gives the analytic
+// restitution within 1 % and the analytic contact time within 2 % (vial at rest, dt = 0.1 us so that
+// the step resolves the 100-140 us contact to 0.1 %). Plus the exact propagator against closed forms.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "contact.h"
+#include "simulation.h"
+#include "test_util.h"
+
+using namespace millviz;
+
+namespace {
+
+struct Outcome {
+  double restitution = 0, contact_time_s = 0;
+};
+
+// Scene with the vial at rest, `n` particles, the given dt and wall scheme.
+Scene collision_scene(int n, const char* scheme, double dt) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s[charge]\nparticle_count = %d\n[integration]\ndt_s = %g\nwall_scheme = \"%s\"\n"
+                "[output]\nenergy_balance = false\n",
+                test::kVialAtRest, n, dt, scheme);
+  return test::scene_from(buf);
+}
+
+// Runs until the bodies have separated; `gap` gives the surface gap (< 0 in contact) and
+// `approach` the approach speed along the normal (> 0 closing).
+template <class Gap, class Approach>
+Outcome run_collision(Simulation& sim, Gap gap, Approach approach) {
+  const double v0 = approach();
+  const double dt = sim.scene().dt_s;
+  long in_contact = 0;
+  bool touched = false;
+  for (long k = 0; k < 2000000; ++k) {
+    sim.step();
+    if (gap() < 0) {
+      ++in_contact;
+      touched = true;
+    } else if (touched) {
+      break;
+    }
+  }
+  // a few more steps so that no force acts any more
+  for (int k = 0; k < 10; ++k) sim.step();
+  return {-approach() / v0, in_contact * dt};
+}
+
+void expect_matches_analytic(const Outcome& o, PairClass c, const Scene& s, const char* what) {
+  const auto a = analyse_contact(s.pair[int(c)].kappa_kg_s2, s.pair[int(c)].gamma_kg_s, s.effective_mass_kg(c), s.dt_s);
+  EXPECT_NEAR(o.restitution, a.restitution, 0.01 * a.restitution) << what;
+  EXPECT_NEAR(o.contact_time_s, a.contact_time, 0.02 * a.contact_time) << what;
+}
+
+}  // namespace
+
+TEST(BinaryCollision, ParticleParticle) {
+  Scene s = collision_scene(2, "exact", 1e-7);
+  Simulation sim(s, {});
+  const double r = s.particle_radius_m();
+  sim.set_body(0, {-0.01 - 2 * r, 0.01, 0}, {0.5, 0, 0});
+  sim.set_body(1, {-0.01 + 2 * r, 0.01, 0}, {-0.5, 0, 0});
+  sim.refresh();
+  auto gap = [&] { return std::abs(sim.x()[1] - sim.x()[0]) - 2 * r; };
+  auto approach = [&] { return sim.vx()[0] - sim.vx()[1]; };
+  expect_matches_analytic(run_collision(sim, gap, approach), PairClass::ParticleParticle, s, "particle-particle");
+}
+
+TEST(BinaryCollision, ParticleBall) {
+  Scene s = collision_scene(1, "exact", 1e-7);
+  Simulation sim(s, {});
+  const double r = s.particle_radius_m(), Rb = s.ball_radius_m();
+  sim.set_body(-1, {0.0, 0, 0}, {0, 0, 0});
+  sim.set_body(0, {-(Rb + r + 1e-4), 0, 0}, {1.0, 0, 0});
+  sim.refresh();
+  auto gap = [&] { return std::abs(sim.ball_position().x - sim.x()[0]) - r - Rb; };
+  auto approach = [&] { return sim.vx()[0] - sim.ball_velocity().x; };
+  expect_matches_analytic(run_collision(sim, gap, approach), PairClass::ParticleBall, s, "particle-ball");
+}
+
+TEST(BinaryCollision, ParticleWallBothSchemes) {
+  for (const char* scheme : {"exact", "explicit"}) {
+    Scene s = collision_scene(1, scheme, 1e-7);
+    Simulation sim(s, {});
+    const double r = s.particle_radius_m(), H = s.half_length_m();
+    sim.set_body(0, {H - r - 1e-4, 0.01, 0}, {1.0, 0, 0});
+    sim.refresh();
+    auto gap = [&] { return sim.particle_wall_gap(0, 1); };
+    auto approach = [&] { return sim.vx()[0]; };
+    expect_matches_analytic(run_collision(sim, gap, approach), PairClass::ParticleWall, s, scheme);
+  }
+}
+
+TEST(BinaryCollision, BallWallBothSchemes) {
+  for (const char* scheme : {"exact", "explicit"}) {
+    Scene s = collision_scene(0, scheme, 1e-7);
+    Simulation sim(s, {});
+    const double Rb = s.ball_radius_m(), H = s.half_length_m();
+    sim.set_body(-1, {-H + Rb + 1e-4, 0, 0}, {-1.0, 0, 0});
+    sim.refresh();
+    auto gap = [&] { return sim.ball_wall_gap(0); };
+    auto approach = [&] { return -sim.ball_velocity().x; };
+    expect_matches_analytic(run_collision(sim, gap, approach), PairClass::BallWall, s, scheme);
+  }
+}
+
+TEST(BinaryCollision, ExactWallSchemeIsExactAtThePaperStep) {
+  // The exact scheme resolves entry and exit inside the step, so dt = 5 us changes nothing.
+  const auto a = analyse_contact(362.2, 4.85e-3, 7e-7, 5e-6);
+  const auto n = numerical_collision(362.2, 4.85e-3, 7e-7, 5e-6, true, false);
+  EXPECT_NEAR(n.restitution, a.restitution, 1e-9);
+  // the contact time is measured from the step-end gaps by linear interpolation of the exit crossing,
+  // which is exact only to O(dt^2) of the curvature of s(t) there: 1e-4 of t_c
+  EXPECT_NEAR(n.contact_time, a.contact_time, 1e-4 * a.contact_time);
+}
+
+TEST(Propagator, MatchesClosedFormsInAllRegimes) {
+  // x'' + 2 zeta w x' + w^2 x = 0, x(0) = 1, x'(0) = 0, closed forms at t.
+  const double w = 1000.0, t = 1.7e-3;
+  for (double zeta : {0.2, 1.0, 3.0, 16.3}) {
+    const auto p = oscillator_propagator(w, zeta, t);
+    double x;
+    if (zeta < 1) {
+      const double wd = w * std::sqrt(1 - zeta * zeta);
+      x = std::exp(-zeta * w * t) * (std::cos(wd * t) + zeta * w / wd * std::sin(wd * t));
+    } else if (zeta == 1) {
+      x = std::exp(-w * t) * (1 + w * t);
+    } else {
+      const double b = w * std::sqrt(zeta * zeta - 1), l1 = -zeta * w + b, l2 = -zeta * w - b;
+      x = (l1 * std::exp(l2 * t) - l2 * std::exp(l1 * t)) / (l1 - l2);
+    }
+    EXPECT_NEAR(p.p11, x, 1e-9) << "zeta " << zeta;
+    // composition: two half steps equal one step
+    const auto h = oscillator_propagator(w, zeta, t / 2);
+    EXPECT_NEAR(h.p11 * h.p11 + h.p12 * h.p21, p.p11, 1e-9) << "zeta " << zeta;
+  }
+}
+
+TEST(Stability, UndampedExplicitLimitIsTwoOverOmega) {
+  const auto a = analyse_contact(362.2, 0.0, 3.5e-7, 5e-6);
+  EXPECT_NEAR(a.explicit_dt_max * a.omega0, 2.0, 1e-3);
+}
+
+TEST(Stability, LiteralParticleWallNeedsTensOfNanoseconds) {
+  // DESIGN.md: the literal particle-wall contact is stable only below ~25-50 ns.
+  const auto a = analyse_contact(4.14e6, 55.452, 7e-7, 5e-6);
+  EXPECT_GT(a.zeta, 16.0);
+  EXPECT_FALSE(a.explicit_stable);
+  EXPECT_GT(a.explicit_dt_max, 2.0e-8);
+  EXPECT_LT(a.explicit_dt_max, 5.0e-8);
+}

@@ -1,0 +1,89 @@
+// The same ball integrated in the vial frame (engine, fictitious forces, dt = 5 us) and in the
+// inertial frame (RK4 at dt = 0.05 us with walls moving as R(t)) agrees over 12 ms, through a
+// ball-wall impact.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <cstdio>
+
+#include "kinematics.h"
+#include "simulation.h"
+#include "test_util.h"
+
+using namespace millviz;
+
+namespace {
+struct State {
+  Eigen::Vector3d X, V;  // inertial position [m] and velocity [m/s]
+};
+
+// Inertial-frame acceleration of the ball: wall contacts evaluated in vial coordinates, rotated back.
+Eigen::Vector3d accel(const Scene& s, const VialMotionParams& p, double t, const State& y) {
+  const auto f = vial_frame_state(p, t);
+  const Eigen::Vector3d rho = f.rotation.transpose() * y.X;  // from the fulcrum, vial axes
+  const Eigen::Vector3d r = rho - Eigen::Vector3d(0, 0, p.arm_length_m);
+  const Eigen::Vector3d v = f.rotation.transpose() * y.V - f.omega.cross(rho);  // vial-frame velocity
+  const double k = s.pair[0].kappa_kg_s2, g = s.pair[0].gamma_kg_s, M = s.ball_mass_kg, Rb = s.ball_radius_m();
+  const double H = s.half_length_m(), R = s.vial_radius_m;
+  Eigen::Vector3d fb = Eigen::Vector3d::Zero();
+  const double sx = H - std::abs(r.x()) - Rb;
+  if (sx < 0) {
+    const double sg = r.x() >= 0 ? 1 : -1;
+    fb.x() -= sg * normal_force(k, g, -sx, sg * v.x(), false);
+  }
+  const double rr = std::hypot(r.y(), r.z());
+  if (rr > R - Rb) {
+    const double ny = r.y() / rr, nz = r.z() / rr;
+    const double fn = normal_force(k, g, rr - (R - Rb), v.y() * ny + v.z() * nz, false);
+    fb.y() -= fn * ny;
+    fb.z() -= fn * nz;
+  }
+  return f.rotation * fb / M;
+}
+
+State rk4(const Scene& s, const VialMotionParams& p, double t, const State& y, double h) {
+  auto d = [&](double tt, const State& q) { return State{q.V, accel(s, p, tt, q)}; };
+  auto add = [](const State& a, const State& b, double c) { return State{a.X + c * b.X, a.V + c * b.V}; };
+  const State k1 = d(t, y), k2 = d(t + h / 2, add(y, k1, h / 2)), k3 = d(t + h / 2, add(y, k2, h / 2)),
+              k4 = d(t + h, add(y, k3, h));
+  return State{y.X + h / 6 * (k1.X + 2 * k2.X + 2 * k3.X + k4.X), y.V + h / 6 * (k1.V + 2 * k2.V + 2 * k3.V + k4.V)};
+}
+}  // namespace
+
+TEST(Frames, VialFrameAgreesWithInertialFrame) {
+  // The exact wall scheme agrees to 2 um at the paper's dt. The explicit one carries its contact
+  // error at 5 us (restitution ~2 % high, `millviz check` column e(dt)), tens of um after one impact;
+  // that error is first order in dt (contact entry and exit fall inside a step), 2 um at 0.5 us.
+  struct Case {
+    const char* scheme;
+    double dt, tol;
+  };
+  for (const Case c : {Case{"exact", 5e-6, 2e-6}, Case{"explicit", 5e-6, 1e-4}, Case{"explicit", 5e-7, 5e-6}}) {
+    const char* scheme = c.scheme;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "[charge]\nparticle_count = 0\n[initial]\nball_position_m = [0.020, 0.004, 0.0]\n"
+                  "[integration]\nwall_scheme = \"%s\"\ndt_s = %g\n", scheme, c.dt);
+    Scene s = test::scene_from(buf);
+    Simulation sim(s, {});
+    const auto p = vial_motion_params(s);
+    State y{inertial_position(p, 0.0, Eigen::Vector3d(0.020, 0.004, 0.0)), Eigen::Vector3d::Zero()};  // Omega(0) = 0
+    const double h = 5e-8, T = 0.012;
+    const long n_ref = std::lround(T / h), per = std::lround(s.dt_s / h);
+    double min_gap = 1, max_dev = 0;
+    for (long k = 0; k < n_ref; ++k) {
+      y = rk4(s, p, k * h, y, h);
+      if ((k + 1) % per == 0) {
+        sim.step();
+        const auto b = sim.ball_position();
+        const Eigen::Vector3d X = inertial_position(p, sim.time_s(), Eigen::Vector3d(b.x, b.y, b.z));
+        max_dev = std::max(max_dev, (X - y.X).norm());
+        min_gap = std::min(min_gap, std::min({sim.ball_wall_gap(0), sim.ball_wall_gap(1), sim.ball_wall_gap(2)}));
+      }
+    }
+    std::printf("%s dt=%g: max |X_vial - X_inertial| = %.3g m over %.0f ms, min ball-wall gap %.3g m\n", scheme, c.dt,
+                max_dev, T * 1e3, min_gap);
+    EXPECT_LT(min_gap, 0.0) << "the window must include an impact";
+    EXPECT_LT(max_dev, c.tol) << scheme << " dt " << c.dt;
+  }
+}
