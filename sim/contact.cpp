@@ -73,30 +73,51 @@ inline void apply(const Propagator& p, double& s, double& w) {
 
 }  // namespace
 
-double wall_flow(const WallLaw& L, double tau, double& s, double& w) {
+double wall_flow(const WallLaw& L, double tau, double& s, double& w, double f) {
+  // In contact: m s'' = -kappa s - gamma s' + m f, i.e. the homogeneous oscillator about the shifted
+  // equilibrium s_eq = m f / kappa. Free: s'' = f. Energy E = m w^2/2 + kappa s^2/2 (in contact);
+  // dissipated = E0 - E1 + m f (s1 - s0) over each piece.
   double dissipated = 0.0;
   double t_left = tau;
+  const double s_eq = L.mass * f / L.kappa;
   bool contact = in_contact(L, s, w);
+  auto advance = [&](const Propagator& p, double& ss, double& ww) {
+    double u = ss - s_eq;
+    apply(p, u, ww);
+    ss = u + s_eq;
+  };
   for (int event = 0; event < 8 && t_left > 0.0; ++event) {
     if (!contact) {
-      if (s >= 0.0 && w < 0.0 && s + w * t_left < 0.0) {  // entry within the interval
-        const double t_in = s / (-w);
+      // free motion s(t) = s + w t + f t^2 / 2; entry at the first root in (0, t_left] when s >= 0
+      const double s_end = s + w * t_left + 0.5 * f * t_left * t_left;
+      if (s >= 0.0 && s_end < 0.0) {
+        double lo = 0.0, hi = t_left;  // s(lo) >= 0 > s(hi); the root is unique on a parabola arc here
+        if (f == 0.0) {
+          hi = s / (-w);
+        } else {
+          for (int it = 0; it < 60; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (s + w * mid + 0.5 * f * mid * mid >= 0.0 ? lo : hi) = mid;
+          }
+        }
+        w += f * hi;
         s = 0.0;
-        t_left -= t_in;
+        t_left -= hi;
         contact = true;
       } else {
-        s += w * t_left;  // free motion (also: overlapping but released, no_attraction)
+        s = s_end;  // free motion (also: overlapping but released, no_attraction)
+        w += f * t_left;
         return dissipated;
       }
     }
-    const double e0 = contact_energy(L, s, w);
+    const double e0 = contact_energy(L, s, w), s0 = s;
     const Propagator p = (t_left == L.dt) ? L.full : oscillator_propagator(L.omega0, L.zeta, t_left);
     double s1 = s, w1 = w;
-    apply(p, s1, w1);
+    advance(p, s1, w1);
     if (in_contact(L, s1, w1)) {
       s = s1;
       w = w1;
-      dissipated += e0 - contact_energy(L, s, w);
+      dissipated += e0 - contact_energy(L, s, w) + L.mass * f * (s - s0);
       return dissipated;
     }
     // The contact ends inside the interval: locate the end by bisection on the exact solution.
@@ -104,16 +125,19 @@ double wall_flow(const WallLaw& L, double tau, double& s, double& w) {
     for (int it = 0; it < 60; ++it) {
       const double mid = 0.5 * (lo + hi);
       double sm = s, wm = w;
-      apply(oscillator_propagator(L.omega0, L.zeta, mid), sm, wm);
+      advance(oscillator_propagator(L.omega0, L.zeta, mid), sm, wm);
       (in_contact(L, sm, wm) ? lo : hi) = mid;
     }
-    apply(oscillator_propagator(L.omega0, L.zeta, hi), s, w);
+    advance(oscillator_propagator(L.omega0, L.zeta, hi), s, w);
     if (!L.no_attraction) s = std::max(s, 0.0);
-    dissipated += e0 - 0.5 * L.mass * w * w;  // the spring holds nothing once released
+    dissipated += e0 - 0.5 * L.mass * w * w + L.mass * f * (s - s0);  // the spring holds nothing once released
     t_left -= hi;
     contact = false;
   }
-  if (t_left > 0.0) s += w * t_left;
+  if (t_left > 0.0) {
+    s += w * t_left + 0.5 * f * t_left * t_left;
+    w += f * t_left;
+  }
   return dissipated;
 }
 

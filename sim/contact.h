@@ -31,9 +31,10 @@ struct WallLaw {
   void init(double kappa, double gamma, double mass, double dt, bool no_attraction);
 };
 
-// Advances (s, w) over tau [s] with free motion outside contact and the exact damped oscillator in
-// contact, switching at the entry and exit events. Returns the energy dissipated [J].
-double wall_flow(const WallLaw& law, double tau, double& s, double& w);
+// Advances (s, w) over tau [s] under a constant acceleration f [m/s^2] along +s (the body's other
+// forces, normal component), with free motion outside contact and the exact forced damped oscillator
+// in contact, switching at the entry and exit events. Returns the energy dissipated [J].
+double wall_flow(const WallLaw& law, double tau, double& s, double& w, double f = 0.0);
 
 // Explicit velocity-Verlet scheme of millviz applied to one contact in isolation: the dashpot is
 // evaluated with the half-step velocity (as LAMMPS does).

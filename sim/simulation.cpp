@@ -71,6 +71,21 @@ void require_stable(const Scene& s) {
 }
 
 namespace {
+// Runs f(k) for k in [0, n): split over the OpenMP threads when `parallel`, else a plain loop (no
+// OpenMP region at all, which matters for tiny scenes). Every f(k) is independent, so the results do
+// not depend on the split.
+template <class F>
+inline void for_each_index(int n, bool parallel, F&& f) {
+  if (parallel) {
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < n; ++k) f(k);
+  } else {
+    for (int k = 0; k < n; ++k) f(k);
+  }
+}
+}  // namespace
+
+namespace {
 constexpr int kWallBaseMinus = 0, kWallBasePlus = 1, kWallLateral = 2;
 }
 
@@ -154,6 +169,9 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
   yb_ = y_;
   zb_ = z_;
   ball_contact_step_.assign(n_, -1);
+  wall_flags_.assign(n_, 0);
+  flow_f_.assign(2 * static_cast<std::size_t>(n_), 0.0);
+  parallel_ = n_ >= 1024 && opt_.threads > 1;  // the same arithmetic either way; threads only split the loops
   const int nblocks = (n_ + kBlock - 1) / kBlock;
   block_sums_.assign(std::max(nblocks, 1), {});
   block_max_.assign(std::max(nblocks, 1), {});
@@ -241,77 +259,94 @@ std::size_t Simulation::neighbour_pairs() const {
 
 namespace {
 
-// Exact wall flow along one base, for a body at x with velocity vx (DESIGN.md stiff case).
-inline double base_flow(const WallLaw& law, double H, double rad, double dt, double& x, double& vx) {
-  const double sigma = x >= 0.0 ? 1.0 : -1.0;  // nearer base
-  double s = (H - sigma * x) - rad;             // surface gap [m]
-  double w = -sigma * vx;                       // ds/dt [m/s]
-  const double d = wall_flow(law, dt, s, w);
-  x = sigma * (H - rad - s);
-  vx = -sigma * w;
-  return d;
+// Kick and drift of one body over a step (velocity Verlet's first half kick, then the drift).
+// Away from the walls: v += dt/2 a, x += dt v. With the exact wall scheme, a body that is in or may
+// reach contact with a base or the lateral surface during the step has that wall's normal coordinate
+// advanced by the exact forced spring-dashpot flow (wall_flow) under the normal component of its other
+// forces at the start of the step, f(n); the other directions are kicked and drift as usual. The
+// closing half kick along that normal is then h (f(n+1) - f(n)), which makes the impulse of the other
+// forces the trapezoid dt (f(n) + f(n+1)) / 2, as velocity Verlet has it (second order).
+// Returns bit 0 / bit 1 when the base / lateral flow was used, stores f(n) in f_base / f_lat
+// (x and outward radial components), and adds the energy dissipated.
+inline int kick_drift_body(double& x, double& y, double& z, double& vx, double& vy, double& vz, double ax, double ay,
+                           double az, bool exact, const WallLaw& law, double H, double R, double rad, double dt,
+                           double& dissipated, double& f_base, double& f_lat) {
+  const double h = 0.5 * dt;
+  const double kx = vx + h * ax, ky = vy + h * ay, kz = vz + h * az;
+  const double xn = x + dt * kx, yn = y + dt * ky, zn = z + dt * kz;
+  const double lim = H - rad, lr = R - rad;
+  const bool in_base = exact && (std::abs(xn) > lim || std::abs(x) > lim);
+  const bool in_lat = exact && (yn * yn + zn * zn > lr * lr || y * y + z * z > lr * lr);
+  int flags = 0;
+  if (in_base) {
+    const double sg = x >= 0.0 ? 1.0 : -1.0;  // nearer base
+    double s = (H - sg * x) - rad, w = -sg * vx;  // surface gap [m] and its rate [m/s]
+    dissipated += wall_flow(law, dt, s, w, -sg * ax);
+    x = sg * (H - rad - s);
+    vx = -sg * w;
+    f_base = ax;
+    flags |= 1;
+  } else {
+    x = xn;
+    vx = kx;
+  }
+  if (in_lat) {
+    const double rho = std::sqrt(y * y + z * z);
+    const double ny = y / rho, nz = z / rho;  // outward radial unit vector
+    const double vr = vy * ny + vz * nz, ar = ay * ny + az * nz;
+    const double vty = vy - vr * ny + h * (ay - ar * ny), vtz = vz - vr * nz + h * (az - ar * nz);
+    double s = (R - rho) - rad, w = -vr;
+    dissipated += wall_flow(law, dt, s, w, -ar);
+    const double py = y + dt * vty, pz = z + dt * vtz;  // tangential motion
+    const double rho_t = std::sqrt(py * py + pz * pz), rho_new = R - rad - s;
+    y = py / rho_t * rho_new;
+    z = pz / rho_t * rho_new;
+    vy = vty - w * ny;
+    vz = vtz - w * nz;
+    f_lat = ar;
+    flags |= 2;
+  } else {
+    y = yn;
+    z = zn;
+    vy = ky;
+    vz = kz;
+  }
+  return flags;
 }
 
-// Exact wall flow against the lateral surface: radial part exact, tangential part free motion.
-inline double lateral_flow(const WallLaw& law, double R, double rad, double dt, double& y, double& z, double& vy,
-                           double& vz) {
-  const double rho = std::sqrt(y * y + z * z);
-  if (rho == 0.0) {
-    y += dt * vy;
-    z += dt * vz;
-    return 0.0;
+// Closing half kick; along the normal of an exact wall flow it adds h (f(n+1) - f(n)).
+inline void kick_body(double y, double z, double& vx, double& vy, double& vz, double ax, double ay, double az,
+                      int flags, double f_base, double f_lat, double h) {
+  vx += (flags & 1) ? h * (ax - f_base) : h * ax;
+  if (flags & 2) {
+    const double rho = std::sqrt(y * y + z * z);
+    const double ny = y / rho, nz = z / rho, ar = ay * ny + az * nz;
+    vy += h * (ay - f_lat * ny);  // = tangential h a + normal h (a_r(n+1) - f(n))
+    vz += h * (az - f_lat * nz);
+    (void)ar;
+  } else {
+    vy += h * ay;
+    vz += h * az;
   }
-  const double ny = y / rho, nz = z / rho;  // outward radial unit vector
-  const double vr = vy * ny + vz * nz;
-  const double vty = vy - vr * ny, vtz = vz - vr * nz;
-  double s = (R - rho) - rad;
-  double w = -vr;
-  const double d = wall_flow(law, dt, s, w);
-  double py = y + dt * vty, pz = z + dt * vtz;  // tangential free motion
-  const double rho_t = std::sqrt(py * py + pz * pz);
-  const double rho_new = R - rad - s;
-  y = py / rho_t * rho_new;
-  z = pz / rho_t * rho_new;
-  vy = vty - w * ny;
-  vz = vtz - w * nz;
-  return d;
 }
 
 }  // namespace
 
 void Simulation::kick_drift() {
-  const double h = 0.5 * dt_;
   const int nblocks = static_cast<int>(block_sums_.size());
   const bool energy = opt_.energy_balance;
   const bool exact = exact_pw_;
   const double H = H_, R = R_, rad = r_, dt = dt_;
-#pragma omp parallel for schedule(static)
-  for (int b = 0; b < nblocks; ++b) {
+  for_each_index(nblocks, parallel_, [&](int b) {
     const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
     double diss = 0, w_old = 0, d_old = 0, max_d2 = 0;
     bool bad = false;
     for (int i = i0; i < i1; ++i) {
-      vx_[i] += h * ax_[i];
-      vy_[i] += h * ay_[i];
-      vz_[i] += h * az_[i];
       const double xo = x_[i], yo = y_[i], zo = z_[i];
-      double xn = xo + dt * vx_[i], yn = yo + dt * vy_[i], zn = zo + dt * vz_[i];
-      if (exact) {
-        const double limit = H - rad;
-        if (std::abs(xn) > limit || std::abs(xo) > limit) {
-          xn = xo;
-          diss += base_flow(pw_law_, H, rad, dt, xn, vx_[i]);
-        }
-        const double lr = R - rad;
-        if (yn * yn + zn * zn > lr * lr || yo * yo + zo * zo > lr * lr) {
-          yn = yo;
-          zn = zo;
-          diss += lateral_flow(pw_law_, R, rad, dt, yn, zn, vy_[i], vz_[i]);
-        }
-      }
-      x_[i] = xn;
-      y_[i] = yn;
-      z_[i] = zn;
+      wall_flags_[i] = static_cast<char>(kick_drift_body(x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i], ax_[i], ay_[i],
+                                                         az_[i], exact, pw_law_, H, R, rad, dt, diss, flow_f_[2 * i],
+                                                         flow_f_[2 * i + 1]));
+      const double xn = x_[i], yn = y_[i], zn = z_[i];
       if (energy) {
         const double dx = xn - xo, dy = yn - yo, dz = zn - zo;
         dxs_[i] = dx;
@@ -327,24 +362,12 @@ void Simulation::kick_drift() {
     }
     block_sums_[b] = {diss, 0.5 * m_ * w_old, 0.5 * m_ * d_old, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     block_max_[b] = {max_d2, bad ? 1.0 : 0.0, 0, 0};
-  }
+  });
   // ball (one body, serial)
-  for (int c = 0; c < 3; ++c) bv_[c] += h * ba_[c];
-  double bo[3] = {bx_[0], bx_[1], bx_[2]};
+  const double bo[3] = {bx_[0], bx_[1], bx_[2]};
   double diss = 0;
-  for (int c = 0; c < 3; ++c) bx_[c] += dt * bv_[c];
-  if (exact_bw_) {
-    if (std::abs(bx_[0]) > H - Rb_ || std::abs(bo[0]) > H - Rb_) {
-      bx_[0] = bo[0];
-      diss += base_flow(bw_law_, H, Rb_, dt, bx_[0], bv_[0]);
-    }
-    const double lr = R - Rb_;
-    if (bx_[1] * bx_[1] + bx_[2] * bx_[2] > lr * lr || bo[1] * bo[1] + bo[2] * bo[2] > lr * lr) {
-      bx_[1] = bo[1];
-      bx_[2] = bo[2];
-      diss += lateral_flow(bw_law_, R, Rb_, dt, bx_[1], bx_[2], bv_[1], bv_[2]);
-    }
-  }
+  ball_flags_ = kick_drift_body(bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], ba_[0], ba_[1], ba_[2], exact_bw_,
+                                bw_law_, H, R, Rb_, dt, diss, ball_flow_f_[0], ball_flow_f_[1]);
   double exact_diss = diss, w_old = 0, d_old = 0;
   bool bad = false;
   double max_d2 = 0;
@@ -400,8 +423,7 @@ void Simulation::build_neighbours() {
   const double inv = 1.0 / cell_size_;
   const int nx = grid_n_[0], ny = grid_n_[1], nz = grid_n_[2];
   auto cpos = [&](double v, double lo, int n) { return std::clamp((v - lo) * inv, 0.0, n - 1e-9); };
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < n_; ++i) {
+  for_each_index(n_, parallel_, [&](int i) {
     const double fx = cpos(x_[i], grid_lo_[0], nx), fy = cpos(y_[i], grid_lo_[1], ny), fz = cpos(z_[i], grid_lo_[2], nz);
     const int cx = static_cast<int>(fx), cy = static_cast<int>(fy), cz = static_cast<int>(fz);
     cell_of_[i] = (cz * ny + cy) * nx + cx;
@@ -410,7 +432,7 @@ void Simulation::build_neighbours() {
     const int oy = std::max(cy - (fy - cy < 0.5 ? 1 : 0), 0);
     const int oz = std::max(cz - (fz - cz < 0.5 ? 1 : 0), 0);
     octant_[i] = (oz * ny + oy) * nx + ox;
-  }
+  });
   // counting sort by cell, ascending id within a cell
   std::fill(cell_start_.begin(), cell_start_.end(), 0);
   for (int i = 0; i < n_; ++i) cell_fill_[i] = cell_start_[cell_of_[i] + 1]++;  // rank within the cell
@@ -420,9 +442,8 @@ void Simulation::build_neighbours() {
   const double cut2 = cutoff_ * cutoff_;
   for (;;) {
     if (nbr_.size() < static_cast<std::size_t>(n_) * nbr_cap_) nbr_.resize(static_cast<std::size_t>(n_) * nbr_cap_);
-    int overflow = 0;
-#pragma omp parallel for schedule(static) reduction(max : overflow)
-    for (int i = 0; i < n_; ++i) {
+    const int cap = nbr_cap_;
+    for_each_index(n_, parallel_, [&](int i) {
       const int c0 = octant_[i];
       int cnt = 0;
       int* out = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
@@ -440,10 +461,10 @@ void Simulation::build_neighbours() {
             }
           }
         }
-      nbr_count_[i] = std::min(cnt, nbr_cap_);
-      overflow = std::max(overflow, cnt);
-    }
-    if (overflow <= nbr_cap_) break;
+      nbr_count_[i] = cnt;  // may exceed the capacity: then the list is rebuilt larger
+    });
+    const int overflow = n_ > 0 ? *std::max_element(nbr_count_.begin(), nbr_count_.end()) : 0;
+    if (overflow <= cap) break;
     nbr_cap_ = std::max(2 * nbr_cap_, overflow + 16);  // grow and rebuild (deterministic)
   }
   std::copy(x_.begin(), x_.end(), xb_.begin());
@@ -469,8 +490,7 @@ void Simulation::compute_forces_impl() {
   const double H = H_, R = R_, rad = r_;
   const bool track = opt_.track_ball_contacts;
   const long step = step_;
-#pragma omp parallel for schedule(static)
-  for (int b = 0; b < nblocks; ++b) {
+  for_each_index(nblocks, parallel_, [&](int b) {
     const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
     double fbx = 0, fby = 0, fbz = 0, w_new = 0, d_new = 0, u = 0;
     double gbx = 0, gby = 0, gbz = 0;  // dashpot part of the reaction on the ball [N]
@@ -599,7 +619,7 @@ void Simulation::compute_forces_impl() {
     }
     block_sums_[b] = {fbx, fby, fbz, 0.5 * m_ * w_new, 0.5 * m_ * d_new, u, gbx, gby, gbz, 0, 0, 0};
     block_max_[b] = {mo_pp, mo_pb, mo_pw, 0};
-  }
+  });
   // Ball: reaction of the powder (summed in fixed block order), fictitious force, walls.
   double fb[3] = {0, 0, 0}, w_new = 0, d_new = 0, u = 0;
   double mo_pp = 0, mo_pb = 0, mo_pw = 0;
@@ -678,24 +698,22 @@ void Simulation::compute_forces() {
 
 void Simulation::kick() {
   const double h = 0.5 * dt_;
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < n_; ++i) {
-    vx_[i] += h * ax_[i];
-    vy_[i] += h * ay_[i];
-    vz_[i] += h * az_[i];
-  }
-  for (int c = 0; c < 3; ++c) bv_[c] += h * ba_[c];
+  for_each_index(n_, parallel_, [&](int i) {
+    kick_body(y_[i], z_[i], vx_[i], vy_[i], vz_[i], ax_[i], ay_[i], az_[i], wall_flags_[i], flow_f_[2 * i],
+              flow_f_[2 * i + 1], h);
+  });
+  kick_body(bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], ba_[0], ba_[1], ba_[2], ball_flags_, ball_flow_f_[0],
+            ball_flow_f_[1], h);
 }
 
 void Simulation::update_energy_after_kick() {
   const int nblocks = static_cast<int>(block_sums_.size());
-#pragma omp parallel for schedule(static)
-  for (int b = 0; b < nblocks; ++b) {
+  for_each_index(nblocks, parallel_, [&](int b) {
     const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
     double ke = 0;
     for (int i = i0; i < i1; ++i) ke += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
     block_sums_[b][9] = ke;
-  }
+  });
   double ke = 0;
   for (int b = 0; b < nblocks; ++b) ke += block_sums_[b][9];
   energy_.kinetic_j = 0.5 * m_ * ke + ball_kinetic_energy_j();

@@ -167,6 +167,11 @@ class Simulation {
   bool rebuild_forced_ = true;
   // observers' data
   std::vector<long> ball_contact_step_;
+  std::vector<char> wall_flags_;  // per body: exact flow used this step against a base (1) / lateral (2)
+  std::vector<double> flow_f_;    // per body: normal accelerations f(n) used by those flows [m/s^2]
+  int ball_flags_ = 0;
+  double ball_flow_f_[2] = {0, 0};
+  bool parallel_ = false;
   // energy balance
   EnergyBalance energy_;
   std::vector<double> efx_, efy_, efz_, edx_, edy_, edz_;  // fictitious / dashpot accel at last evaluation

@@ -1,6 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(millviz_unit_tests test_kinematics.cpp test_contacts.cpp test_energy.cpp test_frames.cpp)
+add_executable(millviz_unit_tests test_kinematics.cpp test_contacts.cpp test_energy.cpp test_frames.cpp
+                                  test_stiff.cpp test_determinism.cpp test_scenes.cpp)
 target_link_libraries(millviz_unit_tests PRIVATE millviz_sim GTest::gtest_main)
+target_compile_definitions(millviz_unit_tests PRIVATE MILLVIZ_TEST_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 gtest_discover_tests(millviz_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:millviz>
+                                    ${CMAKE_CURRENT_SOURCE_DIR}/scenes/broken ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch)
+set_tests_properties(cli_bad_input PROPERTIES LABELS unit)

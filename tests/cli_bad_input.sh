@@ -1,0 +1,29 @@
+#!/bin/sh
+# CLI contract for bad input: exit status 2, a message naming the file and key, nothing written.
+# Usage: cli_bad_input.sh <millviz binary> <broken scenes folder> <scratch folder>
+set -u
+bin=$1; broken=$2; tmp=$3
+rm -rf "$tmp"; mkdir -p "$tmp"
+fail=0
+check() {  # expected-status expected-text args...
+  want=$1; text=$2; shift 2
+  "$bin" "$@" >"$tmp/stdout" 2>"$tmp/stderr"; got=$?
+  if [ "$got" != "$want" ]; then echo "FAIL: millviz $*: exit $got, expected $want"; cat "$tmp/stderr"; fail=1; fi
+  if ! grep -qF -- "$text" "$tmp/stderr"; then echo "FAIL: millviz $*: stderr lacks '$text'"; cat "$tmp/stderr"; fail=1; fi
+}
+check 2 "unknown key [vial] radius_mm" run "$broken/unknown_key.toml" --out "$tmp/out1"
+[ -e "$tmp/out1" ] && { echo "FAIL: output folder created for a broken scene"; fail=1; }
+check 2 "out of range" run "$broken/out_of_range.toml" --out "$tmp/out2"
+check 2 "--threads" run run01 --threads 0 --out "$tmp/out3"
+check 2 "--t-end" run run01 --t-end -1 --out "$tmp/out4"
+check 2 "neither an embedded scene" run run99 --out "$tmp/out5"
+# an unwritable output folder (a file where the folder should be)
+: > "$tmp/afile"
+check 2 "output folder" run run01 --t-end 0.0001 --out "$tmp/afile/sub"
+# an explicit scheme beyond its limit is refused with the stable dt
+printf 'base = "run01"\n[contacts]\nreading = "literal"\n[integration]\nwall_scheme = "explicit"\n' > "$tmp/lit.toml"
+check 3 "largest stable dt = 2.52" run "$tmp/lit.toml" --out "$tmp/out6"
+check 3 "largest stable dt = 2.52" check "$tmp/lit.toml"
+[ -e "$tmp/out6" ] && { echo "FAIL: output folder created for a refused scene"; fail=1; }
+[ $fail = 0 ] && echo "all CLI bad-input checks passed"
+exit $fail

@@ -1,0 +1,96 @@
+// Scene parsing: the embedded scenes carry Table 1, and each broken file in tests/scenes/broken
+// gives its expected message (file:line, key, value, accepted range).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "scene.h"
+
+using namespace millviz;
+
+namespace {
+std::string message_for(const std::string& file) {
+  try {
+    load_scene(std::string(MILLVIZ_TEST_SCENES) + "/broken/" + file);
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+}  // namespace
+
+TEST(Scenes, EmbeddedScenesCarryTable1) {
+  struct Row {
+    int run;
+    double nu, k, dig, amin;
+  };
+  const Row table1[] = {{1, 14.6, 684.5, 7e-4, 0.3},   {2, 21.6, 684.5, 7e-4, 0.3},   {3, 21.6, 684.5, 7e-5, 0.3},
+                        {4, 14.6, 684.5, 7e-5, 0.3},   {5, 14.6, 68.45, 7e-4, 0.3},   {6, 14.6, 68.45, 7e-5, 0.3},
+                        {7, 21.6, 68.45, 7e-4, 0.3},   {8, 21.6, 68.45, 7e-5, 0.3},   {9, 14.6, 6.845, 7e-4, 0.3},
+                        {10, 14.6, 6.845, 7e-5, 0.3},  {11, 21.6, 6.845, 7e-4, 0.3},  {12, 21.6, 6.845, 7e-5, 0.3},
+                        {13, 14.6, 0.6845, 7e-5, 0.3}, {14, 14.6, 0.06845, 7e-5, 0.3}, {15, 14.6, 0.06845, 7e-5, 0.05},
+                        {16, 11.6, 684.5, 7e-4, 0.3}};
+  for (const auto& r : table1) {
+    char name[8];
+    std::snprintf(name, sizeof name, "run%02d", r.run);
+    const Scene s = load_scene(name);
+    EXPECT_DOUBLE_EQ(s.frequency_hz, r.nu) << name;
+    EXPECT_DOUBLE_EQ(s.rate_constant_per_s, r.k) << name;
+    EXPECT_DOUBLE_EQ(s.ignition_gap_m, r.dig) << name;
+    EXPECT_DOUBLE_EQ(s.alpha_min, r.amin) << name;
+    EXPECT_EQ(s.particle_count, 5000);
+    EXPECT_DOUBLE_EQ(s.dt_s, 5e-6);
+  }
+}
+
+TEST(Scenes, ReadingsAssignTheContactSets) {
+  const Scene d = load_scene("run01");
+  EXPECT_DOUBLE_EQ(d.pair[int(PairClass::BallWall)].kappa_kg_s2, 4.14e6);
+  EXPECT_DOUBLE_EQ(d.pair[int(PairClass::ParticleWall)].kappa_kg_s2, 362.2);
+  const Scene l = parse_scene({"lit.toml", "base = \"run01\"\n[contacts]\nreading = \"literal\"\n"});
+  EXPECT_DOUBLE_EQ(l.pair[int(PairClass::ParticleWall)].kappa_kg_s2, 4.14e6);
+  EXPECT_DOUBLE_EQ(l.pair[int(PairClass::ParticleWall)].gamma_kg_s, 55.452);
+}
+
+TEST(Scenes, MechanicalHashIgnoresReactionKeys) {
+  EXPECT_EQ(mechanical_input_hash(load_scene("run01")), mechanical_input_hash(load_scene("run04")));
+  EXPECT_EQ(mechanical_input_hash(load_scene("run01")), mechanical_input_hash(load_scene("run15")));
+  EXPECT_NE(mechanical_input_hash(load_scene("run01")), mechanical_input_hash(load_scene("run02")));
+  EXPECT_NE(full_input_hash(load_scene("run01")), full_input_hash(load_scene("run04")));
+}
+
+TEST(Scenes, BrokenFilesGiveTheirMessages) {
+  struct Case {
+    const char* file;
+    std::vector<std::string> expect;
+  };
+  const Case cases[] = {
+      {"unknown_key.toml", {"unknown_key.toml:4", "unknown key [vial] radius_mm", "known keys here: length_m, radius_m"}},
+      {"unknown_table.toml", {"unknown_table.toml:3", "unknown table [vail]"}},
+      {"wrong_type.toml", {"wrong_type.toml:3", "[kinematics] frequency_hz = \"fast\" must be a number [Hz]"}},
+      {"out_of_range.toml",
+       {"out_of_range.toml:3", "[kinematics] frequency_hz = 500 is out of range", "accepted range: 0 < value <= 100 [Hz]"}},
+      {"non_finite.toml", {"non_finite.toml:3", "[integration] dt_s = nan is not finite", "[s]"}},
+      {"missing_key.toml", {"missing_key.toml", "missing key [vial] length_m"}},
+      {"alpha_min_half.toml", {"alpha_min_half.toml:3", "alpha_min = 0.5", "empty ignition window", "0 <= value < 0.5"}},
+      {"syntax.toml", {"syntax.toml:2", "TOML syntax error"}},
+      {"bad_base.toml", {"bad_base.toml:1", "base = \"nonexistent\" names no embedded scene"}},
+      {"bad_enum.toml", {"bad_enum.toml:3", "reading = \"loose\" is not accepted", "accepted: \"design\", \"literal\""}},
+      {"negative_count.toml", {"negative_count.toml:3", "particle_count = -5 is out of range", "0 <= value <= 200000"}},
+      {"array_length.toml", {"array_length.toml:3", "gravity_m_s2 has 2 elements", "accepted: 3 to 3"}},
+      {"integer_type.toml", {"integer_type.toml:3", "particle_count = 5000.5", "must be an integer"}},
+  };
+  for (const auto& c : cases) {
+    const std::string m = message_for(c.file);
+    for (const auto& e : c.expect) EXPECT_NE(m.find(e), std::string::npos) << c.file << ": expected \"" << e << "\" in\n" << m;
+  }
+}
+
+TEST(Scenes, UnknownSceneNameListsTheEmbeddedOnes) {
+  try {
+    load_scene("run99");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("run01"), std::string::npos) << e.what();
+  }
+}
