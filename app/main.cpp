@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   check_cmd->add_option("--dt", check_dt, "time step [s] to analyse instead of the scene's")->check(CLI::Range(1e-12, 1e-3));
 
   int bench_threads = 1, bench_reps = 3;
-  long bench_steps = 20000;
+  long bench_steps = 13699;  // one swing at 14.6 Hz: averages over the phases of the swing
   std::string bench_reading = "design";
   auto* bench_cmd = app.add_subcommand("bench", "particle-steps per second on the paper scene after relaxation");
   bench_cmd->add_option("--threads", bench_threads, "worker threads")->check(CLI::Range(1, 256));

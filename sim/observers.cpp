@@ -70,7 +70,9 @@ Histogram x_histogram(const Simulation& sim, double bin_m) {
   const int nb = static_cast<int>(std::ceil(2 * H / bin_m - 1e-9));
   h.x_lo_m = -0.5 * nb * bin_m;  // bins centred on the vial
   h.counts.assign(nb, 0);
-  for (double x : sim.x()) {
+  const auto xs = sim.x();
+  for (int id = 0; id < sim.particle_count(); ++id) {
+    const double x = xs[id];
     int b = static_cast<int>(std::floor((x - h.x_lo_m) / bin_m));
     h.counts[std::clamp(b, 0, nb - 1)]++;
   }

@@ -169,6 +169,9 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
   yb_ = y_;
   zb_ = z_;
   ball_contact_step_.assign(n_, -1);
+  id_.resize(n_);
+  index_of_.resize(n_);
+  for (int i = 0; i < n_; ++i) id_[i] = index_of_[i] = i;
   wall_flags_.assign(n_, 0);
   flow_f_.assign(2 * static_cast<std::size_t>(n_), 0.0);
   parallel_ = n_ >= 1024 && opt_.threads > 1;  // the same arithmetic either way; threads only split the loops
@@ -215,8 +218,9 @@ void Simulation::set_body(int i, Vec3 p, Vec3 v) {
     bx_[0] = p.x, bx_[1] = p.y, bx_[2] = p.z;
     bv_[0] = v.x, bv_[1] = v.y, bv_[2] = v.z;
   } else {
-    x_[i] = p.x, y_[i] = p.y, z_[i] = p.z;
-    vx_[i] = v.x, vy_[i] = v.y, vz_[i] = v.z;
+    const int k = index_of_[i];
+    x_[k] = p.x, y_[k] = p.y, z_[k] = p.z;
+    vx_[k] = v.x, vy_[k] = v.y, vz_[k] = v.z;
   }
   rebuild_forced_ = true;
 }
@@ -232,7 +236,8 @@ void Simulation::refresh() {
   }
 }
 
-double Simulation::particle_wall_gap(int i, int wall) const {
+double Simulation::particle_wall_gap(int id, int wall) const {
+  const int i = index_of_[id];
   if (wall == kWallBaseMinus) return (x_[i] + H_) - r_;
   if (wall == kWallBasePlus) return (H_ - x_[i]) - r_;
   return R_ - std::hypot(y_[i], z_[i]) - r_;
@@ -405,16 +410,50 @@ void Simulation::check_finite_at(long step) {
     if (!std::isfinite(bx_[c])) fail(-1, names[c], bx_[c]);
     if (!std::isfinite(bv_[c])) fail(-1, names[3 + c], bv_[c]);
   }
-  for (int i = 0; i < n_; ++i) {
+  for (int id = 0; id < n_; ++id) {
+    const int i = index_of_[id];
     const double q[6] = {x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i]};
     for (int c = 0; c < 6; ++c)
-      if (!std::isfinite(q[c])) fail(i, names[c], q[c]);
+      if (!std::isfinite(q[c])) fail(id, names[c], q[c]);
   }
 }
 
 bool Simulation::needs_rebuild() { return rebuild_forced_; }
 
+void Simulation::reorder_spatially() {
+  // New order: the cell order of the last build (sorted_), so that bodies near in space are near in
+  // memory and each thread's contiguous share of the loops is a compact region of the vial.
+  std::vector<double> tmp(n_);
+  auto permute = [&](std::vector<double>& v) {
+    if (v.size() != static_cast<std::size_t>(n_)) return;
+    for (int k = 0; k < n_; ++k) tmp[k] = v[sorted_[k]];
+    v.swap(tmp);
+  };
+  for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &efx_, &efy_, &efz_, &edx_, &edy_, &edz_, &dxs_,
+                  &dys_, &dzs_})
+    permute(*v);
+  std::vector<double> f2(2 * static_cast<std::size_t>(n_));
+  std::vector<long> contact(n_);
+  std::vector<char> flags(n_);
+  std::vector<int> ids(n_);
+  for (int k = 0; k < n_; ++k) {
+    const int o = sorted_[k];
+    f2[2 * k] = flow_f_[2 * o];
+    f2[2 * k + 1] = flow_f_[2 * o + 1];
+    contact[k] = ball_contact_step_[o];
+    flags[k] = wall_flags_[o];
+    ids[k] = id_[o];
+  }
+  flow_f_.swap(f2);
+  ball_contact_step_.swap(contact);
+  wall_flags_.swap(flags);
+  id_.swap(ids);
+  for (int k = 0; k < n_; ++k) index_of_[id_[k]] = k;
+}
+
 void Simulation::build_neighbours() {
+  // Every kReorderEvery-th build first puts the bodies in the cell order of the previous build.
+  if (builds_ > 0 && builds_ % kReorderEvery == 0) reorder_spatially();
   ++builds_;
   rebuild_forced_ = false;
   // Dense cell grid over the vial, cells of twice the list cutoff, filled by a counting sort (x
@@ -730,35 +769,66 @@ void Simulation::step() {
 }
 
 std::vector<double> Simulation::save_state() const {
+  // Everything that determines the future bit for bit: state arrays in the engine's internal order,
+  // that order itself, the neighbour-build count (it schedules the reorders), and the accumulators.
   std::vector<double> s;
-  s.reserve(static_cast<std::size_t>(n_) * 12 + 64);
+  s.reserve(static_cast<std::size_t>(n_) * 22 + 64);
+  s.push_back(static_cast<double>(builds_));
+  for (int i = 0; i < n_; ++i) s.push_back(static_cast<double>(id_[i]));
+  for (int i = 0; i < n_; ++i) s.push_back(static_cast<double>(ball_contact_step_[i]));
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_}) s.insert(s.end(), v->begin(), v->end());
   for (int c = 0; c < 3; ++c) s.push_back(bx_[c]);
   for (int c = 0; c < 3; ++c) s.push_back(bv_[c]);
   for (int c = 0; c < 3; ++c) s.push_back(ba_[c]);
   for (int c = 0; c < kPairClassCount; ++c) s.push_back(max_overlap_[c]);
+  if (opt_.energy_balance) {
+    for (auto* v : {&efx_, &efy_, &efz_, &edx_, &edy_, &edz_}) s.insert(s.end(), v->begin(), v->end());
+    for (int c = 0; c < 3; ++c) s.push_back(ball_ef_[c]);
+    for (int c = 0; c < 3; ++c) s.push_back(ball_ed_[c]);
+    for (double e : {energy_.kinetic_j, energy_.spring_j, energy_.work_fictitious_j, energy_.dissipated_j,
+                     energy_.e0_j, energy_.max_abs_residual_j})
+      s.push_back(e);
+  }
   return s;
 }
 
 void Simulation::load_state(long step, const std::vector<double>& s) {
-  const std::size_t expect = static_cast<std::size_t>(n_) * 12 + 9 + kPairClassCount;
+  const std::size_t expect = 1 + static_cast<std::size_t>(n_) * 14 + 9 + kPairClassCount +
+                             (opt_.energy_balance ? static_cast<std::size_t>(n_) * 6 + 12 : 0);
   if (s.size() != expect)
     throw std::runtime_error("checkpoint state has " + std::to_string(s.size()) + " values, expected " +
                              std::to_string(expect));
   std::size_t k = 0;
+  builds_ = static_cast<long>(s[k++]);
+  for (int i = 0; i < n_; ++i) id_[i] = static_cast<int>(s[k++]);
+  for (int i = 0; i < n_; ++i) ball_contact_step_[i] = static_cast<long>(s[k++]);
+  for (int i = 0; i < n_; ++i) index_of_[id_[i]] = i;
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_})
     for (auto& e : *v) e = s[k++];
   for (int c = 0; c < 3; ++c) bx_[c] = s[k++];
   for (int c = 0; c < 3; ++c) bv_[c] = s[k++];
   for (int c = 0; c < 3; ++c) ba_[c] = s[k++];
   for (int c = 0; c < kPairClassCount; ++c) max_overlap_[c] = s[k++];
+  if (opt_.energy_balance) {
+    for (auto* v : {&efx_, &efy_, &efz_, &edx_, &edy_, &edz_})
+      for (auto& e : *v) e = s[k++];
+    for (int c = 0; c < 3; ++c) ball_ef_[c] = s[k++];
+    for (int c = 0; c < 3; ++c) ball_ed_[c] = s[k++];
+    for (double* e : {&energy_.kinetic_j, &energy_.spring_j, &energy_.work_fictitious_j, &energy_.dissipated_j,
+                      &energy_.e0_j, &energy_.max_abs_residual_j})
+      *e = s[k++];
+  }
   step_ = step;
-  // The neighbour list is rebuilt from the saved build positions, exactly as the uninterrupted run has it.
+  // Rebuild the neighbour list from the saved build positions, as the uninterrupted run has it (the
+  // build count is restored afterwards so that the reorder schedule continues unchanged).
   std::vector<double> xs = x_, ys = y_, zs = z_;
   x_ = xb_;
   y_ = yb_;
   z_ = zb_;
+  const long b = builds_;
+  builds_ = 1;  // a build that does not reorder
   build_neighbours();
+  builds_ = b;
   x_ = xs;
   y_ = ys;
   z_ = zs;

@@ -90,13 +90,25 @@ class Simulation {
   const Scene& scene() const { return scene_; }
   int particle_count() const { return n_; }
 
-  // Positions [m] and velocities [m/s] in the vial frame.
-  const std::vector<double>& x() const { return x_; }
-  const std::vector<double>& y() const { return y_; }
-  const std::vector<double>& z() const { return z_; }
-  const std::vector<double>& vx() const { return vx_; }
-  const std::vector<double>& vy() const { return vy_; }
-  const std::vector<double>& vz() const { return vz_; }
+  // Read-only view of one per-particle quantity, indexed by particle id (the engine keeps its arrays
+  // in a spatial order that changes as it runs).
+  class ById {
+   public:
+    ById(const std::vector<double>& v, const std::vector<int>& index_of) : v_(v), index_of_(index_of) {}
+    double operator[](int id) const { return v_[index_of_[id]]; }
+    std::size_t size() const { return v_.size(); }
+
+   private:
+    const std::vector<double>& v_;
+    const std::vector<int>& index_of_;
+  };
+  // Positions [m] and velocities [m/s] in the vial frame, by particle id.
+  ById x() const { return {x_, index_of_}; }
+  ById y() const { return {y_, index_of_}; }
+  ById z() const { return {z_, index_of_}; }
+  ById vx() const { return {vx_, index_of_}; }
+  ById vy() const { return {vy_, index_of_}; }
+  ById vz() const { return {vz_, index_of_}; }
   Vec3 ball_position() const { return {bx_[0], bx_[1], bx_[2]}; }
   Vec3 ball_velocity() const { return {bv_[0], bv_[1], bv_[2]}; }
   double ball_kinetic_energy_j() const;
@@ -110,8 +122,8 @@ class Simulation {
   // Evaluates the accelerations for the current state (one force pass of the step loop).
   void compute_forces();
 
-  // Step at which particle i last overlapped the ball (needs track_ball_contacts), else -1.
-  long last_ball_contact_step(int i) const { return ball_contact_step_[i]; }
+  // Step at which particle `id` last overlapped the ball (needs track_ball_contacts), else -1.
+  long last_ball_contact_step(int id) const { return ball_contact_step_[index_of_[id]]; }
   // Signed surface gap [m] of particle i to wall w (0, 1: bases; 2: lateral); < 0 is overlap.
   double particle_wall_gap(int i, int wall) const;
   double ball_wall_gap(int wall) const;
@@ -136,6 +148,7 @@ class Simulation {
   void compute_forces_impl();
   void update_energy_after_kick();
   void check_finite_at(long step);
+  void reorder_spatially();
 
   Scene scene_;
   SimOptions opt_;
@@ -152,6 +165,7 @@ class Simulation {
   // particle state (SoA)
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_;
   std::vector<double> xb_, yb_, zb_;  // positions at the last neighbour build
+  std::vector<int> id_, index_of_;    // internal index -> particle id, and back
   // ball
   double bx_[3] = {0, 0, 0}, bv_[3] = {0, 0, 0}, ba_[3] = {0, 0, 0};
   double bxb_[3] = {0, 0, 0};
@@ -182,6 +196,7 @@ class Simulation {
   std::vector<std::string> notes_;
   // block partial sums (fixed blocking keeps reductions independent of the thread count)
   static constexpr int kBlock = 256;
+  static constexpr int kReorderEvery = 8;  // neighbour builds between spatial reorders
   std::vector<std::array<double, 12>> block_sums_;
   std::vector<std::array<double, 4>> block_max_;
 };
