@@ -14,6 +14,7 @@
 #include "io.h"
 #include "kinematics.h"
 #include "observers.h"
+#include "reaction.h"
 #include "simulation.h"
 
 #ifndef MILLVIZ_GIT_REVISION
@@ -71,7 +72,10 @@ nlohmann::json parameters_json(const Scene& s) {
 
 int run_command(const RunRequest& req) {
   Scene scene = load_scene(req.scene_arg);
-  const double t_end = req.t_end_s >= 0 ? req.t_end_s : scene.t_end_s;
+  const bool with_reaction = scene.reaction_enabled;
+  // Horizon: --t-end if given; else the reaction's max_time_s (the run stops earlier once alpha_cum
+  // reaches 1 - 1e-6), or t_end_s for a mechanics-only scene.
+  const double t_end = req.t_end_s >= 0 ? req.t_end_s : (with_reaction ? scene.max_time_s : scene.t_end_s);
   if (!std::isfinite(t_end) || t_end > 1e4)
     throw SceneError("--t-end " + fmt(t_end) + " is out of range; accepted range: 0 <= value <= 10000 [s]");
   require_stable(scene);
@@ -82,11 +86,16 @@ int run_command(const RunRequest& req) {
   SimOptions opt;
   opt.threads = req.threads;
   opt.energy_balance = scene.energy_balance;
-  opt.track_ball_contacts = scene.impact_log;
+  opt.track_ball_contacts = scene.impact_log || with_reaction;
   Simulation sim(scene, opt);
   const long total = std::lround(t_end / scene.dt_s);
   std::unique_ptr<ImpactLog> impacts;
-  if (scene.impact_log) impacts = std::make_unique<ImpactLog>(scene.impact_gap_m);
+  if (scene.impact_log || with_reaction) impacts = std::make_unique<ImpactLog>(scene.impact_gap_m);
+  std::unique_ptr<OnlineReaction> reaction;
+  if (with_reaction)
+    reaction = std::make_unique<OnlineReaction>(ReactionParams::from(scene), scene.particle_count,
+                                                scene.particle_radius_m(), scene.seed, scene.impact_gap_m);
+  const double target = 1.0 - 1e-6;  // alpha_cum at which a reaction run is complete
   const auto snap_steps = steps_for_times(scene.snapshot_times_s, scene.dt_s);
   const auto hist_steps = steps_for_times(scene.histogram_times_s, scene.dt_s);
   std::size_t next_snap = 0, next_hist = 0;
@@ -99,10 +108,13 @@ int run_command(const RunRequest& req) {
   auto observe = [&]() {
     const long st = sim.step_index();
     if (impacts) impacts->after_step(sim);
+    if (reaction) reaction->after_step(sim, impacts.get());
     while (next_snap < snap_steps.size() && snap_steps[next_snap] == st) {
       char name[64];
       std::snprintf(name, sizeof name, "snap_%09ld.vtk", st);
-      write_file_atomic(out / "snapshots" / name, vtk_snapshot(sim));
+      std::vector<double> alpha;
+      if (reaction) alpha = reaction->alphas(sim.time_s());
+      write_file_atomic(out / "snapshots" / name, vtk_snapshot(sim, reaction ? &alpha : nullptr));
       written.push_back(std::string("snapshots/") + name);
       ++next_snap;
     }
@@ -126,11 +138,22 @@ int run_command(const RunRequest& req) {
   std::string end_reason = "t_end reached";
   int status = kOk;
   std::string failure;
+  double dem_stop_s = -1;  // when the mechanics stopped because the reaction no longer needed it
   try {
     while (sim.step_index() < total) {
       sim.step();
       observe();
       progress.update(sim.step_index());
+      if (reaction && reaction->ignited()) {
+        const bool outputs_pending = next_snap < snap_steps.size() || next_hist < hist_steps.size();
+        if (outputs_pending) continue;
+        // Every particle reacts: alpha_cum(t) is now closed-form, the mechanics is not needed.
+        // Or nobody is left in its window: no further ignition can happen.
+        if (reaction->ignited_count() == sim.particle_count() || sim.time_s() > reaction->last_window_close_s()) {
+          dem_stop_s = sim.time_s();
+          break;
+        }
+      }
     }
   } catch (const NonFiniteError& e) {
     end_reason = "non-finite state";
@@ -140,9 +163,66 @@ int run_command(const RunRequest& req) {
   progress.done();
   const double wall = seconds_since(t0);
 
-  if (impacts) {
+  if (impacts && scene.impact_log) {
     write_file_atomic(out / "impacts.csv", impacts->csv());
     written.push_back("impacts.csv");
+  }
+  nlohmann::ordered_json rj;
+  int reaction_status = kOk;
+  if (reaction && status == kOk) {
+    // alpha_cum on a uniform grid up to completion (closed form past the end of the mechanics) or the horizon
+    const double dtg = scene.alpha_cum_interval_s;
+    const bool all = reaction->ignited_count() == sim.particle_count();
+    const double t_stop = all ? t_end : sim.time_s();
+    std::ostringstream a;
+    a << "t_s,alpha_cum,n_ignited\n";
+    const auto& tig = reaction->ignition_times();
+    std::vector<double> sorted_tig(tig.begin(), tig.end());
+    std::sort(sorted_tig.begin(), sorted_tig.end());
+    double t_done = -1, t01 = -1, t05 = -1, t09 = -1, last = 0;
+    for (long k = 0;; ++k) {
+      const double t = k * dtg;
+      if (t > t_stop + 1e-12) break;
+      const double ac = reaction->alpha_cum(t);
+      const long nig = std::upper_bound(sorted_tig.begin(), sorted_tig.end(), t) - sorted_tig.begin();
+      a << fmt(t) << ',' << fmt(ac) << ',' << nig << '\n';
+      if (t01 < 0 && ac >= 0.1) t01 = t;
+      if (t05 < 0 && ac >= 0.5) t05 = t;
+      if (t09 < 0 && ac >= 0.9) t09 = t;
+      last = ac;
+      if (ac >= target) {
+        t_done = t;
+        break;
+      }
+    }
+    write_file_atomic(out / "alpha_cum.csv", a.str());
+    write_file_atomic(out / "ignition.csv", reaction->ignition_csv());
+    written.push_back("alpha_cum.csv");
+    written.push_back("ignition.csv");
+    const auto& ig = reaction->first_ignition();
+    if (!reaction->ignited()) {
+      end_reason = "no ball-base impact compressed a particle after relaxation (t >= " +
+                   fmt(scene.relaxation_periods * scene.period_s()) + " s): the reaction never ignited";
+      reaction_status = kNoIgnition;
+    } else if (t_done >= 0) {
+      end_reason = "alpha_cum reached 1 - 1e-6";
+    } else if (all) {
+      end_reason = "horizon reached before alpha_cum reached 1 - 1e-6 (every particle ignited)";
+    } else if (dem_stop_s >= 0) {
+      end_reason = "reaction extinguished: no reacting particle inside its window, " +
+                   std::to_string(sim.particle_count() - reaction->ignited_count()) + " particles never ignited";
+    } else {
+      end_reason = "horizon reached before alpha_cum reached 1 - 1e-6";
+    }
+    rj["ignition"] = {{"particle", ig.particle}, {"t_s", ig.t_s}, {"wall", ig.wall >= 0 ? wall_name(ig.wall) : "none"},
+                      {"impact_speed_m_s", ig.impact_speed_m_s}, {"candidates", ig.candidates}};
+    rj["ignited"] = reaction->ignited_count();
+    rj["alpha_cum_final"] = last;
+    rj["t_alpha_cum_0.1_s"] = t01 >= 0 ? nlohmann::ordered_json(t01) : nlohmann::ordered_json(nullptr);
+    rj["t_alpha_cum_0.5_s"] = t05 >= 0 ? nlohmann::ordered_json(t05) : nlohmann::ordered_json(nullptr);
+    rj["t_alpha_cum_0.9_s"] = t09 >= 0 ? nlohmann::ordered_json(t09) : nlohmann::ordered_json(nullptr);
+    rj["t_complete_s"] = t_done >= 0 ? nlohmann::ordered_json(t_done) : nlohmann::ordered_json(nullptr);
+    rj["mechanics_stopped_at_s"] = dem_stop_s >= 0 ? nlohmann::ordered_json(dem_stop_s) : nlohmann::ordered_json(nullptr);
   }
   if (!scene.histogram_times_s.empty()) {
     write_file_atomic(out / "x_histograms.csv", histograms_csv(hists, sim.particle_count()));
@@ -185,6 +265,7 @@ int run_command(const RunRequest& req) {
   }
   ei["contact_classes"] = w0;
   m["error_indicators"] = ei;
+  if (reaction) m["reaction"] = rj;
   m["neighbour_builds"] = sim.neighbour_builds();
   if (impacts) m["impacts"] = impacts->impacts().size();
   m["notes"] = sim.notes();
@@ -192,6 +273,12 @@ int run_command(const RunRequest& req) {
   m["outputs"] = written;
   write_file_atomic(out / "manifest.json", m.dump(2) + "\n");
   if (status != kOk) std::cerr << "millviz: " << failure << "\n  outputs written so far are in " << out.string() << "\n";
+  if (reaction_status != kOk) {
+    std::cerr << "millviz: " << end_reason << "\n";
+    status = reaction_status;
+  } else if (reaction && status == kOk) {
+    std::cout << end_reason << "\n";
+  }
   std::cout << "wrote " << out.string() << "/ (" << written.size() << " files): " << sim.step_index() << " steps, "
             << fmt(sim.time_s()) << " s simulated in " << fmt(std::round(wall * 100) / 100) << " s\n";
   return status;

@@ -18,7 +18,7 @@ struct RunRequest {
 };
 
 // Exit status of the CLI.
-enum ExitCode { kOk = 0, kRuntimeFailure = 1, kBadInput = 2, kRefused = 3, kNonFinite = 4 };
+enum ExitCode { kOk = 0, kRuntimeFailure = 1, kBadInput = 2, kRefused = 3, kNonFinite = 4, kNoIgnition = 5 };
 
 int run_command(const RunRequest& req);
 int check_command(const std::string& scene_arg, double dt_override);

@@ -357,6 +357,7 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.neighbour_skin_m = r.real("integration", "neighbour_skin_m", 0.0, 0.01, "m", true);
   s.seed = static_cast<std::uint64_t>(r.integer("integration", "seed", 0, std::int64_t(1) << 62, "-"));
   // [reaction]
+  s.reaction_enabled = r.boolean("reaction", "enabled");
   s.rate_constant_per_s = r.real("reaction", "rate_constant_per_s", 1e-3, 1e5, "1/s");
   s.avrami_exponent = r.real("reaction", "avrami_exponent", 0.1, 10.0, "-");
   s.ignition_gap_m = r.real("reaction", "ignition_gap_m", 0.0, 0.01, "m");
@@ -380,6 +381,7 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.impact_log = r.boolean("output", "impact_log");
   s.impact_gap_m = r.real("output", "impact_gap_m", 0.0, 0.01, "m");
   s.energy_balance = r.boolean("output", "energy_balance");
+  s.alpha_cum_interval_s = r.real("output", "alpha_cum_interval_s", 0.0, 10.0, "s", true);
   r.reject_unknown();
 
   // Cross-key checks (geometry must hold the charge).
@@ -480,6 +482,7 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
       {"integration.neighbour_skin_m", d(s.neighbour_skin_m), "m"},
       {"integration.seed", std::to_string(s.seed), "-"},
       {"integration.t_end_s", d(s.t_end_s), "s"},
+      {"reaction.enabled", s.reaction_enabled ? "true" : "false", "-"},
       {"reaction.rate_constant_per_s", d(s.rate_constant_per_s), "1/s"},
       {"reaction.avrami_exponent", d(s.avrami_exponent), "-"},
       {"reaction.ignition_gap_m", d(s.ignition_gap_m), "m"},
@@ -491,6 +494,7 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
       {"output.impact_gap_m", d(s.impact_gap_m), "m"},
       {"output.impact_log", s.impact_log ? "true" : "false", "-"},
       {"output.energy_balance", s.energy_balance ? "true" : "false", "-"},
+      {"output.alpha_cum_interval_s", d(s.alpha_cum_interval_s), "s"},
   };
   p.insert(p.end(), rest.begin(), rest.end());
   auto list = [&](const std::vector<double>& v) {

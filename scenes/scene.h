@@ -83,6 +83,7 @@ struct Scene {
   std::uint64_t seed = 0;                 // [-] seed of every random choice
 
   // [reaction] Eqs. (2)-(3) and the propagation rules of the paper.
+  bool reaction_enabled = true;     // run the reaction model with the mechanics
   double rate_constant_per_s = 0;   // [1/s] k of Eq. (2) (applied to time in s, see README)
   double avrami_exponent = 0;       // [-] n of Eq. (2)
   double ignition_gap_m = 0;        // [m] d_ig, surface gap
@@ -98,6 +99,7 @@ struct Scene {
   bool impact_log = true;                 // write impacts.csv
   double impact_gap_m = 0;                // [m] ball-wall surface gap that opens/closes an impact
   bool energy_balance = true;             // track the energy balance (manifest indicator)
+  double alpha_cum_interval_s = 0;        // [s] time grid of alpha_cum.csv
 
   // Derived quantities (not keys).
   double half_length_m() const { return 0.5 * vial_length_m; }

@@ -16,6 +16,7 @@ class ImpactLog {
   explicit ImpactLog(double gap_m) : gap_m_(gap_m) {}
   void after_step(const Simulation& sim);
   const std::vector<Impact>& impacts() const { return done_; }
+  const Impact* open_impact(int wall) const { return open_[wall] ? &cur_[wall] : nullptr; }
   std::string csv() const;  // header names column and unit
 
  private:

@@ -25,5 +25,9 @@ printf 'base = "run01"\n[contacts]\nreading = "literal"\n[integration]\nwall_sch
 check 3 "largest stable dt = 2.52" run "$tmp/lit.toml" --out "$tmp/out6"
 check 3 "largest stable dt = 2.52" check "$tmp/lit.toml"
 [ -e "$tmp/out6" ] && { echo "FAIL: output folder created for a refused scene"; fail=1; }
+# a reaction that never ignites (no powder to compress) says so, with exit status 5
+printf 'base = "run01"\n[charge]\nparticle_count = 0\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\n' > "$tmp/empty.toml"
+check 5 "never ignited" run "$tmp/empty.toml" --out "$tmp/out7" --no-progress
+grep -q '"end_reason": "no ball-base impact compressed a particle' "$tmp/out7/manifest.json" || { echo "FAIL: manifest lacks the no-ignition end reason"; fail=1; }
 [ $fail = 0 ] && echo "all CLI bad-input checks passed"
 exit $fail

@@ -1,0 +1,173 @@
+#include "reaction.h"
+
+#include <algorithm>
+#include <sstream>
+
+#include "io.h"
+#include "rng.h"
+
+namespace millviz {
+
+namespace {
+constexpr double kNever = std::numeric_limits<double>::infinity();
+}
+
+ReactionParams ReactionParams::from(const Scene& s) {
+  ReactionParams p;
+  p.k_per_s = s.rate_constant_per_s;
+  p.n = s.avrami_exponent;
+  p.d_ig_m = s.ignition_gap_m;
+  p.alpha_min = s.alpha_min;
+  p.t_relax_s = s.relaxation_periods * s.period_s();
+  p.check_interval_steps = s.check_interval_steps;
+  return p;
+}
+
+OnlineReaction::OnlineReaction(const ReactionParams& p, int n, double r, std::uint64_t seed, double impact_gap_m)
+    : p_(p), n_(n), r_(r), seed_(seed), impact_gap_m_(impact_gap_m) {
+  tau_open_ = jmak_time(p_.k_per_s, p_.n, p_.alpha_min);         // alpha reaches alpha_min
+  tau_close_ = jmak_time(p_.k_per_s, p_.n, 1.0 - p_.alpha_min);  // alpha reaches alpha_max = 1 - alpha_min
+  t_ig_.assign(n_, kNever);
+  igniter_.assign(n_, -1);
+  gap_.assign(n_, 0.0);
+  std::size_t buckets = 1024;
+  while (buckets < 2 * static_cast<std::size_t>(n_)) buckets *= 2;
+  cell_head_.assign(buckets, -1);
+  cell_next_.assign(n_, -1);
+}
+
+double OnlineReaction::alpha_cum(double t) const {
+  // Eq. (3): alpha_cum = (1/N_p) sum over ignited particles of alpha_i(t)
+  double s = 0;
+  for (int id : order_) s += alpha(id, t);
+  return n_ > 0 ? s / n_ : 0.0;
+}
+
+std::vector<double> OnlineReaction::alphas(double t) const {
+  std::vector<double> a(n_, 0.0);
+  for (int id : order_) a[id] = alpha(id, t);
+  return a;
+}
+
+double OnlineReaction::last_window_close_s() const {
+  double t = -kNever;
+  for (int id : order_) t = std::max(t, t_ig_[id] + tau_close_);
+  return t;
+}
+
+void OnlineReaction::after_step(const Simulation& sim, const ImpactLog* impacts) {
+  if (!ignited()) {
+    if (sim.time_s() >= p_.t_relax_s) ignite_first(sim, impacts);
+    return;
+  }
+  if (n_ignited_ < n_ && sim.step_index() % p_.check_interval_steps == 0) propagate(sim);
+}
+
+void OnlineReaction::ignite(int id, double t_s) {
+  first_ = IgnitionEvent{};
+  first_.particle = id;
+  first_.t_s = t_s;
+  t_ig_[id] = t_s;
+  order_.push_back(id);
+  n_ignited_ = 1;
+}
+
+void OnlineReaction::ignite_first(const Simulation& sim, const ImpactLog* impacts) {
+  const long step = sim.step_index();
+  for (int w = 0; w < 2; ++w) {  // the two bases
+    if (sim.ball_wall_gap(w) >= impact_gap_m_) continue;
+    std::vector<int> cand;  // compressed: overlapping the ball and this base at this step, by id
+    for (int id = 0; id < n_; ++id)
+      if (sim.last_ball_contact_step(id) == step && sim.particle_wall_gap(id, w) < 0.0) cand.push_back(id);
+    if (cand.empty()) continue;
+    const auto pick = random_below(cand.size(), RngStream::Ignition, seed_, static_cast<std::uint64_t>(step));
+    first_.particle = cand[pick];
+    first_.t_s = sim.time_s();
+    first_.wall = w;
+    first_.candidates = static_cast<int>(cand.size());
+    const Impact* open = impacts ? impacts->open_impact(w) : nullptr;
+    first_.impact_speed_m_s = open ? open->normal_speed_m_s : sim.ball_wall_normal_speed(w);
+    t_ig_[first_.particle] = first_.t_s;
+    order_.push_back(first_.particle);
+    n_ignited_ = 1;
+    return;
+  }
+}
+
+void OnlineReaction::propagate(const Simulation& sim) {
+  const double t = sim.time_s();
+  // Reacting particles inside their window: alpha_min <= alpha <= 1 - alpha_min.
+  std::vector<int> active;
+  for (int id : order_) {
+    const double tau = t - t_ig_[id];
+    if (tau >= tau_open_ && tau <= tau_close_) active.push_back(id);
+  }
+  if (active.empty()) return;
+  std::sort(active.begin(), active.end());  // lowest igniter id wins a tie
+  // Grid of the not-yet-reacting particles: cells of the largest centre distance in range.
+  const double reach = 2 * r_ + p_.d_ig_m;  // surface gap <= d_ig  <=>  centre distance <= 2 r + d_ig
+  const double inv = 1.0 / reach;
+  const std::uint32_t mask = static_cast<std::uint32_t>(cell_head_.size() - 1);
+  auto cell = [&](double v) { return static_cast<int>(std::floor(v * inv)); };
+  auto hash = [&](int cx, int cy, int cz) {
+    return ((static_cast<std::uint32_t>(cx) * 73856093u) ^ (static_cast<std::uint32_t>(cy) * 19349663u) ^
+            (static_cast<std::uint32_t>(cz) * 83492791u)) &
+           mask;
+  };
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  px_.resize(n_);
+  py_.resize(n_);
+  pz_.resize(n_);
+  std::vector<std::uint32_t> used;
+  for (int id = n_ - 1; id >= 0; --id) {
+    px_[id] = X[id];
+    py_[id] = Y[id];
+    pz_[id] = Z[id];
+    if (t_ig_[id] != kNever) continue;
+    const std::uint32_t h = hash(cell(px_[id]), cell(py_[id]), cell(pz_[id]));
+    if (cell_head_[h] < 0) used.push_back(h);
+    cell_next_[id] = cell_head_[h];
+    cell_head_[h] = id;
+  }
+  std::vector<std::pair<int, int>> fresh;  // (ignited, igniter) of this check
+  std::vector<double> fresh_gap;
+  std::vector<char> taken(n_, 0);
+  for (int i : active) {
+    const int cx = cell(px_[i]), cy = cell(py_[i]), cz = cell(pz_[i]);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          for (int j = cell_head_[hash(cx + dx, cy + dy, cz + dz)]; j >= 0; j = cell_next_[j]) {
+            if (taken[j]) continue;
+            const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
+            const double gap = std::sqrt(ex * ex + ey * ey + ez * ez) - 2 * r_;  // surface gap [m]
+            if (gap <= p_.d_ig_m) {  // rule 1 (overlap counts as within range); rule 2 holds for i
+              taken[j] = 1;
+              fresh.emplace_back(j, i);
+              fresh_gap.push_back(gap);
+            }
+          }
+  }
+  for (auto h : used) cell_head_[h] = -1;
+  // Ignitions take effect after the check: a particle ignited now ignites others from the next check on.
+  std::vector<std::size_t> idx(fresh.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) idx[k] = k;
+  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return fresh[a].first < fresh[b].first; });
+  for (std::size_t k : idx) {
+    const int j = fresh[k].first;
+    t_ig_[j] = t;
+    igniter_[j] = fresh[k].second;
+    gap_[j] = fresh_gap[k];
+    order_.push_back(j);
+    ++n_ignited_;
+  }
+}
+
+std::string OnlineReaction::ignition_csv() const {
+  std::ostringstream o;
+  o << "particle_id,t_ig_s,igniter_id,gap_at_ignition_m\n";
+  for (int id : order_) o << id << ',' << fmt(t_ig_[id]) << ',' << igniter_[id] << ',' << fmt(gap_[id]) << '\n';
+  return o.str();
+}
+
+}  // namespace millviz

@@ -1,0 +1,82 @@
+// Mechanically activated self-sustaining reaction (paper Eqs. (2)-(3) and its two propagation rules;
+// DESIGN.md "Reaction"). The online implementation runs inside the step loop: ignition at the first
+// ball-base impact after relaxation that compresses particles, Johnson-Mehl-Avrami kinetics per particle,
+// propagation by surface gap and conversion window at every check.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "observers.h"
+#include "simulation.h"
+
+namespace millviz {
+
+// Eq. (2): alpha = 1 - exp(-k tau^n), tau = t - t_ig [s] (alpha = 0 before ignition).
+inline double jmak_alpha(double k_per_s, double n, double tau_s) {
+  return tau_s > 0.0 ? 1.0 - std::exp(-k_per_s * std::pow(tau_s, n)) : 0.0;
+}
+// Inverse of Eq. (2): the time after ignition at which alpha reaches a, tau(a) = (-ln(1 - a) / k)^(1/n).
+inline double jmak_time(double k_per_s, double n, double a) {
+  return a <= 0.0 ? 0.0 : std::pow(-std::log1p(-a) / k_per_s, 1.0 / n);
+}
+
+struct ReactionParams {
+  double k_per_s = 684.5, n = 1.649;
+  double d_ig_m = 7e-4;      // surface gap
+  double alpha_min = 0.3;    // window [alpha_min, 1 - alpha_min]
+  double t_relax_s = 0.137;  // no ignition before this time
+  int check_interval_steps = 1;
+  static ReactionParams from(const Scene& s);
+};
+
+struct IgnitionEvent {
+  int particle = -1;           // particle id
+  double t_s = 0;              // [s]
+  int wall = -1;               // base of the impact (0: base-, 1: base+)
+  double impact_speed_m_s = 0;  // [m/s] ball speed towards that base when the impact opened
+  int candidates = 0;          // particles compressed between ball and base at that step
+};
+
+class OnlineReaction {
+ public:
+  OnlineReaction(const ReactionParams& p, int particle_count, double particle_radius_m, std::uint64_t seed,
+                 double impact_gap_m);
+  void after_step(const Simulation& sim, const ImpactLog* impacts);
+  // Makes `id` the first reacting particle at t_s (hand-built scenarios and tests).
+  void ignite(int id, double t_s);
+  bool ignited() const { return first_.particle >= 0; }
+  const IgnitionEvent& first_ignition() const { return first_; }
+  int ignited_count() const { return n_ignited_; }
+  double alpha(int id, double t_s) const { return jmak_alpha(p_.k_per_s, p_.n, t_s - t_ig_[id]); }
+  double alpha_cum(double t_s) const;  // Eq. (3)
+  std::vector<double> alphas(double t_s) const;
+  const std::vector<double>& ignition_times() const { return t_ig_; }
+  // Time [s] after which no particle can ignite another: every ignited one has left its window.
+  double last_window_close_s() const;
+  std::string ignition_csv() const;
+
+ private:
+  void ignite_first(const Simulation& sim, const ImpactLog* impacts);
+  void propagate(const Simulation& sim);
+
+  ReactionParams p_;
+  int n_;
+  double r_;
+  std::uint64_t seed_;
+  double impact_gap_m_;
+  double tau_open_, tau_close_;  // window in time after ignition [s]
+  std::vector<double> t_ig_;     // +inf: not ignited
+  std::vector<int> igniter_;
+  std::vector<double> gap_;
+  std::vector<int> order_;       // ignited ids in ignition order
+  int n_ignited_ = 0;
+  IgnitionEvent first_;
+  // grid of the propagation check
+  std::vector<int> cell_head_, cell_next_;
+  std::vector<double> px_, py_, pz_;
+};
+
+}  // namespace millviz

@@ -1,0 +1,93 @@
+// Reaction model: JMAK kinetics against its closed form and window times; single-particle
+// completion for k = 684.5 1/s; a hand-built scenario with known ignition times.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "reaction.h"
+#include "test_util.h"
+
+using namespace millviz;
+
+TEST(Jmak, ClosedFormAndWindowTimes) {
+  for (double k : {0.06845, 6.845, 684.5, 1e5})
+    for (double a : {0.05, 0.3, 0.5, 0.7, 0.95}) {
+      const double tau = jmak_time(k, 1.649, a);
+      EXPECT_NEAR(jmak_alpha(k, 1.649, tau), a, 1e-12) << "k " << k << " a " << a;
+      EXPECT_NEAR(tau, std::pow(-std::log(1 - a) / k, 1 / 1.649), 1e-12 * tau);
+    }
+  EXPECT_EQ(jmak_alpha(684.5, 1.649, -1.0), 0.0);  // not ignited yet
+  EXPECT_EQ(jmak_time(684.5, 1.649, 0.0), 0.0);    // alpha_min = 0: the window opens at ignition
+  // DESIGN.md: for k = 0.06845 1/s, tau(0.3) = 2.7 s and tau(0.99) = 12.8 s
+  EXPECT_NEAR(jmak_time(0.06845, 1.649, 0.3), 2.7, 0.05);
+  EXPECT_NEAR(jmak_time(0.06845, 1.649, 0.99), 12.8, 0.05);
+}
+
+TEST(Jmak, SingleParticleCompletesInAbout0_05sAtK684_5) {
+  // paper: "reaching completion in about 6e-2 s"; alpha = 0.99 at 0.048 s
+  EXPECT_NEAR(jmak_alpha(684.5, 1.649, 0.048), 0.99, 0.001);
+  EXPECT_NEAR(jmak_time(684.5, 1.649, 0.99), 0.048, 0.0005);
+}
+
+namespace {
+// Four particles at rest in a vial at rest, in a row along y: gaps 0.5 mm, 0.5 mm and 0.71 mm.
+struct Row {
+  Scene scene;
+  std::unique_ptr<Simulation> sim;
+  std::unique_ptr<OnlineReaction> reaction;
+};
+Row row_scene(double alpha_min) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s[charge]\nparticle_count = 4\n[initial]\nball_position_m = [0.015, 0.0, 0.0]\n"
+                "[reaction]\nalpha_min = %g\nignition_gap_m = 7.0e-4\n[output]\nenergy_balance = false\n",
+                test::kVialAtRest, alpha_min);
+  Row r{test::scene_from(buf), nullptr, nullptr};
+  r.sim = std::make_unique<Simulation>(r.scene, SimOptions{});
+  const double d = r.scene.particle_diameter_m;
+  const double y[4] = {0.0, d + 5e-4, 2 * (d + 5e-4), 2 * (d + 5e-4) + d + 7.1e-4};
+  for (int i = 0; i < 4; ++i) r.sim->set_body(i, {-0.01, y[i], 0.0}, {0, 0, 0});
+  r.sim->refresh();
+  r.reaction = std::make_unique<OnlineReaction>(ReactionParams::from(r.scene), 4, r.scene.particle_radius_m(), 1, 3e-4);
+  return r;
+}
+
+// First step s > s0 at which s dt - t_ig >= tau, evaluated exactly as the engine does.
+long first_check(double t_ig, double tau, double dt, long s0) {
+  long s = s0 + 1;
+  while (static_cast<double>(s) * dt - t_ig < tau) ++s;
+  return s;
+}
+}  // namespace
+
+TEST(Propagation, HandBuiltRowHasKnownIgnitionTimes) {
+  for (double amin : {0.3, 0.05, 0.0}) {
+    Row r = row_scene(amin);
+    r.reaction->ignite(0, 0.0);
+    const double dt = r.scene.dt_s, k = r.scene.rate_constant_per_s, n = r.scene.avrami_exponent;
+    const double tau_open = jmak_time(k, n, amin);
+    const long s1 = first_check(0.0, tau_open, dt, 0);
+    const long s2 = first_check(s1 * dt, tau_open, dt, s1);
+    const long steps = s2 + 20;
+    for (long s = 0; s < steps; ++s) {
+      r.sim->step();
+      r.reaction->after_step(*r.sim, nullptr);
+    }
+    const auto& t = r.reaction->ignition_times();
+    EXPECT_EQ(t[1], s1 * dt) << "alpha_min " << amin;
+    EXPECT_EQ(t[2], s2 * dt) << "alpha_min " << amin;
+    EXPECT_TRUE(std::isinf(t[3])) << "a 0.71 mm gap is beyond d_ig = 0.7 mm";
+    EXPECT_EQ(r.reaction->ignited_count(), 3);
+    // a particle ignited at one check ignites others from the next check on, not at the same one
+    EXPECT_GT(s2, s1);
+  }
+}
+
+TEST(Propagation, AlphaCumIsTheMeanOfTheParticles) {
+  Row r = row_scene(0.3);
+  r.reaction->ignite(2, 0.0);
+  const double t = 0.02;
+  EXPECT_DOUBLE_EQ(r.reaction->alpha_cum(t), jmak_alpha(684.5, 1.649, t) / 4);  // Eq. (3), N_p = 4
+}
