@@ -344,7 +344,7 @@ void Simulation::kick_drift() {
   const double H = H_, R = R_, rad = r_, dt = dt_;
   for_each_index(nblocks, parallel_, [&](int b) {
     const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
-    double diss = 0, w_old = 0, d_old = 0, max_d2 = 0;
+    double diss = 0, w_old = 0, d_old = 0, max_d2 = 0, second_d2 = 0;
     bool bad = false;
     for (int i = i0; i < i1; ++i) {
       const double xo = x_[i], yo = y_[i], zo = z_[i];
@@ -363,10 +363,15 @@ void Simulation::kick_drift() {
       const double ex = xn - xb_[i], ey = yn - yb_[i], ez = zn - zb_[i];
       const double d2 = ex * ex + ey * ey + ez * ez;
       if (!(d2 <= 1e300)) bad = true;  // NaN or inf
-      max_d2 = std::max(max_d2, d2);
+      if (d2 > max_d2) {
+        second_d2 = max_d2;
+        max_d2 = d2;
+      } else if (d2 > second_d2) {
+        second_d2 = d2;
+      }
     }
     block_sums_[b] = {diss, 0.5 * m_ * w_old, 0.5 * m_ * d_old, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    block_max_[b] = {max_d2, bad ? 1.0 : 0.0, 0, 0};
+    block_max_[b] = {max_d2, bad ? 1.0 : 0.0, second_d2, 0};
   });
   // ball (one body, serial)
   const double bo[3] = {bx_[0], bx_[1], bx_[2]};
@@ -375,12 +380,21 @@ void Simulation::kick_drift() {
                                 bw_law_, H, R, Rb_, dt, diss, ball_flow_f_[0], ball_flow_f_[1]);
   double exact_diss = diss, w_old = 0, d_old = 0;
   bool bad = false;
-  double max_d2 = 0;
+  double d1 = 0, d2 = 0;  // the two largest squared displacements since the last build
+  auto take = [&](double v) {
+    if (v > d1) {
+      d2 = d1;
+      d1 = v;
+    } else if (v > d2) {
+      d2 = v;
+    }
+  };
   for (int b = 0; b < nblocks; ++b) {
     exact_diss += block_sums_[b][0];
     w_old += block_sums_[b][1];
     d_old += block_sums_[b][2];
-    max_d2 = std::max(max_d2, block_max_[b][0]);
+    take(block_max_[b][0]);
+    take(block_max_[b][2]);
     bad |= block_max_[b][1] != 0.0;
   }
   if (energy) {
@@ -394,8 +408,10 @@ void Simulation::kick_drift() {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(bx_[c]) || !std::isfinite(bv_[c])) bad = true;
   if (bad) check_finite_at(step_ + 1);
-  // Neighbour decision: rebuild when a particle may have moved half the skin since the last build.
-  if (max_d2 > 0.25 * skin_ * skin_) rebuild_forced_ = true;
+  // Neighbour decision: a pair missing from the list can have come within the cutoff only if the two
+  // bodies together moved more than the skin since the last build; the two largest displacements bound
+  // that for every pair.
+  if (std::sqrt(d1) + std::sqrt(d2) > skin_) rebuild_forced_ = true;
 }
 
 void Simulation::check_finite_at(long step) {
@@ -631,16 +647,18 @@ void Simulation::compute_forces_impl() {
           }
         }
       } else {
-        if constexpr (Energy) {
-          const double sx = H - std::abs(xi) - rad;
-          if (sx < 0.0) u += 0.5 * kpw * sx * sx;
-          const double sl = R - std::sqrt(yi * yi + zi * zi) - rad;
-          if (sl < 0.0) u += 0.5 * kpw * sl * sl;
-        }
+        // exact walls: their force acts in the drift; here only the overlap indicator and spring energy
         const double sx = H - std::abs(xi) - rad;
-        if (sx < 0.0) mo_pw = std::max(mo_pw, -sx);
-        const double sl = R - std::sqrt(yi * yi + zi * zi) - rad;
-        if (sl < 0.0) mo_pw = std::max(mo_pw, -sl);
+        if (sx < 0.0) {
+          mo_pw = std::max(mo_pw, -sx);
+          if constexpr (Energy) u += 0.5 * kpw * sx * sx;
+        }
+        const double rho2 = yi * yi + zi * zi, lr = R - rad;
+        if (rho2 > lr * lr) {
+          const double sl = lr - std::sqrt(rho2);
+          mo_pw = std::max(mo_pw, -sl);
+          if constexpr (Energy) u += 0.5 * kpw * sl * sl;
+        }
       }
       ax_[i] = afx + fx * inv_m;
       ay_[i] = afy + fy * inv_m;
