@@ -46,8 +46,9 @@ int main(int argc, char** argv) {
 
   int bench_threads = 1, bench_reps = 3;
   long bench_steps = 13699;  // one swing at 14.6 Hz: averages over the phases of the swing
-  std::string bench_reading = "design";
+  std::string bench_reading = "design", bench_scene = "run01";
   auto* bench_cmd = app.add_subcommand("bench", "particle-steps per second on the paper scene after relaxation");
+  bench_cmd->add_option("--scene", bench_scene, "scene to time (default run01, the paper scene)");
   bench_cmd->add_option("--threads", bench_threads, "worker threads")->check(CLI::Range(1, 256));
   bench_cmd->add_option("--reading", bench_reading, "contact assignment")->check(CLI::IsMember({"design", "literal"}));
   bench_cmd->add_option("--steps", bench_steps, "timed steps per repetition")->check(CLI::Range(1L, 100000000L));
@@ -71,7 +72,7 @@ int main(int argc, char** argv) {
     }
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
-    if (*bench_cmd) return bench_command(bench_threads, bench_reading, bench_steps, bench_reps);
+    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps);
   } catch (const SceneError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;

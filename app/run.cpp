@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -340,11 +339,13 @@ int list_command() {
   return kOk;
 }
 
-int bench_command(int threads, const std::string& reading, long steps, int reps) {
-  Scene s = load_scene(std::getenv("MV_BENCH_SCENE") ? std::getenv("MV_BENCH_SCENE") : "run01");
+int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps) {
+  Scene s = load_scene(scene_arg);
   if (reading != s.reading) {
     // re-resolve the classes with the other assignment table
-    std::string text = "base = \"run01\"\n[contacts]\nreading = \"" + reading + "\"\n";
+    if (s.source.rfind("scenes/", 0) != 0)
+      throw SceneError("--reading " + reading + " works with embedded scenes; set [contacts] reading in " + s.source);
+    std::string text = "base = \"" + s.name + "\"\n[contacts]\nreading = \"" + reading + "\"\n";
     s = parse_scene({"bench-" + reading + ".toml", text});
   }
   SimOptions opt;

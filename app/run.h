@@ -23,6 +23,6 @@ enum ExitCode { kOk = 0, kRuntimeFailure = 1, kBadInput = 2, kRefused = 3, kNonF
 int run_command(const RunRequest& req);
 int check_command(const std::string& scene_arg, double dt_override);
 int list_command();
-int bench_command(int threads, const std::string& reading, long steps, int reps);
+int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps);
 
 }  // namespace millviz

@@ -23,10 +23,10 @@ inline std::uint64_t random_u64(RngStream stream, std::uint64_t seed, std::uint6
   return mix64(mix64(mix64(mix64(static_cast<std::uint64_t>(stream)) ^ seed) ^ step) ^ index);
 }
 
-// Uniform integer in [0, n), n > 0 (multiply-shift; bias below 2^-40 for n < 2^24).
+// Uniform integer in [0, n), 0 < n < 2^32 (multiply-shift of the top 32 bits; bias below n / 2^32).
 inline std::uint64_t random_below(std::uint64_t n, RngStream stream, std::uint64_t seed, std::uint64_t step) {
-  const unsigned __int128 p = static_cast<unsigned __int128>(random_u64(stream, seed, step, 0)) * n;
-  return static_cast<std::uint64_t>(p >> 64);
+  const std::uint64_t u32 = random_u64(stream, seed, step, 0) >> 32;
+  return (u32 * n) >> 32;
 }
 
 }  // namespace millviz

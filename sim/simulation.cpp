@@ -62,8 +62,6 @@ void require_stable(const Scene& s) {
         << "); largest stable dt = " << fmt(r.analysis.explicit_dt_max) << " s";
   }
   if (bad) {
-    const bool wall_only = true;
-    (void)wall_only;
     throw UnstableSchemeError(s.source + ": refused, the explicit scheme is unstable:" + msg.str() +
                               "\n  use [integration] wall_scheme = \"exact\" (stable for any dt) for wall classes, "
                               "or a dt below the limit");
@@ -325,10 +323,9 @@ inline void kick_body(double y, double z, double& vx, double& vy, double& vz, do
   vx += (flags & 1) ? h * (ax - f_base) : h * ax;
   if (flags & 2) {
     const double rho = std::sqrt(y * y + z * z);
-    const double ny = y / rho, nz = z / rho, ar = ay * ny + az * nz;
+    const double ny = y / rho, nz = z / rho;
     vy += h * (ay - f_lat * ny);  // = tangential h a + normal h (a_r(n+1) - f(n))
     vz += h * (az - f_lat * nz);
-    (void)ar;
   } else {
     vy += h * ay;
     vz += h * az;
