@@ -10,3 +10,7 @@ gtest_discover_tests(millviz_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:millviz>
                                     ${CMAKE_CURRENT_SOURCE_DIR}/scenes/broken ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch)
 set_tests_properties(cli_bad_input PROPERTIES LABELS unit)
+
+add_test(NAME cli_determinism COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_determinism.sh $<TARGET_FILE:millviz>
+                                      ${CMAKE_CURRENT_BINARY_DIR}/determinism_scratch)
+set_tests_properties(cli_determinism PROPERTIES LABELS unit)
