@@ -259,7 +259,7 @@ int run_command(const RunRequest& req) {
   nlohmann::ordered_json mo, w0;
   for (int c = 0; c < kPairClassCount; ++c) mo[pair_class_name(static_cast<PairClass>(c))] = sim.max_overlap_ratio()[c];
   ei["max_overlap_ratio"] = mo;
-  for (const auto& r : stability_report(scene)) {
+  for (const auto& r : stability_report(scene, false)) {
     w0[pair_class_name(r.cls)] = {{"omega0_dt", r.analysis.omega0_dt}, {"scheme", r.scheme}};
   }
   ei["contact_classes"] = w0;

@@ -31,7 +31,7 @@ VialMotionParams vial_motion_params(const Scene& s) {
   return p;
 }
 
-std::vector<ClassReport> stability_report(const Scene& s) {
+std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
   std::vector<ClassReport> out;
   for (int c = 0; c < kPairClassCount; ++c) {
     auto cls = static_cast<PairClass>(c);
@@ -45,7 +45,7 @@ std::vector<ClassReport> stability_report(const Scene& s) {
     r.scheme = exact ? "exact" : "explicit";
     r.stable = exact || r.analysis.explicit_stable;
     const bool no_attr = s.contact_end == ContactEnd::NoAttraction;
-    if (r.stable) r.at_dt = numerical_collision(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s, exact, no_attr, 8);
+    if (numerical && r.stable) r.at_dt = numerical_collision(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s, exact, no_attr, 8);
     out.push_back(r);
   }
   return out;
@@ -54,7 +54,7 @@ std::vector<ClassReport> stability_report(const Scene& s) {
 void require_stable(const Scene& s) {
   std::ostringstream msg;
   bool bad = false;
-  for (const auto& r : stability_report(s)) {
+  for (const auto& r : stability_report(s, false)) {
     if (r.stable) continue;
     bad = true;
     msg << "\n  " << pair_class_name(r.cls) << ": explicit integration is unstable at dt = " << fmt(s.dt_s)

@@ -39,7 +39,8 @@ struct ClassReport {
   bool stable = false;        // stable with the scheme in use
   NumericalCollision at_dt;   // restitution and contact time of the scheme at the scene's dt
 };
-std::vector<ClassReport> stability_report(const Scene& s);
+// `numerical` adds e(dt) and t_c(dt) of an isolated collision (a short 1-D integration per class).
+std::vector<ClassReport> stability_report(const Scene& s, bool numerical = true);
 // Throws UnstableSchemeError listing every explicit class beyond its limit, with the largest stable dt.
 void require_stable(const Scene& s);
 
