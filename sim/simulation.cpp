@@ -524,6 +524,49 @@ void Simulation::build_neighbours() {
   std::copy(z_.begin(), z_.end(), zb_.begin());
 }
 
+namespace {
+// Wall contacts of one body (signed distances to the nearer base and to the lateral surface). With
+// `apply`, adds the explicit spring-dashpot force (Eq. 1) to f and its dashpot part to g (when Energy);
+// in any case adds the spring energy to u (when Energy). Returns the largest wall overlap [m].
+template <bool Energy>
+inline double wall_contacts(double x, double y, double z, double vx, double vy, double vz, double rad, double H,
+                            double R, double kappa, double gamma, bool noatt, bool apply, double f[3], double g[3],
+                            double& u) {
+  double overlap = 0;
+  const double sx = H - std::abs(x) - rad;  // gap to the nearer base
+  if (sx < 0.0) {
+    const double delta = -sx;
+    overlap = delta;
+    if (apply) {
+      const double sg = x >= 0 ? 1.0 : -1.0;
+      const double fn = normal_force(kappa, gamma, delta, sg * vx, noatt);
+      f[0] -= sg * fn;
+      if constexpr (Energy) g[0] -= sg * (fn - kappa * delta);
+    }
+    if constexpr (Energy) u += 0.5 * kappa * delta * delta;
+  }
+  const double rho2 = y * y + z * z, lr = R - rad;
+  if (rho2 > lr * lr) {
+    const double rho = std::sqrt(rho2);
+    const double delta = rho - lr;
+    overlap = std::max(overlap, delta);
+    if (apply) {
+      const double ny = y / rho, nz = z / rho;  // outward
+      const double fn = normal_force(kappa, gamma, delta, vy * ny + vz * nz, noatt);
+      f[1] -= fn * ny;
+      f[2] -= fn * nz;
+      if constexpr (Energy) {
+        g[1] -= (fn - kappa * delta) * ny;
+        g[2] -= (fn - kappa * delta) * nz;
+      }
+    }
+    if constexpr (Energy) u += 0.5 * kappa * delta * delta;
+  }
+  return overlap;
+}
+
+}  // namespace
+
 template <bool Energy, bool ExplicitWalls>
 void Simulation::compute_forces_impl() {
   const double t = time_s();
@@ -614,48 +657,12 @@ void Simulation::compute_forces_impl() {
         }
       }
       // Particle-wall contacts (signed distance: a body past the wall is still pushed back).
-      if constexpr (ExplicitWalls) {
-        const double sx = H - std::abs(xi) - rad;  // gap to the nearer base
-        if (sx < 0.0) {
-          const double sg = xi >= 0 ? 1.0 : -1.0;
-          const double delta = -sx, ddot = sg * vxi;
-          const double f = normal_force(kpw, gpw, delta, ddot, noatt);
-          fx -= sg * f;
-          mo_pw = std::max(mo_pw, delta);
-          if constexpr (Energy) {
-            gx -= sg * (f - kpw * delta);
-            u += 0.5 * kpw * delta * delta;
-          }
-        }
-        const double rho2 = yi * yi + zi * zi, lr = R - rad;
-        if (rho2 > lr * lr) {
-          const double rho = std::sqrt(rho2);
-          const double ny = yi / rho, nz = zi / rho;  // outward
-          const double delta = rho - lr, ddot = vyi * ny + vzi * nz;
-          const double f = normal_force(kpw, gpw, delta, ddot, noatt);
-          fy -= f * ny;
-          fz -= f * nz;
-          mo_pw = std::max(mo_pw, delta);
-          if constexpr (Energy) {
-            const double fd = f - kpw * delta;
-            gy -= fd * ny;
-            gz -= fd * nz;
-            u += 0.5 * kpw * delta * delta;
-          }
-        }
-      } else {
-        // exact walls: their force acts in the drift; here only the overlap indicator and spring energy
-        const double sx = H - std::abs(xi) - rad;
-        if (sx < 0.0) {
-          mo_pw = std::max(mo_pw, -sx);
-          if constexpr (Energy) u += 0.5 * kpw * sx * sx;
-        }
-        const double rho2 = yi * yi + zi * zi, lr = R - rad;
-        if (rho2 > lr * lr) {
-          const double sl = lr - std::sqrt(rho2);
-          mo_pw = std::max(mo_pw, -sl);
-          if constexpr (Energy) u += 0.5 * kpw * sl * sl;
-        }
+      {
+        double f[3] = {0, 0, 0}, g[3] = {0, 0, 0};
+        mo_pw = std::max(mo_pw, wall_contacts<Energy>(xi, yi, zi, vxi, vyi, vzi, rad, H, R, kpw, gpw, noatt,
+                                                       ExplicitWalls, f, g, u));
+        fx += f[0], fy += f[1], fz += f[2];
+        if constexpr (Energy) gx += g[0], gy += g[1], gz += g[2];
       }
       ax_[i] = afx + fx * inv_m;
       ay_[i] = afy + fy * inv_m;
@@ -693,34 +700,8 @@ void Simulation::compute_forces_impl() {
   double g[3] = {0, 0, 0};  // dashpot part of the ball's forces [N]
   for (int b = 0; b < nblocks; ++b)
     for (int c = 0; c < 3; ++c) g[c] += block_sums_[b][6 + c];
-  double mo_bw = 0;
-  const double kbw = bw_.kappa_kg_s2, gbw = bw_.gamma_kg_s;
-  {
-    const double sx = H - std::abs(bx_[0]) - Rb_;
-    if (sx < 0.0) {
-      mo_bw = std::max(mo_bw, -sx);
-      if (!exact_bw_) {
-        const double sg = bx_[0] >= 0 ? 1.0 : -1.0;
-        const double f = normal_force(kbw, gbw, -sx, sg * bv_[0], noatt);
-        fb[0] -= sg * f;
-        g[0] -= sg * (f + kbw * sx);
-      }
-      if constexpr (Energy) u += 0.5 * kbw * sx * sx;
-    }
-    const double rho = std::hypot(bx_[1], bx_[2]), lr = R - Rb_;
-    if (rho > lr) {
-      mo_bw = std::max(mo_bw, rho - lr);
-      if (!exact_bw_) {
-        const double ny = bx_[1] / rho, nz = bx_[2] / rho;
-        const double f = normal_force(kbw, gbw, rho - lr, bv_[1] * ny + bv_[2] * nz, noatt);
-        fb[1] -= f * ny;
-        fb[2] -= f * nz;
-        g[1] -= (f - kbw * (rho - lr)) * ny;
-        g[2] -= (f - kbw * (rho - lr)) * nz;
-      }
-      if constexpr (Energy) u += 0.5 * kbw * (rho - lr) * (rho - lr);
-    }
-  }
+  const double mo_bw = wall_contacts<Energy>(bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], Rb_, H, R,
+                                             bw_.kappa_kg_s2, bw_.gamma_kg_s, noatt, !exact_bw_, fb, g, u);
   for (int c = 0; c < 3; ++c) ba_[c] = af(c) + fb[c] / M_;
   if constexpr (Energy) {
     // Trapezoid line integrals along the step's displacement: (F(n) + F(n+1))/2 . dx.
