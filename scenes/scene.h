@@ -45,7 +45,7 @@ struct Scene {
   double vial_radius_m = 0;  // [m] inner radius
   double vial_length_m = 0;  // [m] inner length (bases at x = +-length/2)
 
-  // [kinematics] DESIGN.md "Vial motion": R(t) = R_Y(theta) R_Z(alpha).
+  // [kinematics] README "Model", vial motion: R(t) = R_Y(theta) R_Z(alpha).
   double frequency_hz = 0;              // [Hz] swing frequency nu
   double theta0_rad = 0;                // [rad] vertical swing amplitude theta0
   double alpha0_rad = 0;                // [rad] horizontal swing amplitude alpha0

@@ -33,7 +33,7 @@ VialFrameState vial_frame_state(const VialMotionParams& p, double t) {
   s.rotation = ry * rz;
   s.theta_rad = th;
   s.alpha_rad = al;
-  // DESIGN.md: Omega = (thd sin a, thd cos a, ad), from R^T dR/dt = [Omega]x.
+  // Omega = (thd sin a, thd cos a, ad), from R^T dR/dt = [Omega]x.
   s.omega = Eigen::Vector3d(thd * sa, thd * ca, ald);
   s.omega_dot = Eigen::Vector3d(thdd * sa + thd * ald * ca, thdd * ca - thd * ald * sa, aldd);
   s.gravity_body = s.rotation.transpose() * p.gravity_inertial_m_s2;

@@ -107,7 +107,7 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
   pw_law_.init(pw_.kappa_kg_s2, pw_.gamma_kg_s, m_, dt_, no_attraction_);
   bw_law_.init(bw_.kappa_kg_s2, bw_.gamma_kg_s, M_, dt_, no_attraction_);
 
-  // Initial ordered array (DESIGN.md "Initial state"): layers along x, each filling a disc.
+  // Initial ordered array (README "Model", initial state): layers along x, each filling a disc.
   const double a = scene_.lattice_spacing_m;
   std::vector<std::pair<double, double>> layer;
   const int K = static_cast<int>(std::floor(scene_.block_radius_m / a + 1e-9));
@@ -593,7 +593,7 @@ void Simulation::compute_forces_impl() {
     for (int i = i0; i < i1; ++i) {
       const double xi = x_[i], yi = y_[i], zi = z_[i];
       const double vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
-      // Fictitious acceleration, DESIGN.md: -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] + g.
+      // Fictitious acceleration (README "Model"): -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] + g.
       const double afx = F.c[0] + F.A[0][0] * xi + F.A[0][1] * yi + F.A[0][2] * zi + F.B[0][1] * vyi + F.B[0][2] * vzi;
       const double afy = F.c[1] + F.A[1][0] * xi + F.A[1][1] * yi + F.A[1][2] * zi + F.B[1][0] * vxi + F.B[1][2] * vzi;
       const double afz = F.c[2] + F.A[2][0] * xi + F.A[2][1] * yi + F.A[2][2] * zi + F.B[2][0] * vxi + F.B[2][1] * vyi;

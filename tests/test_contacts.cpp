@@ -145,7 +145,7 @@ TEST(Stability, UndampedExplicitLimitIsTwoOverOmega) {
 }
 
 TEST(Stability, LiteralParticleWallNeedsTensOfNanoseconds) {
-  // DESIGN.md: the literal particle-wall contact is stable only below ~25-50 ns.
+  // The literal particle-wall contact is stable only below ~25-50 ns.
   const auto a = analyse_contact(4.14e6, 55.452, 7e-7, 5e-6);
   EXPECT_GT(a.zeta, 16.0);
   EXPECT_FALSE(a.explicit_stable);

@@ -1,4 +1,4 @@
-// Vial kinematics against finite differences of R(t) (DESIGN.md "Vial motion").
+// Vial kinematics against finite differences of R(t) (README "Model", vial motion).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -54,7 +54,7 @@ TEST(Kinematics, CentreAccelerationMatchesSecondDifference) {
 TEST(Kinematics, PeakCentreAccelerationIs22_5gAt14_6Hz) {
   const auto p = paper();
   const double w = 2 * M_PI * p.frequency_hz;
-  const double analytic = p.arm_length_m * p.theta0_rad * w * w;  // L theta0 w^2 (DESIGN.md)
+  const double analytic = p.arm_length_m * p.theta0_rad * w * w;  // L theta0 w^2
   EXPECT_NEAR(analytic / 9.80665, 22.46, 0.01);
   // The sampled peak includes the centripetal and alpha terms, so it is at least the tangential one.
   const double peak = peak_centre_acceleration(p);

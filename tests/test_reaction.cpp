@@ -20,7 +20,7 @@ TEST(Jmak, ClosedFormAndWindowTimes) {
     }
   EXPECT_EQ(jmak_alpha(684.5, 1.649, -1.0), 0.0);  // not ignited yet
   EXPECT_EQ(jmak_time(684.5, 1.649, 0.0), 0.0);    // alpha_min = 0: the window opens at ignition
-  // DESIGN.md: for k = 0.06845 1/s, tau(0.3) = 2.7 s and tau(0.99) = 12.8 s
+  // For k = 0.06845 1/s, tau(0.3) = 2.7 s and tau(0.99) = 12.8 s
   EXPECT_NEAR(jmak_time(0.06845, 1.649, 0.3), 2.7, 0.05);
   EXPECT_NEAR(jmak_time(0.06845, 1.649, 0.99), 12.8, 0.05);
 }
