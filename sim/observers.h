@@ -1,4 +1,5 @@
-// Observers hang off the step loop and run only when an output needs them (README "Numerical scheme"). Each reads the simulation after a step; none changes it.
+// Observers hang off the step loop and run only when an output needs them (README "Numerical
+// scheme"). Each reads the simulation after a step; none changes it.
 #pragma once
 
 #include <string>
