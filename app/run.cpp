@@ -93,7 +93,7 @@ int run_command(const RunRequest& req) {
   std::unique_ptr<OnlineReaction> reaction;
   if (with_reaction)
     reaction = std::make_unique<OnlineReaction>(ReactionParams::from(scene), scene.particle_count,
-                                                scene.particle_radius_m(), scene.seed, scene.impact_gap_m);
+                                                scene.particle_radius_m(), scene.seed);
   const double target = 1.0 - 1e-6;  // alpha_cum at which a reaction run is complete
   const auto snap_steps = steps_for_times(scene.snapshot_times_s, scene.dt_s);
   const auto hist_steps = steps_for_times(scene.histogram_times_s, scene.dt_s);

@@ -14,6 +14,7 @@ void ImpactLog::after_step(const Simulation& sim) {
   const double t = sim.time_s();
   for (int w = 0; w < 3; ++w) {
     const double gap = sim.ball_wall_gap(w);
+    now_[w].clear();
     if (!open_[w]) {
       if (gap >= gap_m_) continue;
       open_[w] = true;
@@ -32,6 +33,7 @@ void ImpactLog::after_step(const Simulation& sim) {
     for (int i = 0; i < n; ++i) {
       if (sim.last_ball_contact_step(i) != step) continue;
       if (sim.particle_wall_gap(i, w) >= 0.0) continue;
+      now_[w].push_back(i);
       char& m = mark_[static_cast<std::size_t>(w) * n + i];
       if (!m) {
         m = 1;

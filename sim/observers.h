@@ -17,6 +17,8 @@ class ImpactLog {
   void after_step(const Simulation& sim);
   const std::vector<Impact>& impacts() const { return done_; }
   const Impact* open_impact(int wall) const { return open_[wall] ? &cur_[wall] : nullptr; }
+  // Particle ids (ascending) compressed between the ball and `wall` at the last observed step.
+  const std::vector<int>& compressed_now(int wall) const { return now_[wall]; }
   std::string csv() const;  // header names column and unit
 
  private:
@@ -24,6 +26,7 @@ class ImpactLog {
   bool open_[3] = {false, false, false};
   Impact cur_[3];
   std::vector<char> mark_;  // particles already listed for the open impact of each wall
+  std::vector<int> now_[3];  // compressed at the last step, per wall
   std::vector<Impact> done_;
 };
 

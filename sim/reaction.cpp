@@ -23,8 +23,8 @@ ReactionParams ReactionParams::from(const Scene& s) {
   return p;
 }
 
-OnlineReaction::OnlineReaction(const ReactionParams& p, int n, double r, std::uint64_t seed, double impact_gap_m)
-    : p_(p), n_(n), r_(r), seed_(seed), impact_gap_m_(impact_gap_m) {
+OnlineReaction::OnlineReaction(const ReactionParams& p, int n, double r, std::uint64_t seed)
+    : p_(p), n_(n), r_(r), seed_(seed) {
   tau_open_ = jmak_time(p_.k_per_s, p_.n, p_.alpha_min);         // alpha reaches alpha_min
   tau_close_ = jmak_time(p_.k_per_s, p_.n, 1.0 - p_.alpha_min);  // alpha reaches alpha_max = 1 - alpha_min
   t_ig_.assign(n_, kNever);
@@ -73,20 +73,18 @@ void OnlineReaction::ignite(int id, double t_s) {
 }
 
 void OnlineReaction::ignite_first(const Simulation& sim, const ImpactLog* impacts) {
+  if (!impacts) return;  // the candidates come from the impact log, observed at this step before us
   const long step = sim.step_index();
   for (int w = 0; w < 2; ++w) {  // the two bases
-    if (sim.ball_wall_gap(w) >= impact_gap_m_) continue;
-    std::vector<int> cand;  // compressed: overlapping the ball and this base at this step, by id
-    for (int id = 0; id < n_; ++id)
-      if (sim.last_ball_contact_step(id) == step && sim.particle_wall_gap(id, w) < 0.0) cand.push_back(id);
-    if (cand.empty()) continue;
+    const Impact* open = impacts->open_impact(w);
+    const std::vector<int>& cand = impacts->compressed_now(w);  // overlapping ball and base now, by id
+    if (!open || cand.empty()) continue;
     const auto pick = random_below(cand.size(), RngStream::Ignition, seed_, static_cast<std::uint64_t>(step));
     first_.particle = cand[pick];
     first_.t_s = sim.time_s();
     first_.wall = w;
     first_.candidates = static_cast<int>(cand.size());
-    const Impact* open = impacts ? impacts->open_impact(w) : nullptr;
-    first_.impact_speed_m_s = open ? open->normal_speed_m_s : sim.ball_wall_normal_speed(w);
+    first_.impact_speed_m_s = open->normal_speed_m_s;
     t_ig_[first_.particle] = first_.t_s;
     order_.push_back(first_.particle);
     n_ignited_ = 1;

@@ -42,8 +42,9 @@ struct IgnitionEvent {
 
 class OnlineReaction {
  public:
-  OnlineReaction(const ReactionParams& p, int particle_count, double particle_radius_m, std::uint64_t seed,
-                 double impact_gap_m);
+  OnlineReaction(const ReactionParams& p, int particle_count, double particle_radius_m, std::uint64_t seed);
+  // `impacts` (observed at this step first) supplies the ignition candidates; without it only ignite() starts
+  // the reaction.
   void after_step(const Simulation& sim, const ImpactLog* impacts);
   // Makes `id` the first reacting particle at t_s (hand-built scenarios and tests).
   void ignite(int id, double t_s);
@@ -66,7 +67,6 @@ class OnlineReaction {
   int n_;
   double r_;
   std::uint64_t seed_;
-  double impact_gap_m_;
   double tau_open_, tau_close_;  // window in time after ignition [s]
   std::vector<double> t_ig_;     // +inf: not ignited
   std::vector<int> igniter_;

@@ -431,8 +431,6 @@ void Simulation::check_finite_at(long step) {
   }
 }
 
-bool Simulation::needs_rebuild() { return rebuild_forced_; }
-
 void Simulation::reorder_spatially() {
   // New order: the cell order of the last build (sorted_), so that bodies near in space are near in
   // memory and each thread's contiguous share of the loops is a compact region of the vial.
@@ -758,7 +756,7 @@ void Simulation::update_energy_after_kick() {
 void Simulation::step() {
   kick_drift();                         // v(n+1/2), x(n+1)
   ++step_;
-  if (needs_rebuild()) build_neighbours();  // neighbour decision
+  if (rebuild_forced_) build_neighbours();  // neighbour decision (set by the drift's displacements)
   compute_forces();                     // a(n+1) from x(n+1), v(n+1/2)
   kick();                               // v(n+1)
   if (opt_.energy_balance) update_energy_after_kick();

@@ -144,7 +144,6 @@ class Simulation {
  private:
   void kick_drift();
   void kick();
-  bool needs_rebuild();
   template <bool Energy, bool ExplicitWalls>
   void compute_forces_impl();
   void update_energy_after_kick();

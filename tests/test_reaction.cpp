@@ -50,7 +50,7 @@ Row row_scene(double alpha_min) {
   const double y[4] = {0.0, d + 5e-4, 2 * (d + 5e-4), 2 * (d + 5e-4) + d + 7.1e-4};
   for (int i = 0; i < 4; ++i) r.sim->set_body(i, {-0.01, y[i], 0.0}, {0, 0, 0});
   r.sim->refresh();
-  r.reaction = std::make_unique<OnlineReaction>(ReactionParams::from(r.scene), 4, r.scene.particle_radius_m(), 1, 3e-4);
+  r.reaction = std::make_unique<OnlineReaction>(ReactionParams::from(r.scene), 4, r.scene.particle_radius_m(), 1);
   return r;
 }
 
