@@ -31,6 +31,7 @@ enable_testing()
 
 add_subdirectory(scenes)
 add_subdirectory(sim)
+add_subdirectory(render)
 add_subdirectory(app)
 add_subdirectory(tests)
 add_subdirectory(bench)

@@ -1,6 +1,7 @@
 // millviz command line (CLI11). `millviz run01 ...` is shorthand for `millviz run run01 ...`.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <set>
@@ -16,7 +17,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "list", "check", "bench", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -35,6 +36,16 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", out_dir, "output folder (default out/<scene>)");
   bool no_progress = false;
   run_cmd->add_flag("--no-progress", no_progress, "no progress line on stderr");
+  run_cmd->add_flag("--video", run.video, "also write out/<scene>/<scene>.mp4 (H.264, scene keys [render], [video])");
+  run_cmd->add_option("--at", run.still_times_s, "also write PNG stills at these times [s]")->check(CLI::Range(0.0, 1e4));
+
+  RunRequest still;
+  std::string still_out;
+  auto* render_cmd = app.add_subcommand("render", "simulate a scene up to the requested times and write PNG stills");
+  render_cmd->add_option("scene", still.scene_arg, "scene name or path")->required();
+  render_cmd->add_option("--at", still.still_times_s, "times of the stills [s]")->required()->check(CLI::Range(0.0, 1e4));
+  render_cmd->add_option("--threads", still.threads, "worker threads")->check(CLI::Range(1, 256));
+  render_cmd->add_option("--out", still_out, "output folder (default out/<scene>)");
 
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
@@ -69,6 +80,13 @@ int main(int argc, char** argv) {
       run.out_dir = out_dir;
       run.progress = !no_progress;
       return run_command(run);
+    }
+    if (*render_cmd) {
+      still.out_dir = still_out;
+      double last = 0;
+      for (double t : still.still_times_s) last = std::max(last, t);
+      still.t_end_s = last;
+      return run_command(still);
     }
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "frames.h"
 #include "io.h"
 #include "kinematics.h"
 #include "observers.h"
@@ -96,6 +97,14 @@ int run_command(const RunRequest& req) {
                                                 scene.particle_radius_m(), scene.seed);
   const double target = 1.0 - 1e-6;  // alpha_cum at which a reaction run is complete
   const auto snap_steps = steps_for_times(scene.snapshot_times_s, scene.dt_s);
+  // Frames: every frame interval for the video, and the requested stills.
+  const long frame_every = std::max(1L, std::lround(scene.frame_interval_s / scene.dt_s));
+  const auto still_steps = steps_for_times(req.still_times_s, scene.dt_s);
+  for (double t : req.still_times_s)
+    if (t > t_end + 0.5 * scene.dt_s)
+      throw SceneError("--at " + fmt(t) + " is beyond the run's horizon " + fmt(t_end) + " s; accepted range: 0 <= value <= " + fmt(t_end) + " [s]");
+  std::size_t next_still = 0;
+  std::vector<FrameRecord> video_frames, still_frames;
   const auto hist_steps = steps_for_times(scene.histogram_times_s, scene.dt_s);
   std::size_t next_snap = 0, next_hist = 0;
   std::vector<Histogram> hists;
@@ -116,6 +125,11 @@ int run_command(const RunRequest& req) {
       write_file_atomic(out / "snapshots" / name, vtk_snapshot(sim, reaction ? &alpha : nullptr));
       written.push_back(std::string("snapshots/") + name);
       ++next_snap;
+    }
+    if (req.video && st % frame_every == 0) video_frames.push_back(capture_frame(sim));
+    while (next_still < still_steps.size() && still_steps[next_still] == st) {
+      still_frames.push_back(capture_frame(sim));
+      ++next_still;
     }
     while (next_hist < hist_steps.size() && hist_steps[next_hist] == st) {
       hists.push_back(x_histogram(sim, scene.histogram_bin_m));
@@ -138,19 +152,29 @@ int run_command(const RunRequest& req) {
   int status = kOk;
   std::string failure;
   double dem_stop_s = -1;  // when the mechanics stopped because the reaction no longer needed it
+  double video_until_s = -1;  // with --video: frames go on until every ignited particle has alpha >= 0.99
   try {
     while (sim.step_index() < total) {
       sim.step();
       observe();
       progress.update(sim.step_index());
       if (reaction && reaction->ignited()) {
-        const bool outputs_pending = next_snap < snap_steps.size() || next_hist < hist_steps.size();
+        const bool outputs_pending =
+            next_snap < snap_steps.size() || next_hist < hist_steps.size() || next_still < still_steps.size();
         if (outputs_pending) continue;
+        if (video_until_s >= 0) {
+          if (sim.time_s() >= video_until_s) break;
+          continue;
+        }
         // Every particle reacts: alpha_cum(t) is now closed-form, the mechanics is not needed.
         // Or nobody is left in its window: no further ignition can happen.
         if (reaction->ignited_count() == sim.particle_count() || sim.time_s() > reaction->last_window_close_s()) {
           dem_stop_s = sim.time_s();
-          break;
+          if (!req.video) break;
+          double last = 0;
+          for (double t : reaction->ignition_times())
+            if (std::isfinite(t)) last = std::max(last, t);
+          video_until_s = last + jmak_time(scene.rate_constant_per_s, scene.avrami_exponent, 0.99);
         }
       }
     }
@@ -232,6 +256,28 @@ int run_command(const RunRequest& req) {
     written.push_back("energy.csv");
   }
 
+  nlohmann::ordered_json vj;
+  if (status == kOk && (req.video || !still_frames.empty())) {
+    std::vector<double> tig;
+    if (reaction) tig = reaction->ignition_times();
+    if (!still_frames.empty()) {
+      DrawTimes dt;
+      for (auto& n : write_stills(scene, still_frames, tig, out, &dt)) written.push_back(n);
+      vj["stills"] = {{"frames", dt.frames}, {"render_ms_per_frame", dt.render_ms_per_frame},
+                      {"png_ms_per_frame", dt.png_ms_per_frame}};
+    }
+    if (req.video) {
+      const std::string name = scene.name + ".mp4";
+      const auto t0v = Clock::now();
+      DrawTimes dt = write_video(scene, video_frames, tig, out / name, req.progress);
+      written.push_back(name);
+      vj["video"] = {{"file", name}, {"frames", dt.frames}, {"frame_interval_s", frame_every * scene.dt_s},
+                     {"frame_rate_hz", scene.frame_rate_hz}, {"duration_s", double(dt.frames) / scene.frame_rate_hz},
+                     {"frames_source", "recorded by this run"}, {"render_ms_per_frame", dt.render_ms_per_frame},
+                     {"encode_ms_per_frame", dt.encode_ms_per_frame}, {"wall_time_s", seconds_since(t0v)}};
+    }
+  }
+
   nlohmann::ordered_json m;
   m["version"] = MILLVIZ_VERSION;
   m["git_revision"] = MILLVIZ_GIT_REVISION;
@@ -265,6 +311,7 @@ int run_command(const RunRequest& req) {
   ei["contact_classes"] = w0;
   m["error_indicators"] = ei;
   if (reaction) m["reaction"] = rj;
+  if (!vj.empty()) m["images"] = vj;
   m["neighbour_builds"] = sim.neighbour_builds();
   if (impacts) m["impacts"] = impacts->impacts().size();
   m["notes"] = sim.notes();

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "scene.h"
 
@@ -15,6 +16,8 @@ struct RunRequest {
   int threads = 1;
   std::filesystem::path out_dir;   // empty: out/<scene>
   bool progress = true;            // progress line on stderr (when it is a terminal)
+  bool video = false;              // write out/<scene>/<scene>.mp4
+  std::vector<double> still_times_s;  // PNG stills at these times [s]
 };
 
 // Exit status of the CLI.

@@ -382,6 +382,16 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.impact_gap_m = r.real("output", "impact_gap_m", 0.0, 0.01, "m");
   s.energy_balance = r.boolean("output", "energy_balance");
   s.alpha_cum_interval_s = r.real("output", "alpha_cum_interval_s", 0.0, 10.0, "s", true);
+  // [render]
+  s.camera = r.string("render", "camera", {"side", "oblique", "axial"});
+  s.width_px = static_cast<int>(r.integer("render", "width_px", 16, 8192, "px"));
+  s.height_px = static_cast<int>(r.integer("render", "height_px", 16, 8192, "px"));
+  s.msaa_samples = static_cast<int>(r.integer("render", "msaa_samples", 0, 16, "samples per pixel"));
+  // [video]
+  s.frame_interval_s = r.real("video", "frame_interval_s", 0.0, 10.0, "s", true);
+  s.frame_rate_hz = static_cast<int>(r.integer("video", "frame_rate_hz", 1, 240, "frames/s"));
+  s.encoder_threads = static_cast<int>(r.integer("video", "encoder_threads", 1, 64, "threads"));
+  s.crf = static_cast<int>(r.integer("video", "crf", 0, 51, "-"));
   r.reject_unknown();
 
   // Cross-key checks (geometry must hold the charge).
@@ -495,6 +505,14 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
       {"output.impact_log", s.impact_log ? "true" : "false", "-"},
       {"output.energy_balance", s.energy_balance ? "true" : "false", "-"},
       {"output.alpha_cum_interval_s", d(s.alpha_cum_interval_s), "s"},
+      {"render.camera", s.camera, "-"},
+      {"render.width_px", std::to_string(s.width_px), "px"},
+      {"render.height_px", std::to_string(s.height_px), "px"},
+      {"render.msaa_samples", std::to_string(s.msaa_samples), "samples per pixel"},
+      {"video.frame_interval_s", d(s.frame_interval_s), "s"},
+      {"video.frame_rate_hz", std::to_string(s.frame_rate_hz), "frames/s"},
+      {"video.encoder_threads", std::to_string(s.encoder_threads), "threads"},
+      {"video.crf", std::to_string(s.crf), "-"},
   };
   p.insert(p.end(), rest.begin(), rest.end());
   auto list = [&](const std::vector<double>& v) {

@@ -101,6 +101,17 @@ struct Scene {
   bool energy_balance = true;             // track the energy balance (manifest indicator)
   double alpha_cum_interval_s = 0;        // [s] time grid of alpha_cum.csv
 
+  // [render] images and video frames (README "Video and stills")
+  std::string camera = "side";            // "side", "oblique" or "axial"
+  int width_px = 1280, height_px = 720;   // [px]
+  int msaa_samples = 0;                   // [samples per pixel] 0: off
+
+  // [video]
+  double frame_interval_s = 1e-3;         // [s] simulated time between frames
+  int frame_rate_hz = 30;                 // [frames/s] of the MP4
+  int encoder_threads = 2;                // [threads] libx264 (fixed: the bytes depend on it)
+  int crf = 18;                           // [-] x264 constant rate factor
+
   // Derived quantities (not keys).
   double half_length_m() const { return 0.5 * vial_length_m; }
   double particle_radius_m() const { return 0.5 * particle_diameter_m; }

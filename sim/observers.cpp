@@ -133,4 +133,20 @@ std::vector<long> steps_for_times(const std::vector<double>& t, double dt) {
   return s;
 }
 
+FrameRecord capture_frame(const Simulation& sim) {
+  FrameRecord f;
+  f.step = sim.step_index();
+  const int n = sim.particle_count();
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  f.xyz.resize(3 * static_cast<std::size_t>(n));
+  for (int id = 0; id < n; ++id) {
+    f.xyz[3 * id] = static_cast<float>(X[id]);
+    f.xyz[3 * id + 1] = static_cast<float>(Y[id]);
+    f.xyz[3 * id + 2] = static_cast<float>(Z[id]);
+  }
+  const auto b = sim.ball_position();
+  f.ball = {static_cast<float>(b.x), static_cast<float>(b.y), static_cast<float>(b.z)};
+  return f;
+}
+
 }  // namespace millviz

@@ -2,6 +2,7 @@
 // scheme"). Each reads the simulation after a step; none changes it.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,15 @@ std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
 // Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, radius [m],
 // velocity [m/s], kind (0 particle, 1 ball), and an optional per-particle scalar.
 std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha = nullptr);
+
+// Powder and ball positions at one step, in particle-id order, single precision (video frames, stills;
+// the conversion degree is a function of the ignition times and is computed when the frame is drawn).
+struct FrameRecord {
+  long step = 0;
+  std::vector<float> xyz;          // 3 per particle [m], vial frame
+  std::array<float, 3> ball{};     // [m]
+};
+FrameRecord capture_frame(const Simulation& sim);
 
 // Steps at which an output requested at times `t_s` is taken: the nearest step to each time.
 std::vector<long> steps_for_times(const std::vector<double>& t_s, double dt_s);

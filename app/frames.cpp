@@ -1,0 +1,113 @@
+#include "frames.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "gl_context.h"
+#include "image.h"
+#include "reaction.h"
+#include "renderer.h"
+#include "video.h"
+
+namespace millviz {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+RenderSettings render_settings(const Scene& s) {
+  RenderSettings r;
+  r.width_px = s.width_px;
+  r.height_px = s.height_px;
+  r.msaa_samples = s.msaa_samples;
+  r.camera = camera_preset_from_name(s.camera);
+  return r;
+}
+
+FrameData frame_data(const Scene& s, const FrameRecord& f, const std::vector<double>& t_ig) {
+  FrameData d;
+  d.centres = f.xyz;
+  d.ball_centre = f.ball;
+  d.particle_radius_m = static_cast<float>(s.particle_radius_m());
+  d.ball_radius_m = static_cast<float>(s.ball_radius_m());
+  d.vial_radius_m = static_cast<float>(s.vial_radius_m);
+  d.vial_length_m = static_cast<float>(s.vial_length_m);
+  d.t_s = static_cast<double>(f.step) * s.dt_s;
+  d.period_s = s.period_s();
+  const std::size_t n = f.xyz.size() / 3;
+  d.scalar.assign(n, 0.0f);
+  for (std::size_t i = 0; i < n && i < t_ig.size(); ++i)  // Eq. (2) at the frame's time
+    d.scalar[i] = static_cast<float>(jmak_alpha(s.rate_constant_per_s, s.avrami_exponent, d.t_s - t_ig[i]));
+  return d;
+}
+
+}  // namespace
+
+DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const std::vector<double>& t_ig,
+                      const std::filesystem::path& path, bool progress) {
+  DrawTimes times;
+  VideoSettings vs;
+  vs.width_px = s.width_px;
+  vs.height_px = s.height_px;
+  vs.frame_rate_hz = s.frame_rate_hz;
+  vs.encoder_threads = s.encoder_threads;
+  vs.crf = s.crf;
+  auto writer = open_video(path, vs);  // refuses early when built without FFmpeg
+  auto ctx = create_osmesa_context();
+  Renderer r(*ctx, render_settings(s));
+  const bool tty = progress && isatty(STDERR_FILENO);
+  double render_ms = 0, encode_ms = 0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    auto t0 = Clock::now();
+    auto px = r.render(frame_data(s, frames[k], t_ig));
+    render_ms += ms_since(t0);
+    t0 = Clock::now();
+    writer->add_frame(px);
+    encode_ms += ms_since(t0);
+    if (tty && (k % 10 == 0 || k + 1 == frames.size())) {
+      std::fprintf(stderr, "\r  video: frame %zu / %zu   ", k + 1, frames.size());
+      std::fflush(stderr);
+    }
+  }
+  auto t0 = Clock::now();
+  writer->finish();
+  encode_ms += ms_since(t0);
+  if (tty) std::fprintf(stderr, "\n");
+  times.frames = static_cast<long>(frames.size());
+  if (times.frames > 0) {
+    times.render_ms_per_frame = render_ms / times.frames;
+    times.encode_ms_per_frame = encode_ms / times.frames;
+  }
+  return times;
+}
+
+std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRecord>& frames,
+                                      const std::vector<double>& t_ig, const std::filesystem::path& dir,
+                                      DrawTimes* times) {
+  auto ctx = create_osmesa_context();
+  Renderer r(*ctx, render_settings(s));
+  std::vector<std::string> names;
+  double render_ms = 0, png_ms = 0;
+  for (const auto& f : frames) {
+    auto t0 = Clock::now();
+    Image img{s.width_px, s.height_px, r.render(frame_data(s, f, t_ig))};
+    render_ms += ms_since(t0);
+    char name[64];
+    std::snprintf(name, sizeof name, "still_t%.6f.png", static_cast<double>(f.step) * s.dt_s);
+    t0 = Clock::now();
+    write_png(dir / name, img);
+    png_ms += ms_since(t0);
+    names.push_back(name);
+  }
+  if (times && !frames.empty()) {
+    times->frames = static_cast<long>(frames.size());
+    times->render_ms_per_frame = render_ms / frames.size();
+    times->png_ms_per_frame = png_ms / frames.size();
+  }
+  return names;
+}
+
+}  // namespace millviz

@@ -1,0 +1,19 @@
+# millviz_render: OSMesa context, sphere-impostor renderer, colour map, PNG (stb), video (libav).
+# Takes plain frame data; does not depend on sim/.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(LIBAV IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+find_package(glm REQUIRED)
+
+set(video_source video_none.cpp)
+if(LIBAV_FOUND)
+  set(video_source video_libav.cpp)
+else()
+  message(WARNING "FFmpeg development files not found: millviz builds without --video")
+endif()
+add_library(millviz_render STATIC colormap.cpp gl_context.cpp renderer.cpp image.cpp ${video_source})
+target_include_directories(millviz_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(millviz_render PUBLIC millviz_scenes PkgConfig::STB PRIVATE PkgConfig::OSMESA glm::glm)
+if(LIBAV_FOUND)
+  target_link_libraries(millviz_render PRIVATE PkgConfig::LIBAV)
+endif()
