@@ -60,9 +60,10 @@ DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, co
   Renderer r(*ctx, render_settings(s));
   const bool tty = progress && isatty(STDERR_FILENO);
   double render_ms = 0, encode_ms = 0;
+  std::vector<std::uint8_t> px;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     auto t0 = Clock::now();
-    auto px = r.render(frame_data(s, frames[k], t_ig));
+    r.render_into(frame_data(s, frames[k], t_ig), px);
     render_ms += ms_since(t0);
     t0 = Clock::now();
     writer->add_frame(px);

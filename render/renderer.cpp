@@ -301,16 +301,45 @@ float text_width(const std::string& s, float scale) {
 
 }  // namespace
 
+void camera_matrices(const RenderSettings& s_, float R, float vial_length_m, float view_out[16], float proj_out[16]) {
+  const float Hh = 0.5f * vial_length_m;
+  const int W = s_.width_px, H = s_.height_px;
+  // Camera: fixed direction per preset, distance that fits the vial (plus 15 % margin) in a 30 degree
+  // vertical field of view.
+  glm::vec3 dir, up(0, 0, 1);
+  switch (s_.camera) {
+    case CameraPreset::Side: dir = glm::vec3(0, -1, 0); break;
+    case CameraPreset::Oblique: dir = glm::normalize(glm::vec3(0.55f, -1.0f, 0.6f)); break;
+    case CameraPreset::Axial: dir = glm::vec3(1, 0, 0); break;
+  }
+  const float aspect = static_cast<float>(W) / static_cast<float>(H);
+  const float vfov = glm::radians(30.0f);
+  const float bound = std::sqrt(Hh * Hh + R * R);  // radius of the vial's bounding sphere [m]
+  const float half_w = s_.camera == CameraPreset::Axial ? R : (s_.camera == CameraPreset::Side ? Hh : bound);
+  const float half_h = s_.camera == CameraPreset::Oblique ? bound : R;
+  const float th = std::tan(0.5f * vfov);
+  const float dist = 1.15f * std::max(half_w / (th * aspect), half_h / th) + (s_.camera == CameraPreset::Axial ? Hh : R);
+  const glm::vec3 eye = dir * dist;
+  const glm::mat4 view = glm::lookAt(eye, glm::vec3(0), up);
+  const float near_m = std::max(1e-4f, dist - 1.2f * bound), far_m = dist + 1.2f * bound;
+  const glm::mat4 proj = glm::perspective(vfov, aspect, near_m, far_m);
+  std::memcpy(view_out, glm::value_ptr(view), 16 * sizeof(float));
+  std::memcpy(proj_out, glm::value_ptr(proj), 16 * sizeof(float));
+
+}
+
 struct Renderer::Gl {
   GLuint fbo = 0, colour_rb = 0, depth_rb = 0;         // drawing target (multisampled when msaa > 0)
   GLuint resolve_fbo = 0, resolve_rb = 0;              // single-sample target when msaa > 0
+  GLuint bg_fbo = 0, bg_colour_rb = 0, bg_depth_rb = 0;  // the static back half of the vial, drawn once
+  bool bg_valid = false;
   GLuint sphere_prog = 0, mesh_prog = 0, overlay_prog = 0;
   GLuint cmap_tex = 0;
   GLuint quad_vbo = 0, inst_vbo = 0, scalar_vbo = 0, sphere_vao = 0;
   GLuint overlay_vao = 0, overlay_vbo = 0;
   Mesh ball, vial, rings;
   float vial_r = -1, vial_h = -1;
-  std::size_t inst_capacity = 0;
+  std::vector<std::uint8_t> rows;  // read-back buffer, bottom row first
 };
 
 Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), gl_(std::make_unique<Gl>()) {
@@ -334,6 +363,17 @@ Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), 
   glBindRenderbuffer(GL_RENDERBUFFER, g.depth_rb);
   glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_DEPTH_COMPONENT24, s.width_px, s.height_px);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g.depth_rb);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("framebuffer incomplete");
+  glGenFramebuffers(1, &g.bg_fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, g.bg_fbo);
+  glGenRenderbuffers(1, &g.bg_colour_rb);
+  glBindRenderbuffer(GL_RENDERBUFFER, g.bg_colour_rb);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_RGBA8, s.width_px, s.height_px);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g.bg_colour_rb);
+  glGenRenderbuffers(1, &g.bg_depth_rb);
+  glBindRenderbuffer(GL_RENDERBUFFER, g.bg_depth_rb);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_DEPTH_COMPONENT24, s.width_px, s.height_px);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g.bg_depth_rb);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("framebuffer incomplete");
   if (s.msaa_samples > 0) {
     glGenFramebuffers(1, &g.resolve_fbo);
@@ -401,9 +441,10 @@ Renderer::~Renderer() {
   ctx_.make_current();
   auto& g = *gl_;
   glDeleteFramebuffers(1, &g.fbo);
+  glDeleteFramebuffers(1, &g.bg_fbo);
   if (g.resolve_fbo) glDeleteFramebuffers(1, &g.resolve_fbo);
-  GLuint rbs[] = {g.colour_rb, g.depth_rb, g.resolve_rb};
-  glDeleteRenderbuffers(3, rbs);
+  GLuint rbs[] = {g.colour_rb, g.depth_rb, g.resolve_rb, g.bg_colour_rb, g.bg_depth_rb};
+  glDeleteRenderbuffers(5, rbs);
   glDeleteProgram(g.sphere_prog);
   glDeleteProgram(g.mesh_prog);
   glDeleteProgram(g.overlay_prog);
@@ -415,6 +456,12 @@ Renderer::~Renderer() {
 }
 
 std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
+  std::vector<std::uint8_t> out;
+  render_into(f, out);
+  return out;
+}
+
+void Renderer::render_into(const FrameData& f, std::vector<std::uint8_t>& out) {
   ctx_.make_current();
   auto& g = *gl_;
   const int W = s_.width_px, H = s_.height_px;
@@ -429,33 +476,13 @@ std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
     g.vial = upload(cylinder_mesh(R, Hh, 128), GL_TRIANGLES);
     g.rings = upload(rings_mesh(R, Hh, 128), GL_LINES);
     g.vial_r = R, g.vial_h = Hh;
+    g.bg_valid = false;
   }
 
-  // Camera: fixed direction per preset, distance that fits the vial (plus 15 % margin) in a 30 degree
-  // vertical field of view.
-  glm::vec3 dir, up(0, 0, 1);
-  switch (s_.camera) {
-    case CameraPreset::Side: dir = glm::vec3(0, -1, 0); break;
-    case CameraPreset::Oblique: dir = glm::normalize(glm::vec3(0.55f, -1.0f, 0.6f)); break;
-    case CameraPreset::Axial: dir = glm::vec3(1, 0, 0); break;
-  }
-  const float aspect = static_cast<float>(W) / static_cast<float>(H);
-  const float vfov = glm::radians(30.0f);
-  const float bound = std::sqrt(Hh * Hh + R * R);  // radius of the vial's bounding sphere [m]
-  const float half_w = s_.camera == CameraPreset::Axial ? R : (s_.camera == CameraPreset::Side ? Hh : bound);
-  const float half_h = s_.camera == CameraPreset::Oblique ? bound : R;
-  const float th = std::tan(0.5f * vfov);
-  const float dist = 1.15f * std::max(half_w / (th * aspect), half_h / th) + (s_.camera == CameraPreset::Axial ? Hh : R);
-  const glm::vec3 eye = dir * dist;
-  const glm::mat4 view = glm::lookAt(eye, glm::vec3(0), up);
-  const float near_m = std::max(1e-4f, dist - 1.2f * bound), far_m = dist + 1.2f * bound;
-  const glm::mat4 proj = glm::perspective(vfov, aspect, near_m, far_m);
-
-  glBindFramebuffer(GL_FRAMEBUFFER, g.fbo);
+  float view_m[16], proj_m[16];
+  camera_matrices(s_, R, f.vial_length_m, view_m, proj_m);
+  const glm::mat4 view = glm::make_mat4(view_m), proj = glm::make_mat4(proj_m);
   glViewport(0, 0, W, H);
-  glClearColor(0.11f, 0.12f, 0.14f, 1.0f);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   if (s_.msaa_samples > 0) glEnable(GL_MULTISAMPLE);
@@ -471,21 +498,34 @@ std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
     glUniform1f(glGetUniformLocation(g.mesh_prog, "flip"), flip);
   };
 
-  // 1. back half of the vial (its inside), opaque
+  // 1. background: the back half of the vial (its inside, opaque), static in the vial frame, so it is
+  // drawn once and copied (colour and depth) into every frame; the front half is cut away.
+  if (!g.bg_valid) {
+    glBindFramebuffer(GL_FRAMEBUFFER, g.bg_fbo);
+    glClearColor(0.11f, 0.12f, 0.14f, 1.0f);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glUseProgram(g.mesh_prog);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_FRONT);
+    mesh_uniforms(glm::mat4(1), {0.42f, 0.44f, 0.48f, 1.0f}, 0.0f, -1.0f);
+    glBindVertexArray(g.vial.vao);
+    if (s_.draw_vial) glDrawArrays(GL_TRIANGLES, 0, g.vial.count);
+    glDisable(GL_CULL_FACE);
+    g.bg_valid = true;
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, g.bg_fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g.fbo);
+  glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, g.fbo);
   glUseProgram(g.mesh_prog);
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_FRONT);
-  mesh_uniforms(glm::mat4(1), {0.42f, 0.44f, 0.48f, 1.0f}, 0.0f, -1.0f);
-  glBindVertexArray(g.vial.vao);
-  glDrawArrays(GL_TRIANGLES, 0, g.vial.count);
-  glDisable(GL_CULL_FACE);
 
-  // 2. ball
+  // 2. ball (none when its radius is 0)
   glm::mat4 model = glm::translate(glm::mat4(1), glm::vec3(f.ball_centre[0], f.ball_centre[1], f.ball_centre[2]));
   model = glm::scale(model, glm::vec3(f.ball_radius_m));
   mesh_uniforms(model, {0.72f, 0.74f, 0.78f, 1.0f}, 0.6f, 1.0f);
   glBindVertexArray(g.ball.vao);
-  glDrawArrays(GL_TRIANGLES, 0, g.ball.count);
+  if (f.ball_radius_m > 0) glDrawArrays(GL_TRIANGLES, 0, g.ball.count);
 
   // 3. powder
   if (n > 0) {
@@ -502,21 +542,15 @@ std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
     glDrawArraysInstanced(GL_TRIANGLES, 0, 6, static_cast<GLsizei>(n));
   }
 
-  // 4. front half of the vial, translucent, no depth write; base rings on top
+  // 4. outlines of both bases on top
   glEnable(GL_BLEND);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_FALSE);
   glUseProgram(g.mesh_prog);
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_BACK);
-  mesh_uniforms(glm::mat4(1), {0.75f, 0.82f, 0.90f, 0.10f}, 0.3f, 1.0f);
-  glBindVertexArray(g.vial.vao);
-  glDrawArrays(GL_TRIANGLES, 0, g.vial.count);
-  glDisable(GL_CULL_FACE);
   glDisable(GL_DEPTH_TEST);
   mesh_uniforms(glm::mat4(1), {0.85f, 0.88f, 0.92f, 0.55f}, 0.0f, 0.0f);
   glBindVertexArray(g.rings.vao);
-  glDrawArrays(GL_LINES, 0, g.rings.count);
+  if (s_.draw_vial) glDrawArrays(GL_LINES, 0, g.rings.count);
 
   // 5. overlay: colour bar with ticks, time and swing phase
   if (s_.overlay) {
@@ -541,7 +575,7 @@ std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
       std::snprintf(info, sizeof info, "t = %.4f s    swing phase t/T = %.3f", f.t_s, f.t_s / f.period_s);
     else
       std::snprintf(info, sizeof info, "t = %.4f s", f.t_s);
-    text(v, 8 * scale, 6 * scale, scale * 1.5f, info, white);
+    text(v, 8 * scale, 6 * scale, H >= 360 ? scale * 1.5f : scale, info, white);
     glUseProgram(g.overlay_prog);
     glUniform2f(glGetUniformLocation(g.overlay_prog, "size"), static_cast<float>(W), static_cast<float>(H));
     glUniform1i(glGetUniformLocation(g.overlay_prog, "cmap"), 0);
@@ -563,13 +597,14 @@ std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
     read_fbo = g.resolve_fbo;
   }
   glBindFramebuffer(GL_READ_FRAMEBUFFER, read_fbo);
-  std::vector<std::uint8_t> rows(static_cast<std::size_t>(W) * H * 4), out(rows.size());
+  auto& rows = g.rows;
+  rows.resize(static_cast<std::size_t>(W) * H * 4);
+  out.resize(rows.size());
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
   if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while rendering a frame");
   const std::size_t stride = static_cast<std::size_t>(W) * 4;
   for (int y = 0; y < H; ++y) std::memcpy(&out[y * stride], &rows[(H - 1 - y) * stride], stride);
-  return out;
 }
 
 }  // namespace millviz

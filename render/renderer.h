@@ -1,6 +1,6 @@
 // Vial-frame renderer (README "Video and stills"): powder particles as ray-cast sphere impostors coloured
 // by conversion degree, the ball as a shaded mesh, the vial as a cut-away cylinder (back half opaque,
-// front half translucent, both bases outlined), a colour bar and an overlay with time and swing phase.
+// front half removed, both bases outlined), a colour bar and an overlay with time and swing phase.
 // Takes plain frame data; knows nothing of the simulation.
 #pragma once
 
@@ -34,7 +34,12 @@ struct RenderSettings {
   int msaa_samples = 0;             // 0: off
   CameraPreset camera = CameraPreset::Side;
   bool overlay = true;              // colour bar, time and phase
+  bool draw_vial = true;            // false: particles and ball only (analytic tests)
 };
+
+// View and projection (column-major 4x4, OpenGL conventions) that render() uses for these settings and
+// this vial; a CPU reference can reproduce the rays from them.
+void camera_matrices(const RenderSettings& s, float vial_radius_m, float vial_length_m, float view[16], float proj[16]);
 
 class Renderer {
  public:
@@ -45,6 +50,8 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
   // RGBA8 pixels, rows top to bottom, width*height*4 bytes.
   std::vector<std::uint8_t> render(const FrameData& f);
+  // The same into `out`, reusing its storage (no page faults per frame in a video loop).
+  void render_into(const FrameData& f, std::vector<std::uint8_t>& out);
   const RenderSettings& settings() const { return s_; }
 
  private:

@@ -127,6 +127,7 @@ class LibavWriter final : public VideoWriter {
       const int e = avcodec_receive_packet(enc_, pkt_);
       if (e == AVERROR(EAGAIN) || e == AVERROR_EOF) return;
       check(e, "encoding");
+      if (pkt_->duration <= 0) pkt_->duration = 1;  // one frame interval; without it the last frame has no duration
       av_packet_rescale_ts(pkt_, enc_->time_base, st_->time_base);
       pkt_->stream_index = st_->index;
       check(av_interleaved_write_frame(fmt_, pkt_), "writing a packet");

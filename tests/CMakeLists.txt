@@ -14,3 +14,9 @@ set_tests_properties(cli_bad_input PROPERTIES LABELS unit)
 add_test(NAME cli_determinism COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_determinism.sh $<TARGET_FILE:millviz>
                                       ${CMAKE_CURRENT_BINARY_DIR}/determinism_scratch)
 set_tests_properties(cli_determinism PROPERTIES LABELS unit)
+
+find_package(glm REQUIRED)
+add_executable(millviz_image_tests image/test_image.cpp)
+target_link_libraries(millviz_image_tests PRIVATE millviz_render millviz_sim glm::glm nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(millviz_image_tests PRIVATE MILLVIZ_IMAGE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/image")
+gtest_discover_tests(millviz_image_tests PROPERTIES LABELS image DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,245 @@
+// Image-checksum regression tests (CTest label `image`, README "Tests"). The renderer configuration is
+// pinned before the first context is created. Each image's SHA-256 over its raw RGBA pixels is compared
+// with tests/image/baselines.json; when GL_RENDERER or GL_VERSION differ from the recorded ones, the image
+// is compared with the stored reference PNG under a named tolerance instead, and the test says so.
+// Regenerate on purpose: MILLVIZ_REGENERATE_IMAGE_BASELINES=1 ctest --test-dir build -L image
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
+
+#include "colormap.h"
+#include "gl_context.h"
+#include "hash.h"
+#include "image.h"
+#include "observers.h"
+#include "reaction.h"
+#include "renderer.h"
+#include "scene.h"
+#include "simulation.h"
+#include "video.h"
+
+namespace fs = std::filesystem;
+using namespace millviz;
+
+namespace {
+
+const fs::path kDir = MILLVIZ_IMAGE_TEST_DIR;
+constexpr double kMinShareWithin2 = 0.995;  // tolerance when the renderer differs: share of pixels within +-2
+constexpr double kMinPsnrDb = 40.0;         // ... and PSNR over RGB
+
+GlContext& context() {
+  static std::unique_ptr<GlContext> ctx = [] {
+    // Pinned configuration: set before the context exists (Mesa reads it at start-up).
+    setenv("GALLIUM_DRIVER", "llvmpipe", 1);
+    setenv("GALLIUM_OVERRIDE_CPU_CAPS", "sse4.1", 1);
+    setenv("LP_NATIVE_VECTOR_WIDTH", "128", 1);
+    setenv("LP_NUM_THREADS", "1", 1);
+    setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
+    return create_osmesa_context();
+  }();
+  return *ctx;
+}
+
+std::string rgba_sha256(const Image& img) {
+  return sha256_hex(std::string_view(reinterpret_cast<const char*>(img.rgba.data()), img.rgba.size()));
+}
+
+// Checks `img` against the stored baseline `name`; regenerates it when asked to.
+void check_baseline(const std::string& name, const Image& img) {
+  auto& ctx = context();
+  const fs::path json_path = kDir / "baselines.json", ref = kDir / "ref" / (name + ".png");
+  nlohmann::ordered_json base = nlohmann::ordered_json::object();
+  if (fs::exists(json_path)) base = nlohmann::ordered_json::parse(std::ifstream(json_path));
+  const std::string sha = rgba_sha256(img);
+  if (std::getenv("MILLVIZ_REGENERATE_IMAGE_BASELINES")) {
+    base[name] = {{"sha256_rgba", sha}, {"width", img.width}, {"height", img.height},
+                  {"gl_renderer", ctx.renderer()}, {"gl_version", ctx.version()}};
+    fs::create_directories(kDir / "ref");
+    write_png(ref, img);
+    std::ofstream(json_path) << base.dump(2) << "\n";
+    std::cout << "regenerated baseline " << name << " = " << sha << "\n";
+    return;
+  }
+  ASSERT_TRUE(base.contains(name)) << "no baseline for " << name
+                                   << "; generate it with MILLVIZ_REGENERATE_IMAGE_BASELINES=1 ctest -L image";
+  const auto& b = base[name];
+  if (b["gl_renderer"] == ctx.renderer() && b["gl_version"] == ctx.version()) {
+    EXPECT_EQ(sha, b["sha256_rgba"].get<std::string>()) << name << ": pixels differ from the baseline (same renderer "
+                                                        << ctx.renderer() << ", " << ctx.version() << ")";
+    return;
+  }
+  std::cout << name << ": renderer differs from the baseline's (" << b["gl_renderer"] << ", " << b["gl_version"]
+            << " vs " << ctx.renderer() << ", " << ctx.version() << "): comparing with " << ref.filename()
+            << " under tolerance (>= " << kMinShareWithin2 * 100 << " % of pixels within +-2, PSNR >= " << kMinPsnrDb
+            << " dB) instead of the checksum\n";
+  const Image r = read_png(ref);
+  ASSERT_EQ(r.width, img.width);
+  ASSERT_EQ(r.height, img.height);
+  const auto d = compare_images(img, r, 2);
+  EXPECT_GE(d.share_within, kMinShareWithin2) << name;
+  EXPECT_GE(d.psnr_db, kMinPsnrDb) << name;
+}
+
+RenderSettings small(CameraPreset c) {
+  RenderSettings s;
+  s.width_px = 320;
+  s.height_px = 180;
+  s.camera = c;
+  return s;
+}
+
+// One sphere of conversion degree `a`, radius 6 mm at the vial centre, nothing else.
+FrameData one_sphere(float a) {
+  FrameData f;
+  f.centres = {0.0f, 0.0f, 0.0f};
+  f.scalar = {a};
+  f.particle_radius_m = 6e-3f;
+  f.ball_radius_m = 0;
+  return f;
+}
+
+// Same lighting as the renderer's shader: ambient 0.32 + 0.68 Lambert + Blinn-Phong (exponent 40, 0.25).
+glm::vec3 shade(glm::vec3 base, glm::vec3 n, glm::vec3 d) {
+  const glm::vec3 l = glm::normalize(glm::vec3(-0.35f, 0.55f, 0.75f));
+  const glm::vec3 h = glm::normalize(l - d);
+  const float diff = std::max(glm::dot(n, l), 0.0f);
+  const float s = std::pow(std::max(glm::dot(n, h), 0.0f), 40.0f) * 0.25f;
+  return base * (0.32f + 0.68f * diff) + glm::vec3(s);
+}
+
+}  // namespace
+
+// The analytic sphere against a CPU ray cast through the same camera: coverage (pixel count) and mean
+// colour of the sphere, for both ends of the colour map.
+TEST(Image, AnalyticSphereMatchesCpuRayCast) {
+  for (float a : {0.0f, 1.0f}) {
+    auto s = small(CameraPreset::Side);
+    s.overlay = false;
+    s.draw_vial = false;
+    Renderer r(context(), s);
+    const FrameData f = one_sphere(a);
+    const Image img{s.width_px, s.height_px, r.render(f)};
+    float vm[16], pm[16];
+    camera_matrices(s, f.vial_radius_m, f.vial_length_m, vm, pm);
+    const glm::mat4 view = glm::make_mat4(vm), inv_proj = glm::inverse(glm::make_mat4(pm));
+    const glm::vec3 c = glm::vec3(view * glm::vec4(0, 0, 0, 1));
+    const auto cc = conversion_colour(a);
+    const glm::vec3 base(cc[0], cc[1], cc[2]);
+    const std::uint8_t bg[3] = {static_cast<std::uint8_t>(std::lround(0.11 * 255)),
+                                static_cast<std::uint8_t>(std::lround(0.12 * 255)),
+                                static_cast<std::uint8_t>(std::lround(0.14 * 255))};
+    long cpu_px = 0, gpu_px = 0;
+    glm::dvec3 cpu_sum(0), gpu_sum(0);
+    for (int y = 0; y < s.height_px; ++y)
+      for (int x = 0; x < s.width_px; ++x) {
+        const std::uint8_t* p = &img.rgba[4 * (static_cast<std::size_t>(y) * s.width_px + x)];
+        if (p[0] != bg[0] || p[1] != bg[1] || p[2] != bg[2]) {
+          ++gpu_px;
+          gpu_sum += glm::dvec3(p[0], p[1], p[2]);
+        }
+        // ray through the pixel centre (row 0 is the top)
+        const glm::vec4 ndc(2.0f * (x + 0.5f) / s.width_px - 1.0f, 1.0f - 2.0f * (y + 0.5f) / s.height_px, -1.0f, 1.0f);
+        glm::vec4 q = inv_proj * ndc;
+        const glm::vec3 d = glm::normalize(glm::vec3(q) / q.w);
+        const glm::vec3 hh = c - glm::dot(c, d) * d;
+        const float disc = f.particle_radius_m * f.particle_radius_m - glm::dot(hh, hh);
+        if (disc < 0) continue;
+        const glm::vec3 hit = (glm::dot(c, d) - std::sqrt(disc)) * d;
+        const glm::vec3 col = glm::clamp(shade(base, (hit - c) / f.particle_radius_m, d), 0.0f, 1.0f);
+        ++cpu_px;
+        cpu_sum += glm::dvec3(col) * 255.0;
+      }
+    ASSERT_GT(cpu_px, 1000);
+    EXPECT_NEAR(static_cast<double>(gpu_px) / cpu_px, 1.0, 0.01) << "alpha " << a;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(gpu_sum[k] / gpu_px, cpu_sum[k] / cpu_px, 1.5) << "alpha " << a << " channel " << k;
+    check_baseline(a == 0 ? "sphere_alpha0" : "sphere_alpha1", img);
+  }
+}
+
+// A real small run (300 particles, 0.16 s, reaction on) drawn from each camera preset.
+TEST(Image, SmallRunSnapshotChecksums) {
+  const std::string text =
+      "base = \"run01\"\n[charge]\nparticle_count = 300\n[reaction]\nrelaxation_periods = 0.5\n"
+      "[output]\nsnapshot_times_s = []\n";
+  Scene scene = parse_scene({"image-small.toml", text});
+  SimOptions opt;
+  opt.track_ball_contacts = true;
+  Simulation sim(scene, opt);
+  ImpactLog impacts(scene.impact_gap_m);
+  OnlineReaction reaction(ReactionParams::from(scene), scene.particle_count, scene.particle_radius_m(), scene.seed);
+  const long steps = std::lround(0.16 / scene.dt_s);
+  while (sim.step_index() < steps) {
+    sim.step();
+    impacts.after_step(sim);
+    reaction.after_step(sim, &impacts);
+  }
+  ASSERT_TRUE(reaction.ignited());
+  const FrameRecord fr = capture_frame(sim);
+  FrameData f;
+  f.centres = fr.xyz;
+  f.ball_centre = fr.ball;
+  f.t_s = sim.time_s();
+  f.period_s = scene.period_s();
+  f.particle_radius_m = static_cast<float>(scene.particle_radius_m());
+  f.ball_radius_m = static_cast<float>(scene.ball_radius_m());
+  const auto al = reaction.alphas(sim.time_s());
+  f.scalar.assign(al.begin(), al.end());
+  int reacting = 0;
+  for (double a : al) reacting += a > 0.05;
+  EXPECT_GT(reacting, 0) << "the snapshot should show some conversion";
+  for (auto [cam, name] : {std::pair{CameraPreset::Side, "run_side"}, std::pair{CameraPreset::Oblique, "run_oblique"},
+                           std::pair{CameraPreset::Axial, "run_axial"}}) {
+    Renderer r(context(), small(cam));
+    check_baseline(name, Image{320, 180, r.render(f)});
+  }
+}
+
+// The MP4 by its properties, and one decoded frame against its source image.
+TEST(Image, VideoPropertiesAndDecodedFrame) {
+  if (!video_supported()) GTEST_SKIP() << "built without FFmpeg";
+  auto s = small(CameraPreset::Oblique);
+  Renderer r(context(), s);
+  VideoSettings vs;
+  vs.width_px = 320;
+  vs.height_px = 180;
+  vs.frame_rate_hz = 25;
+  vs.encoder_threads = 1;
+  const fs::path path = fs::temp_directory_path() / "millviz_image_test.mp4";
+  fs::remove(path);
+  std::vector<Image> src;
+  {
+    auto w = open_video(path, vs);
+    for (int k = 0; k < 12; ++k) {
+      FrameData f = one_sphere(k / 11.0f);
+      f.centres = {0.02f * (k / 11.0f - 0.5f), 0.0f, 0.0f};
+      f.ball_centre = {-0.015f, 0.0f, 0.0f};
+      f.ball_radius_m = 6.2e-3f;
+      f.t_s = k * 1e-3;
+      src.push_back(Image{320, 180, r.render(f)});
+      w->add_frame(src.back().rgba);
+    }
+    EXPECT_FALSE(fs::exists(path)) << "nothing may appear at the final path before finish()";
+    w->finish();
+  }
+  const VideoInfo info = probe_video(path);
+  EXPECT_EQ(info.codec, "h264");
+  EXPECT_EQ(info.pixel_format, "yuv420p");
+  EXPECT_EQ(info.colour_space, "bt709");
+  EXPECT_EQ(info.width, 320);
+  EXPECT_EQ(info.height, 180);
+  EXPECT_EQ(info.frame_count, 12);
+  EXPECT_NEAR(info.frame_rate_hz, 25.0, 1e-9);
+  EXPECT_NEAR(info.duration_s, 12 / 25.0, 0.5 / 25);
+  const Image dec = decode_video_frame(path, 6);
+  const auto d = compare_images(dec, src[6], 255);
+  std::cout << "decoded frame 6 vs its source: PSNR " << d.psnr_db << " dB\n";
+  EXPECT_GE(d.psnr_db, 35.0);
+  if (!::testing::Test::HasFailure()) fs::remove(path);
+}
