@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "io.h"
@@ -51,10 +52,54 @@ void ImpactLog::after_step(const Simulation& sim) {
   }
 }
 
-std::string ImpactLog::csv() const {
+std::string ImpactLog::csv() const { return csv_until(std::numeric_limits<double>::infinity()); }
+
+namespace {
+void put_impact(ByteWriter& w, const Impact& im) {
+  w.pod(im.t_start_s), w.pod(im.t_end_s), w.pod(im.wall), w.pod(im.normal_speed_m_s), w.pod(im.ke_before_j),
+      w.pod(im.ke_after_j), w.pod(im.min_gap_m);
+  w.vec(im.compressed);
+}
+Impact get_impact(ByteReader& r) {
+  Impact im;
+  im.t_start_s = r.pod<double>(), im.t_end_s = r.pod<double>(), im.wall = r.pod<int>();
+  im.normal_speed_m_s = r.pod<double>(), im.ke_before_j = r.pod<double>(), im.ke_after_j = r.pod<double>();
+  im.min_gap_m = r.pod<double>();
+  im.compressed = r.vec<int>();
+  return im;
+}
+}  // namespace
+
+void ImpactLog::save(ByteWriter& w) const {
+  w.pod(gap_m_);
+  for (int k = 0; k < 3; ++k) {
+    w.pod<std::uint8_t>(open_[k]);
+    put_impact(w, cur_[k]);
+    w.vec(now_[k]);
+  }
+  w.vec(mark_);
+  w.pod<std::uint64_t>(done_.size());
+  for (const auto& im : done_) put_impact(w, im);
+}
+
+void ImpactLog::load(ByteReader& r) {
+  if (r.pod<double>() != gap_m_) r.fail("impact gap differs");
+  for (int k = 0; k < 3; ++k) {
+    open_[k] = r.pod<std::uint8_t>() != 0;
+    cur_[k] = get_impact(r);
+    now_[k] = r.vec<int>();
+  }
+  mark_ = r.vec<char>();
+  const auto n = r.pod<std::uint64_t>();
+  done_.clear();
+  for (std::uint64_t k = 0; k < n; ++k) done_.push_back(get_impact(r));
+}
+
+std::string ImpactLog::csv_until(double t_last_s) const {
   std::ostringstream o;
   o << "t_start_s,t_end_s,wall,normal_speed_m_s,ke_before_J,ke_after_J,min_gap_m,n_compressed,compressed_ids\n";
   for (const auto& im : done_) {
+    if (im.t_end_s > t_last_s) break;
     o << fmt(im.t_start_s) << ',' << fmt(im.t_end_s) << ',' << wall_name(im.wall) << ',' << fmt(im.normal_speed_m_s)
       << ',' << fmt(im.ke_before_j) << ',' << fmt(im.ke_after_j) << ',' << fmt(im.min_gap_m) << ','
       << im.compressed.size() << ',';
@@ -64,16 +109,32 @@ std::string ImpactLog::csv() const {
   return o.str();
 }
 
-Histogram x_histogram(const Simulation& sim, double bin_m) {
+SnapshotRecord capture_snapshot(const Simulation& sim) {
+  SnapshotRecord r;
+  r.step = sim.step_index();
+  r.t_s = sim.time_s();
+  const int n = sim.particle_count();
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z(), VX = sim.vx(), VY = sim.vy(), VZ = sim.vz();
+  for (auto* v : {&r.x, &r.y, &r.z, &r.vx, &r.vy, &r.vz}) v->resize(n);
+  for (int id = 0; id < n; ++id) {
+    r.x[id] = X[id], r.y[id] = Y[id], r.z[id] = Z[id];
+    r.vx[id] = VX[id], r.vy[id] = VY[id], r.vz[id] = VZ[id];
+  }
+  r.ball_x = sim.ball_position();
+  r.ball_v = sim.ball_velocity();
+  return r;
+}
+
+Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin_m) {
   Histogram h;
-  h.t_s = sim.time_s();
-  const double H = sim.scene().half_length_m();
+  h.t_s = snap.t_s;
+  const double H = scene.half_length_m();
   h.bin_m = bin_m;
   const int nb = static_cast<int>(std::ceil(2 * H / bin_m - 1e-9));
   h.x_lo_m = -0.5 * nb * bin_m;  // bins centred on the vial
   h.counts.assign(nb, 0);
-  const auto xs = sim.x();
-  for (int id = 0; id < sim.particle_count(); ++id) {
+  const auto& xs = snap.x;
+  for (std::size_t id = 0; id < xs.size(); ++id) {
     const double x = xs[id];
     int b = static_cast<int>(std::floor((x - h.x_lo_m) / bin_m));
     h.counts[std::clamp(b, 0, nb - 1)]++;
@@ -94,16 +155,16 @@ std::string histograms_csv(const std::vector<Histogram>& hs, int n) {
   return o.str();
 }
 
-std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha) {
-  const int n = sim.particle_count();
+std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& r, const std::vector<double>* alpha) {
+  const int n = static_cast<int>(r.x.size());
   std::ostringstream o;
   o.precision(9);
   o << "# vtk DataFile Version 3.0\n"
-    << "millviz snapshot scene=" << sim.scene().name << " t_s=" << fmt(sim.time_s()) << " step=" << sim.step_index()
+    << "millviz snapshot scene=" << scene.name << " t_s=" << fmt(r.t_s) << " step=" << r.step
     << " (vial frame, SI units)\nASCII\nDATASET POLYDATA\n";
   o << "POINTS " << n + 1 << " double\n";
-  for (int i = 0; i < n; ++i) o << sim.x()[i] << ' ' << sim.y()[i] << ' ' << sim.z()[i] << '\n';
-  const Vec3 b = sim.ball_position(), bv = sim.ball_velocity();
+  for (int i = 0; i < n; ++i) o << r.x[i] << ' ' << r.y[i] << ' ' << r.z[i] << '\n';
+  const Vec3 b = r.ball_x, bv = r.ball_v;
   o << b.x << ' ' << b.y << ' ' << b.z << '\n';
   o << "VERTICES " << n + 1 << ' ' << 2 * (n + 1) << '\n';
   for (int i = 0; i <= n; ++i) o << "1 " << i << '\n';
@@ -112,15 +173,15 @@ std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha
   o << "SCALARS kind int 1\nLOOKUP_TABLE default\n";
   for (int i = 0; i <= n; ++i) o << (i == n ? 1 : 0) << '\n';
   o << "SCALARS radius double 1\nLOOKUP_TABLE default\n";
-  for (int i = 0; i < n; ++i) o << sim.scene().particle_radius_m() << '\n';
-  o << sim.scene().ball_radius_m() << '\n';
+  for (int i = 0; i < n; ++i) o << scene.particle_radius_m() << '\n';
+  o << scene.ball_radius_m() << '\n';
   if (alpha) {
     o << "SCALARS alpha double 1\nLOOKUP_TABLE default\n";
     for (int i = 0; i < n; ++i) o << (*alpha)[i] << '\n';
     o << 0 << '\n';
   }
   o << "VECTORS velocity double\n";
-  for (int i = 0; i < n; ++i) o << sim.vx()[i] << ' ' << sim.vy()[i] << ' ' << sim.vz()[i] << '\n';
+  for (int i = 0; i < n; ++i) o << r.vx[i] << ' ' << r.vy[i] << ' ' << r.vz[i] << '\n';
   o << bv.x << ' ' << bv.y << ' ' << bv.z << '\n';
   return o.str();
 }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "serial.h"
 #include "simulation.h"
 
 namespace millviz {
@@ -21,6 +22,10 @@ class ImpactLog {
   // Particle ids (ascending) compressed between the ball and `wall` at the last observed step.
   const std::vector<int>& compressed_now(int wall) const { return now_[wall]; }
   std::string csv() const;  // header names column and unit
+  // Impacts closed at or before step `last` only (a run that ends before the trajectory does).
+  std::string csv_until(double t_last_s) const;
+  void save(ByteWriter& w) const;  // open impacts, marks and the closed list (checkpoints)
+  void load(ByteReader& r);
 
  private:
   double gap_m_;
@@ -31,18 +36,33 @@ class ImpactLog {
   std::vector<Impact> done_;
 };
 
+// Full powder state at one step, by id (VTK snapshots, x histograms).
+struct SnapshotRecord {
+  long step = 0;
+  double t_s = 0;
+  std::vector<double> x, y, z, vx, vy, vz;  // [m], [m/s]
+  Vec3 ball_x, ball_v;
+};
+SnapshotRecord capture_snapshot(const Simulation& sim);
+
 // x-coordinate histogram of the powder (paper Figure 3): bins of `bin_m` over the vial length.
 struct Histogram {
   double t_s = 0;
   double x_lo_m = 0, bin_m = 0;
   std::vector<long> counts;
 };
-Histogram x_histogram(const Simulation& sim, double bin_m);
+Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin_m);
+inline Histogram x_histogram(const Simulation& sim, double bin_m) {
+  return x_histogram(sim.scene(), capture_snapshot(sim), bin_m);
+}
 std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
 
 // Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, radius [m],
 // velocity [m/s], kind (0 particle, 1 ball), and an optional per-particle scalar.
-std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha = nullptr);
+std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
+inline std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha = nullptr) {
+  return vtk_snapshot(sim.scene(), capture_snapshot(sim), alpha);
+}
 
 // Powder and ball positions at one step, in particle-id order, single precision (video frames, stills;
 // the conversion degree is a function of the ignition times and is computed when the frame is drawn).

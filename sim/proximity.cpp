@@ -1,0 +1,158 @@
+#include "proximity.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace millviz {
+
+ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r, int n, double hx, double hr,
+                                     double skin)
+    : d_(std::move(thresholds_m)), r_(r), n_(n), skin_(skin), hx_(hx), hr_(hr) {
+  std::sort(d_.begin(), d_.end());
+  d_.erase(std::unique(d_.begin(), d_.end()), d_.end());
+  if (d_.empty() || d_.size() > 16) throw std::invalid_argument("proximity log needs 1..16 thresholds");
+  closed_.resize(d_.size());
+  px_.resize(n_), py_.resize(n_), pz_.resize(n_);
+}
+
+void ProximityRecorder::rebuild() {
+  // Candidate pairs: centre distance <= 2 r + d_max + skin, from a dense grid of cells at least that
+  // size over the vial's bounding box (counting sort by cell, ids ascending within a cell).
+  const double reach = 2 * r_ + d_.back() + skin_;
+  const double reach2 = reach * reach;
+  const double lo[3] = {-hx_ - reach, -hr_ - reach, -hr_ - reach};
+  int nc[3];
+  double inv[3];
+  for (int a = 0; a < 3; ++a) {
+    const double len = -2 * lo[a];
+    nc[a] = std::max(1, static_cast<int>(std::floor(len / reach)));
+    inv[a] = nc[a] / len;
+  }
+  auto cidx = [&](double v, int a) { return std::clamp(static_cast<int>((v - lo[a]) * inv[a]), 0, nc[a] - 1); };
+  const std::size_t cells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  cell_start_.assign(cells + 1, 0);
+  cell_of_.resize(n_);
+  for (int id = 0; id < n_; ++id) {
+    const int c = (cidx(pz_[id], 2) * nc[1] + cidx(py_[id], 1)) * nc[0] + cidx(px_[id], 0);
+    cell_of_[id] = c;
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_ids_.resize(n_);
+  {
+    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (int id = 0; id < n_; ++id) cell_ids_[fill[cell_of_[id]]++] = id;
+  }
+  std::vector<std::int32_t> ni, nj;
+  ni.reserve(ci_.size() + 1024), nj.reserve(ci_.size() + 1024);
+  std::vector<std::int32_t> row;
+  for (int i = 0; i < n_; ++i) {
+    row.clear();
+    const int c = cell_of_[i];
+    const int cx = c % nc[0], cy = (c / nc[0]) % nc[1], cz = c / (nc[0] * nc[1]);
+    for (int z = std::max(0, cz - 1); z <= std::min(nc[2] - 1, cz + 1); ++z)
+      for (int y = std::max(0, cy - 1); y <= std::min(nc[1] - 1, cy + 1); ++y)
+        for (int x = std::max(0, cx - 1); x <= std::min(nc[0] - 1, cx + 1); ++x) {
+          const int cc = (z * nc[1] + y) * nc[0] + x;
+          for (int k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
+            const int j = cell_ids_[k];
+            if (j <= i) continue;
+            const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
+            if (ex * ex + ey * ey + ez * ez <= reach2) row.push_back(j);
+          }
+        }
+    std::sort(row.begin(), row.end());
+    for (int j : row) ni.push_back(i), nj.push_back(j);
+  }
+  // carry the open intervals over (every pair in range is within reach, so it is in the new list)
+  const std::size_t K = d_.size();
+  std::vector<std::uint8_t> nk(ni.size(), static_cast<std::uint8_t>(K));
+  std::vector<std::int64_t> ns(ni.size() * K, 0);
+  std::size_t o = 0;
+  for (std::size_t p = 0; p < ni.size() && o < ci_.size(); ++p) {
+    while (o < ci_.size() && (ci_[o] < ni[p] || (ci_[o] == ni[p] && cj_[o] < nj[p]))) ++o;
+    if (o < ci_.size() && ci_[o] == ni[p] && cj_[o] == nj[p]) {
+      nk[p] = k0_[o];
+      std::copy(start_.begin() + o * K, start_.begin() + (o + 1) * K, ns.begin() + p * K);
+    }
+  }
+  ci_.swap(ni), cj_.swap(nj), k0_.swap(nk), start_.swap(ns);
+  bx_ = px_, by_ = py_, bz_ = pz_;
+  built_ = true;
+  ++builds_;
+}
+
+void ProximityRecorder::after_step(const Simulation& sim) {
+  const long st = sim.step_index();
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  for (int id = 0; id < n_; ++id) px_[id] = X[id], py_[id] = Y[id], pz_[id] = Z[id];
+  if (!built_) {
+    rebuild();
+  } else {
+    // two largest displacements since the candidate build: their sum bounds any pair's approach
+    double a = 0, b = 0;
+    for (int id = 0; id < n_; ++id) {
+      const double ex = px_[id] - bx_[id], ey = py_[id] - by_[id], ez = pz_[id] - bz_[id];
+      const double s = ex * ex + ey * ey + ez * ez;
+      if (s > a) b = a, a = s;
+      else if (s > b) b = s;
+    }
+    if (std::sqrt(a) + std::sqrt(b) > skin_) rebuild();
+  }
+  const std::size_t K = d_.size();
+  const double two_r = 2 * r_;
+  for (std::size_t p = 0; p < ci_.size(); ++p) {
+    const int i = ci_[p], j = cj_[p];
+    const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
+    const double gap = std::sqrt(ex * ex + ey * ey + ez * ez) - two_r;  // surface gap [m], as the online check
+    std::size_t k = 0;
+    while (k < K && !(gap <= d_[k])) ++k;
+    const std::size_t old = k0_[p];
+    if (k == old) continue;
+    if (k < old) {
+      for (std::size_t q = k; q < old; ++q) start_[p * K + q] = st;  // entering thresholds k..old-1
+    } else {
+      for (std::size_t q = old; q < k; ++q) closed_[q].push_back({i, j, start_[p * K + q], st - 1});
+    }
+    k0_[p] = static_cast<std::uint8_t>(k);
+  }
+}
+
+std::vector<std::vector<ProximityInterval>> ProximityRecorder::intervals(long last_step) const {
+  auto out = closed_;
+  const std::size_t K = d_.size();
+  for (std::size_t p = 0; p < ci_.size(); ++p)
+    for (std::size_t q = k0_[p]; q < K; ++q) out[q].push_back({ci_[p], cj_[p], start_[p * K + q], last_step});
+  return out;
+}
+
+void ProximityRecorder::save(ByteWriter& w) const {
+  w.vec(d_);
+  for (const auto& c : closed_) w.vec(c);
+  // open intervals as (i, j, k0, starts)
+  std::vector<std::int32_t> oi, oj;
+  std::vector<std::uint8_t> ok;
+  std::vector<std::int64_t> os;
+  const std::size_t K = d_.size();
+  for (std::size_t p = 0; p < ci_.size(); ++p) {
+    if (k0_[p] == K) continue;
+    oi.push_back(ci_[p]), oj.push_back(cj_[p]), ok.push_back(k0_[p]);
+    os.insert(os.end(), start_.begin() + p * K, start_.begin() + (p + 1) * K);
+  }
+  w.vec(oi), w.vec(oj), w.vec(ok), w.vec(os);
+}
+
+void ProximityRecorder::load(ByteReader& r) {
+  if (r.vec<double>() != d_) r.fail("proximity thresholds differ");
+  for (auto& c : closed_) c = r.vec<ProximityInterval>();
+  auto oi = r.vec<std::int32_t>(), oj = r.vec<std::int32_t>();
+  auto ok = r.vec<std::uint8_t>();
+  auto os = r.vec<std::int64_t>();
+  const std::size_t K = d_.size();
+  if (oj.size() != oi.size() || ok.size() != oi.size() || os.size() != oi.size() * K) r.fail("open proximity state");
+  // the open pairs become the candidate list; the first after_step rebuilds it around them
+  ci_ = std::move(oi), cj_ = std::move(oj), k0_ = std::move(ok), start_ = std::move(os);
+  built_ = false;
+}
+
+}  // namespace millviz

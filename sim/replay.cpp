@@ -1,0 +1,184 @@
+#include "replay.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <sstream>
+
+#include "io.h"
+#include "rng.h"
+
+namespace millviz {
+
+namespace {
+constexpr double kNever = std::numeric_limits<double>::infinity();
+}
+
+double ReactionResult::alpha_cum(double t) const {
+  double s = 0;  // Eq. (3): alpha_cum = (1/N_p) sum_i alpha_i(t)
+  for (int id : order) s += jmak_alpha(p.k_per_s, p.n, t - t_ig[id]);
+  return n > 0 ? s / n : 0.0;
+}
+
+std::vector<double> ReactionResult::alphas(double t) const {
+  std::vector<double> a(n, 0.0);
+  for (int id : order) a[id] = jmak_alpha(p.k_per_s, p.n, t - t_ig[id]);
+  return a;
+}
+
+double ReactionResult::last_window_close_s() const {
+  const double tau_close = jmak_time(p.k_per_s, p.n, 1.0 - p.alpha_min);
+  double t = -kNever;
+  for (int id : order) t = std::max(t, t_ig[id] + tau_close);
+  return t;
+}
+
+std::string ReactionResult::ignition_csv() const {
+  std::ostringstream o;
+  o << "particle_id,t_ig_s,igniter_id,gap_at_ignition_m\n";
+  for (int id : order) {
+    o << id << ',' << fmt(t_ig[id]) << ',' << igniter[id] << ',';
+    if (!gap_m.empty()) o << fmt(gap_m[id]);
+    o << '\n';
+  }
+  return o.str();
+}
+
+ReactionResult online_result(const OnlineReaction& r, const ReactionParams& p, int n) {
+  ReactionResult out;
+  out.p = p;
+  out.n = n;
+  out.t_ig = r.ignition_times();
+  out.first = r.first_ignition();
+  out.igniter.assign(n, -1);
+  out.gap_m.assign(n, 0.0);
+  for (int id = 0; id < n; ++id)
+    if (std::isfinite(out.t_ig[id])) out.order.push_back(id);
+  std::stable_sort(out.order.begin(), out.order.end(), [&](int a, int b) { return out.t_ig[a] < out.t_ig[b]; });
+  // igniters and gaps from the online CSV, so both paths print the same way
+  std::istringstream in(r.ignition_csv());
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    int id, ig;
+    double t, g;
+    char c;
+    std::istringstream ls(line);
+    ls >> id >> c >> t >> c >> ig >> c >> g;
+    out.igniter[id] = ig;
+    out.gap_m[id] = g;
+  }
+  return out;
+}
+
+ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, double dt, std::uint64_t seed) {
+  ReplayOutcome out;
+  ReactionResult& R = out.result;
+  const int n = tr.simulation().particle_count();
+  R.p = p;
+  R.n = n;
+  R.t_ig.assign(n, kNever);
+  R.igniter.assign(n, -1);
+  const long horizon = tr.steps();
+  auto t_of = [&](long step) { return static_cast<double>(step) * dt; };  // t = step dt, as the engine
+
+  // 1. First ignition: the first step at t >= t_relax with particles compressed between ball and a base
+  // (base- before base+), one of them chosen with the scene's seed (as OnlineReaction::ignite_first).
+  long s0 = -1;
+  for (const auto& c : tr.candidates()) {
+    if (!(t_of(c.step) >= p.t_relax_s)) continue;
+    if (s0 >= 0 && c.step != s0) break;
+    if (s0 >= 0) continue;  // base+ record of the same step: base- was first
+    s0 = c.step;
+    const auto pick = random_below(c.ids.size(), RngStream::Ignition, seed, static_cast<std::uint64_t>(c.step));
+    R.first.particle = c.ids[pick];
+    R.first.t_s = t_of(c.step);
+    R.first.wall = c.wall;
+    R.first.candidates = static_cast<int>(c.ids.size());
+    R.first.impact_speed_m_s = c.speed_m_s;
+  }
+  if (s0 < 0) return out;  // not ignited within the trajectory
+  if (tr.proximity_start_step() < 0 || tr.proximity_start_step() > s0 + 1) {
+    out.log_sufficient = false;
+    return out;
+  }
+
+  // 2. Earliest arrival over the proximity intervals of d_ig (both directions), in order of ignition step.
+  const auto iv = tr.proximity(p.d_ig_m);
+  std::vector<int> head(n + 1, 0);
+  for (const auto& v : iv) ++head[v.i + 1], ++head[v.j + 1];
+  for (int k = 0; k < n; ++k) head[k + 1] += head[k];
+  struct Arc {
+    int other;
+    long first, last;
+  };
+  std::vector<Arc> arcs(head[n]);
+  std::vector<int> fill(head.begin(), head.end() - 1);
+  for (const auto& v : iv) {
+    arcs[fill[v.i]++] = {v.j, v.first, v.last};
+    arcs[fill[v.j]++] = {v.i, v.first, v.last};
+  }
+  const double tau_open = jmak_time(p.k_per_s, p.n, p.alpha_min);
+  const double tau_close = jmak_time(p.k_per_s, p.n, 1.0 - p.alpha_min);
+  const long ci = p.check_interval_steps;
+  std::vector<long> best(n, std::numeric_limits<long>::max());
+  std::vector<int> best_by(n, -1);
+  std::vector<long> s_ig(n, -1);
+  using Key = std::pair<long, int>;  // (step, id): earlier step first, then lower id
+  std::priority_queue<Key, std::vector<Key>, std::greater<Key>> q;
+  best[R.first.particle] = s0;
+  q.push({s0, R.first.particle});
+  auto in_window = [&](long c, long si) {
+    const double tau = t_of(c) - t_of(si);  // as OnlineReaction::propagate: t - t_ig
+    return tau >= tau_open && tau <= tau_close;
+  };
+  while (!q.empty()) {
+    const auto [si, i] = q.top();
+    q.pop();
+    if (s_ig[i] >= 0 || si != best[i]) continue;
+    s_ig[i] = si;
+    R.order.push_back(i);
+    R.igniter[i] = best_by[i];
+    // i's checks: steps c > si with c % ci == 0 inside its window; the first one after tau_open
+    long c0 = si + 1;
+    const long guess = static_cast<long>(std::floor((t_of(si) + tau_open) / dt)) - 2;
+    c0 = std::max(c0, guess);
+    c0 += (ci - c0 % ci) % ci;
+    while (!in_window(c0, si) && t_of(c0) - t_of(si) < tau_open) c0 += ci;
+    if (!in_window(c0, si)) continue;  // empty window on the schedule
+    for (int a = head[i]; a < head[i + 1]; ++a) {
+      const Arc& e = arcs[a];
+      const int j = e.other;
+      if (s_ig[j] >= 0) continue;
+      long c = std::max(c0, e.first);
+      c += (ci - c % ci) % ci;
+      if (c > e.last || !in_window(c, si)) continue;
+      if (c < best[j] || (c == best[j] && i < best_by[j])) {
+        best[j] = c;
+        best_by[j] = i;
+        q.push({c, j});
+      }
+    }
+  }
+  for (int id : R.order) R.t_ig[id] = t_of(s_ig[id]);  // every arc ends by the horizon, so every ignition does
+
+  // 3. Where the online run would stop: the step of the last ignition when every particle reacts, else
+  // the first step after the last window closes.
+  long last_ig = 0;
+  for (int id : R.order) last_ig = std::max(last_ig, s_ig[id]);
+  long e;
+  if (R.ignited_count() == n) {
+    e = last_ig;
+  } else if (!std::isfinite(R.last_window_close_s())) {
+    return out;  // alpha_min = 0: a window never closes, the run goes on to its horizon
+  } else {
+    const double L = R.last_window_close_s();
+    e = std::max(last_ig, static_cast<long>(std::floor(L / dt)) - 1);
+    while (!(t_of(e) > L)) ++e;
+  }
+  out.end_step = e <= horizon ? e : -1;
+  return out;
+}
+
+}  // namespace millviz

@@ -1,0 +1,226 @@
+#include "trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'M', 'V', 'T', 'R', 'A', 'J', '0', '1'};
+
+SimOptions sim_options(const TrajectoryNeeds& n, int threads) {
+  SimOptions o;
+  o.threads = threads;
+  o.energy_balance = n.energy;
+  o.track_ball_contacts = true;  // the impact log (and the ignition candidates) always run
+  return o;
+}
+
+bool contains_all(const std::vector<long>& have, const std::vector<long>& want, long upto) {
+  for (long s : want)
+    if (s <= upto && !std::binary_search(have.begin(), have.end(), s)) return false;
+  return true;
+}
+
+}  // namespace
+
+Trajectory::Trajectory(const Scene& scene, const TrajectoryNeeds& needs, int threads)
+    : scene_(scene), needs_(needs), impacts_(scene.impact_gap_m) {
+  std::sort(needs_.thresholds_m.begin(), needs_.thresholds_m.end());
+  needs_.thresholds_m.erase(std::unique(needs_.thresholds_m.begin(), needs_.thresholds_m.end()), needs_.thresholds_m.end());
+  for (auto* v : {&needs_.frame_steps, &needs_.snapshot_steps}) {
+    std::sort(v->begin(), v->end());
+    v->erase(std::unique(v->begin(), v->end()), v->end());
+  }
+  sim_ = std::make_unique<Simulation>(scene_, sim_options(needs_, threads));
+  row_every_ = std::max(1L, std::lround(1e-4 / scene_.dt_s));  // one indicator row per 0.1 ms
+  observe();
+}
+
+bool Trajectory::serves(const TrajectoryNeeds& n, std::string* why) const {
+  auto no = [&](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  if (n.energy && !needs_.energy) return no("it has no energy balance");
+  for (double d : n.thresholds_m)
+    if (!std::binary_search(needs_.thresholds_m.begin(), needs_.thresholds_m.end(), d))
+      return no("its proximity log lacks the threshold d_ig = " + std::to_string(d) + " m");
+  if (!n.thresholds_m.empty() && n.t_relax_s < needs_.t_relax_s)
+    return no("its proximity log starts after an earlier relaxation time");
+  if (n.frame_every > 0 && !(needs_.frame_every > 0 && n.frame_every % needs_.frame_every == 0))
+    return no("it has no video frames at this frame interval");
+  for (long s : n.frame_steps)
+    if (s <= steps() && !frames_.count(s)) {
+      const bool video_frame = needs_.frame_every > 0 && s % needs_.frame_every == 0;
+      if (!video_frame) return no("it lacks a requested still");
+    }
+  if (!contains_all(needs_.snapshot_steps, n.snapshot_steps, steps()))
+    return no("it lacks a requested snapshot or histogram time");
+  return true;
+}
+
+void Trajectory::add_future_needs(const TrajectoryNeeds& n) {
+  for (auto [have, want] : {std::pair{&needs_.frame_steps, &n.frame_steps}, std::pair{&needs_.snapshot_steps, &n.snapshot_steps}}) {
+    for (long s : *want)
+      if (s > steps()) have->push_back(s);
+    std::sort(have->begin(), have->end());
+    have->erase(std::unique(have->begin(), have->end()), have->end());
+  }
+}
+
+void Trajectory::observe() {
+  const Simulation& sim = *sim_;
+  const long st = sim.step_index();
+  impacts_.after_step(sim);
+  for (int w = 0; w < 2; ++w) {  // ignition candidates at the two bases
+    const Impact* open = impacts_.open_impact(w);
+    const auto& c = impacts_.compressed_now(w);
+    if (open && !c.empty()) candidates_.push_back({st, w, open->normal_speed_m_s, c});
+  }
+  if (prox_) prox_->after_step(sim);
+  if (!needs_.thresholds_m.empty() && !prox_ && sim.time_s() >= needs_.t_relax_s && !candidates_.empty() &&
+      candidates_.back().step == st) {
+    // the earliest possible ignition: the log is needed from the next step on
+    prox_ = std::make_unique<ProximityRecorder>(needs_.thresholds_m, scene_.particle_radius_m(), sim.particle_count(),
+                                                scene_.half_length_m(), scene_.vial_radius_m);
+    prox_start_ = st + 1;
+  }
+  const bool frame = (needs_.frame_every > 0 && st % needs_.frame_every == 0) ||
+                     std::binary_search(needs_.frame_steps.begin(), needs_.frame_steps.end(), st);
+  if (frame) frames_[st] = capture_frame(sim);
+  if (std::binary_search(needs_.snapshot_steps.begin(), needs_.snapshot_steps.end(), st))
+    snapshots_[st] = capture_snapshot(sim);
+  if (st % row_every_ == 0) {
+    IndicatorRow r;
+    r.step = st;
+    if (needs_.energy) {
+      const auto& e = sim.energy();
+      r.kinetic_j = e.kinetic_j, r.spring_j = e.spring_j, r.work_fictitious_j = e.work_fictitious_j;
+      r.dissipated_j = e.dissipated_j, r.residual_j = e.residual_j(), r.max_abs_residual_j = e.max_abs_residual_j;
+    }
+    for (int c = 0; c < kPairClassCount; ++c) r.max_overlap[c] = sim.max_overlap_ratio()[c];
+    r.neighbour_builds = sim.neighbour_builds();
+    rows_.push_back(r);
+  }
+}
+
+void Trajectory::extend(long to_step, const std::function<void(long)>& progress) {
+  while (sim_->step_index() < to_step) {
+    sim_->step();
+    observe();
+    if (progress) progress(sim_->step_index());
+  }
+}
+
+std::vector<ProximityInterval> Trajectory::proximity(double d) const {
+  if (!prox_) return {};
+  const auto& th = prox_->thresholds();
+  const auto it = std::find(th.begin(), th.end(), d);
+  if (it == th.end()) throw std::logic_error("proximity threshold not recorded");
+  return prox_->intervals(steps())[static_cast<std::size_t>(it - th.begin())];
+}
+
+std::size_t Trajectory::proximity_intervals() const {
+  if (!prox_) return 0;
+  std::size_t n = 0;
+  for (const auto& v : prox_->intervals(steps())) n += v.size();
+  return n;
+}
+
+void Trajectory::save(const fs::path& p) const {
+  ByteWriter w;
+  w.str(mechanical_input_hash(scene_));
+  w.pod<std::uint8_t>(needs_.energy);
+  w.vec(needs_.thresholds_m);
+  w.pod(needs_.t_relax_s);
+  w.pod(needs_.frame_every);
+  w.vec(needs_.frame_steps);
+  w.vec(needs_.snapshot_steps);
+  w.pod(sim_->step_index());
+  w.vec(sim_->save_state());
+  impacts_.save(w);
+  w.pod<std::uint64_t>(candidates_.size());
+  for (const auto& c : candidates_) w.pod(c.step), w.pod(c.wall), w.pod(c.speed_m_s), w.vec(c.ids);
+  w.pod(prox_start_);
+  if (prox_) prox_->save(w);
+  w.pod<std::uint64_t>(frames_.size());
+  for (const auto& [s, f] : frames_) w.pod(s), w.vec(f.xyz), w.pod(f.ball);
+  w.pod<std::uint64_t>(snapshots_.size());
+  for (const auto& [s, r] : snapshots_) {
+    w.pod(s), w.pod(r.t_s);
+    for (auto* v : {&r.x, &r.y, &r.z, &r.vx, &r.vy, &r.vz}) w.vec(*v);
+    w.pod(r.ball_x), w.pod(r.ball_v);
+  }
+  w.vec(rows_);
+  write_checked_file(p, kMagic, w.bytes());
+}
+
+std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& scene, int threads) {
+  const std::string data = read_checked_file(p, kMagic);
+  ByteReader r(data, p.string());
+  if (r.str() != mechanical_input_hash(scene)) r.fail("it belongs to other mechanical inputs");
+  TrajectoryNeeds n;
+  n.energy = r.pod<std::uint8_t>() != 0;
+  n.thresholds_m = r.vec<double>();
+  n.t_relax_s = r.pod<double>();
+  n.frame_every = r.pod<long>();
+  n.frame_steps = r.vec<long>();
+  n.snapshot_steps = r.vec<long>();
+  auto t = std::unique_ptr<Trajectory>(new Trajectory(scene, n, threads));
+  t->candidates_.clear();
+  t->frames_.clear();
+  t->snapshots_.clear();
+  t->rows_.clear();
+  const long step = r.pod<long>();
+  const auto state = r.vec<double>();
+  try {
+    t->sim_->load_state(step, state);
+  } catch (const std::exception& e) {
+    r.fail(e.what());
+  }
+  t->impacts_.load(r);
+  const auto nc = r.pod<std::uint64_t>();
+  for (std::uint64_t k = 0; k < nc; ++k) {
+    CandidateRecord c;
+    c.step = r.pod<long>(), c.wall = r.pod<int>(), c.speed_m_s = r.pod<double>(), c.ids = r.vec<int>();
+    t->candidates_.push_back(std::move(c));
+  }
+  t->prox_.reset();
+  t->prox_start_ = r.pod<long>();
+  if (t->prox_start_ >= 0) {
+    t->prox_ = std::make_unique<ProximityRecorder>(n.thresholds_m, scene.particle_radius_m(), scene.particle_count,
+                                                   scene.half_length_m(), scene.vial_radius_m);
+    t->prox_->load(r);
+  }
+  const auto nf = r.pod<std::uint64_t>();
+  for (std::uint64_t k = 0; k < nf; ++k) {
+    FrameRecord f;
+    f.step = r.pod<long>(), f.xyz = r.vec<float>(), f.ball = r.pod<std::array<float, 3>>();
+    t->frames_[f.step] = std::move(f);
+  }
+  const auto ns = r.pod<std::uint64_t>();
+  for (std::uint64_t k = 0; k < ns; ++k) {
+    SnapshotRecord s;
+    s.step = r.pod<long>(), s.t_s = r.pod<double>();
+    for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz}) *v = r.vec<double>();
+    s.ball_x = r.pod<Vec3>(), s.ball_v = r.pod<Vec3>();
+    t->snapshots_[s.step] = std::move(s);
+  }
+  t->rows_ = r.vec<IndicatorRow>();
+  if (!r.at_end()) r.fail("trailing data");
+  return t;
+}
+
+fs::path trajectory_cache_dir() {
+  if (const char* d = std::getenv("MILLVIZ_CACHE_DIR"); d && *d) return d;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "millviz";
+  if (const char* h = std::getenv("HOME"); h && *h) return fs::path(h) / ".cache" / "millviz";
+  return fs::path(".cache") / "millviz";
+}
+
+}  // namespace millviz

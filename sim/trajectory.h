@@ -1,0 +1,95 @@
+// A recorded trajectory (README "Trajectory cache"): what the reaction replay, the outputs and the images
+// need of one mechanical run, plus the live state from which it can be extended bit for bit. The reaction
+// does not act on the mechanics, so every scene with the same mechanical inputs shares it.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "observers.h"
+#include "proximity.h"
+#include "simulation.h"
+
+namespace millviz {
+
+// Ignition candidates: at a step where the ball has an open impact with base `wall` and particles are
+// compressed between them (ids ascending), as the online reaction sees them.
+struct CandidateRecord {
+  long step = 0;
+  int wall = 0;
+  double speed_m_s = 0;  // ball speed towards the base when the impact opened [m/s]
+  std::vector<int> ids;
+};
+
+// Error indicators every 0.1 ms of simulated time.
+struct IndicatorRow {
+  long step = 0;
+  double kinetic_j = 0, spring_j = 0, work_fictitious_j = 0, dissipated_j = 0, residual_j = 0;
+  double max_abs_residual_j = 0;
+  double max_overlap[kPairClassCount] = {0, 0, 0, 0};
+  long neighbour_builds = 0;
+};
+
+// What a command needs of the mechanics.
+struct TrajectoryNeeds {
+  bool energy = false;
+  std::vector<double> thresholds_m;  // proximity log thresholds (empty: no reaction)
+  double t_relax_s = 0;              // the log starts after the first ignition candidate at t >= t_relax_s
+  long frame_every = 0;              // video frames at multiples of this step count (0: none)
+  std::vector<long> frame_steps;     // stills
+  std::vector<long> snapshot_steps;  // VTK snapshots and histograms
+};
+
+class Trajectory {
+ public:
+  // A new trajectory at step 0 of `scene`.
+  Trajectory(const Scene& scene, const TrajectoryNeeds& needs, int threads);
+  // Loads a saved one (cache entry or checkpoint); throws CorruptFileError naming the file.
+  static std::unique_ptr<Trajectory> load(const std::filesystem::path& p, const Scene& scene, int threads);
+  void save(const std::filesystem::path& p) const;  // atomic
+
+  // Whether extending this trajectory can serve `needs`; otherwise `why` says what is missing.
+  bool serves(const TrajectoryNeeds& needs, std::string* why) const;
+  // Frames and snapshots requested after the current step are recorded from now on.
+  void add_future_needs(const TrajectoryNeeds& needs);
+  // Steps the mechanics up to `to_step`, recording; `progress(step)` after each step.
+  void extend(long to_step, const std::function<void(long)>& progress = {});
+
+  long steps() const { return sim_->step_index(); }
+  const TrajectoryNeeds& needs() const { return needs_; }
+  const std::vector<CandidateRecord>& candidates() const { return candidates_; }
+  long proximity_start_step() const { return prox_start_; }  // -1: not started
+  // Proximity intervals for threshold d (must be one of needs().thresholds_m), up to steps().
+  std::vector<ProximityInterval> proximity(double d_m) const;
+  std::size_t proximity_intervals() const;
+  const std::map<long, FrameRecord>& frames() const { return frames_; }
+  const std::map<long, SnapshotRecord>& snapshots() const { return snapshots_; }
+  const std::vector<IndicatorRow>& indicators() const { return rows_; }
+  const std::vector<Impact>& impacts() const { return impacts_.impacts(); }
+  const ImpactLog& impact_log() const { return impacts_; }
+  const Simulation& simulation() const { return *sim_; }
+  long indicator_every() const { return row_every_; }
+
+ private:
+  void observe();
+  Scene scene_;
+  TrajectoryNeeds needs_;
+  std::unique_ptr<Simulation> sim_;
+  ImpactLog impacts_;
+  std::unique_ptr<ProximityRecorder> prox_;
+  long prox_start_ = -1;
+  long row_every_ = 1;
+  std::vector<CandidateRecord> candidates_;
+  std::map<long, FrameRecord> frames_;
+  std::map<long, SnapshotRecord> snapshots_;
+  std::vector<IndicatorRow> rows_;
+};
+
+// Cache folder: $MILLVIZ_CACHE_DIR, else $XDG_CACHE_HOME/millviz, else $HOME/.cache/millviz.
+std::filesystem::path trajectory_cache_dir();
+
+}  // namespace millviz
