@@ -11,13 +11,14 @@
 #include "io.h"
 #include "run.h"
 #include "scene.h"
+#include "serial.h"
 #include "simulation.h"
 
 using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "table1", "list", "check", "bench", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -38,6 +39,10 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--no-progress", no_progress, "no progress line on stderr");
   run_cmd->add_flag("--video", run.video, "also write out/<scene>/<scene>.mp4 (H.264, scene keys [render], [video])");
   run_cmd->add_option("--at", run.still_times_s, "also write PNG stills at these times [s]")->check(CLI::Range(0.0, 1e4));
+  run_cmd->add_flag("--no-cache", run.no_cache, "neither read nor write the trajectory cache");
+  run_cmd->add_option("--checkpoint-every", run.checkpoint_every_s,
+                      "wall seconds between checkpoints of the trajectory (default 60; 0: every 0.02 s simulated)")
+      ->check(CLI::Range(0.0, 1e6));
 
   RunRequest still;
   std::string still_out;
@@ -46,6 +51,15 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--at", still.still_times_s, "times of the stills [s]")->required()->check(CLI::Range(0.0, 1e4));
   render_cmd->add_option("--threads", still.threads, "worker threads")->check(CLI::Range(1, 256));
   render_cmd->add_option("--out", still_out, "output folder (default out/<scene>)");
+  render_cmd->add_flag("--no-cache", still.no_cache, "neither read nor write the trajectory cache");
+
+  int table_threads = 1;
+  bool table_no_cache = false;
+  std::string table_out;
+  auto* table_cmd = app.add_subcommand("table1", "all sixteen runs of Table 1 from three trajectories, with a summary");
+  table_cmd->add_option("--threads", table_threads, "worker threads")->check(CLI::Range(1, 256));
+  table_cmd->add_option("--out", table_out, "output folder (default out/; one folder per run)");
+  table_cmd->add_flag("--no-cache", table_no_cache, "do not reuse cached trajectories from earlier commands");
 
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
@@ -88,10 +102,14 @@ int main(int argc, char** argv) {
       still.t_end_s = last;
       return run_command(still);
     }
+    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
     if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps);
   } catch (const SceneError& e) {
+    std::cerr << "millviz: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const CorruptFileError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;
   } catch (const OutputError& e) {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "frames.h"
@@ -15,7 +16,10 @@
 #include "kinematics.h"
 #include "observers.h"
 #include "reaction.h"
+#include "replay.h"
 #include "simulation.h"
+#include "trajectory.h"
+#include "hash.h"
 
 #ifndef MILLVIZ_GIT_REVISION
 #define MILLVIZ_GIT_REVISION "unknown"
@@ -70,11 +74,51 @@ nlohmann::json parameters_json(const Scene& s) {
 
 }  // namespace
 
-int run_command(const RunRequest& req) {
+namespace {
+
+// Proximity thresholds recorded by default: every d_ig of the embedded scenes that share this scene's
+// trajectory, and the scene's own (README "Trajectory cache").
+std::vector<double> shared_thresholds(const Scene& scene) {
+  std::vector<double> d = {scene.ignition_gap_m};
+  const std::string h = mechanical_input_hash(scene);
+  for (const auto& n : embedded_scene_names()) {
+    Scene o = load_scene(n);
+    if (o.reaction_enabled && mechanical_input_hash(o) == h) d.push_back(o.ignition_gap_m);
+  }
+  std::sort(d.begin(), d.end());
+  d.erase(std::unique(d.begin(), d.end()), d.end());
+  return d;
+}
+
+// Cache file of a trajectory: mechanical inputs, the impact gap (it defines the ignition candidates) and
+// the binary's version, so a different build never reuses bits it might not reproduce.
+fs::path cache_file(const Scene& s) {
+  const std::string key = sha256_hex(mechanical_input_hash(s) + "|impact_gap_m=" + fmt(s.impact_gap_m) +
+                                     "|version=" MILLVIZ_VERSION "|revision=" MILLVIZ_GIT_REVISION);
+  return trajectory_cache_dir() / (key.substr(0, 24) + ".traj");
+}
+
+TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
+  a.energy = a.energy || b.energy;
+  if (a.thresholds_m.empty()) a.t_relax_s = b.t_relax_s;
+  else if (!b.thresholds_m.empty()) a.t_relax_s = std::min(a.t_relax_s, b.t_relax_s);
+  a.thresholds_m.insert(a.thresholds_m.end(), b.thresholds_m.begin(), b.thresholds_m.end());
+  a.snapshot_steps.insert(a.snapshot_steps.end(), b.snapshot_steps.begin(), b.snapshot_steps.end());
+  a.frame_steps.insert(a.frame_steps.end(), b.frame_steps.begin(), b.frame_steps.end());
+  if (b.frame_every > 0) a.frame_every = b.frame_every;
+  return a;
+}
+
+}  // namespace
+
+RunSummary run_scene(const RunRequest& req) {
+  RunSummary sum;
+  const auto t_start = Clock::now();
   Scene scene = load_scene(req.scene_arg);
+  sum.scene = scene.name;
   const bool with_reaction = scene.reaction_enabled;
   // Horizon: --t-end if given; else the reaction's max_time_s (the run stops earlier once alpha_cum
-  // reaches 1 - 1e-6), or t_end_s for a mechanics-only scene.
+  // reaches 1 - 1e-6 or the reaction dies out), or t_end_s for a mechanics-only scene.
   const double t_end = req.t_end_s >= 0 ? req.t_end_s : (with_reaction ? scene.max_time_s : scene.t_end_s);
   if (!std::isfinite(t_end) || t_end > 1e4)
     throw SceneError("--t-end " + fmt(t_end) + " is out of range; accepted range: 0 <= value <= 10000 [s]");
@@ -82,131 +126,179 @@ int run_command(const RunRequest& req) {
   const fs::path out = req.out_dir.empty() ? fs::path("out") / scene.name : req.out_dir;
   ensure_writable_dir(out);
   if (!scene.snapshot_times_s.empty()) ensure_writable_dir(out / "snapshots");
-
-  SimOptions opt;
-  opt.threads = req.threads;
-  opt.energy_balance = scene.energy_balance;
-  opt.track_ball_contacts = scene.impact_log || with_reaction;
-  Simulation sim(scene, opt);
-  const long total = std::lround(t_end / scene.dt_s);
-  std::unique_ptr<ImpactLog> impacts;
-  if (scene.impact_log || with_reaction) impacts = std::make_unique<ImpactLog>(scene.impact_gap_m);
-  std::unique_ptr<OnlineReaction> reaction;
-  if (with_reaction)
-    reaction = std::make_unique<OnlineReaction>(ReactionParams::from(scene), scene.particle_count,
-                                                scene.particle_radius_m(), scene.seed);
-  const double target = 1.0 - 1e-6;  // alpha_cum at which a reaction run is complete
-  const auto snap_steps = steps_for_times(scene.snapshot_times_s, scene.dt_s);
-  // Frames: every frame interval for the video, and the requested stills.
-  const long frame_every = std::max(1L, std::lround(scene.frame_interval_s / scene.dt_s));
-  const auto still_steps = steps_for_times(req.still_times_s, scene.dt_s);
+  const double dt = scene.dt_s;
+  auto t_of = [&](long st) { return static_cast<double>(st) * dt; };
+  const long total = std::lround(t_end / dt);
   for (double t : req.still_times_s)
-    if (t > t_end + 0.5 * scene.dt_s)
-      throw SceneError("--at " + fmt(t) + " is beyond the run's horizon " + fmt(t_end) + " s; accepted range: 0 <= value <= " + fmt(t_end) + " [s]");
-  std::size_t next_still = 0;
-  std::vector<FrameRecord> video_frames, still_frames;
-  const auto hist_steps = steps_for_times(scene.histogram_times_s, scene.dt_s);
-  std::size_t next_snap = 0, next_hist = 0;
-  std::vector<Histogram> hists;
-  std::vector<std::string> written;
-  std::ostringstream energy_csv;
-  const long energy_every = std::max(1L, std::lround(1e-4 / scene.dt_s));  // one row per 0.1 ms
-  if (opt.energy_balance) energy_csv << "t_s,kinetic_J,spring_J,work_fictitious_J,dissipated_J,residual_J\n";
+    if (t > t_end + 0.5 * dt)
+      throw SceneError("--at " + fmt(t) + " is beyond the run's horizon " + fmt(t_end) +
+                       " s; accepted range: 0 <= value <= " + fmt(t_end) + " [s]");
 
-  auto observe = [&]() {
-    const long st = sim.step_index();
-    if (impacts) impacts->after_step(sim);
-    if (reaction) reaction->after_step(sim, impacts.get());
-    while (next_snap < snap_steps.size() && snap_steps[next_snap] == st) {
-      char name[64];
-      std::snprintf(name, sizeof name, "snap_%09ld.vtk", st);
-      std::vector<double> alpha;
-      if (reaction) alpha = reaction->alphas(sim.time_s());
-      write_file_atomic(out / "snapshots" / name, vtk_snapshot(sim, reaction ? &alpha : nullptr));
-      written.push_back(std::string("snapshots/") + name);
-      ++next_snap;
-    }
-    if (req.video && st % frame_every == 0) video_frames.push_back(capture_frame(sim));
-    while (next_still < still_steps.size() && still_steps[next_still] == st) {
-      still_frames.push_back(capture_frame(sim));
-      ++next_still;
-    }
-    while (next_hist < hist_steps.size() && hist_steps[next_hist] == st) {
-      hists.push_back(x_histogram(sim, scene.histogram_bin_m));
-      ++next_hist;
-    }
-    if (opt.energy_balance && st % energy_every == 0) {
-      const auto& e = sim.energy();
-      energy_csv << fmt(sim.time_s()) << ',' << fmt(e.kinetic_j) << ',' << fmt(e.spring_j) << ','
-                 << fmt(e.work_fictitious_j) << ',' << fmt(e.dissipated_j) << ',' << fmt(e.residual_j()) << '\n';
-    }
-  };
-  // skip requests before the start, and observe the initial state
-  while (next_snap < snap_steps.size() && snap_steps[next_snap] < 0) ++next_snap;
-  while (next_hist < hist_steps.size() && hist_steps[next_hist] < 0) ++next_hist;
-  observe();
+  // What the outputs need of the mechanics.
+  const ReactionParams params = ReactionParams::from(scene);
+  const auto snap_steps = steps_for_times(scene.snapshot_times_s, dt);
+  const auto hist_steps = steps_for_times(scene.histogram_times_s, dt);
+  const auto still_steps = steps_for_times(req.still_times_s, dt);
+  const long frame_every = std::max(1L, std::lround(scene.frame_interval_s / dt));
+  TrajectoryNeeds needs;
+  needs.energy = scene.energy_balance;
+  if (with_reaction) {
+    needs.thresholds_m = req.thresholds_m.empty() ? shared_thresholds(scene) : req.thresholds_m;
+    needs.thresholds_m.push_back(scene.ignition_gap_m);
+    needs.t_relax_s = params.t_relax_s;
+  }
+  needs.frame_every = req.video ? frame_every : 0;
+  needs.frame_steps = still_steps;
+  needs.snapshot_steps = snap_steps;
+  needs.snapshot_steps.insert(needs.snapshot_steps.end(), hist_steps.begin(), hist_steps.end());
+  long last_output_step = 0;  // snapshots, histograms and stills must be reached
+  for (const auto* v : {&snap_steps, &hist_steps, &still_steps})
+    for (long st : *v)
+      if (st <= total) last_output_step = std::max(last_output_step, st);
 
-  Progress progress(req.progress, total, scene.dt_s);
+  // The trajectory: from the cache (or this run's checkpoint) when it serves, else a new one.
+  const bool use_cache = !req.no_cache;
+  const fs::path store = use_cache ? cache_file(scene) : out / "checkpoint.traj";
+  if (use_cache) ensure_writable_dir(store.parent_path());
+  std::unique_ptr<Trajectory> traj;
+  std::string source = "simulated by this run", cache_note;
+  if (fs::exists(store)) {
+    try {
+      auto t = Trajectory::load(store, scene, req.threads);
+      std::string why;
+      if (t->serves(needs, &why)) {
+        traj = std::move(t);
+        traj->add_future_needs(needs);
+        source = use_cache ? "cache" : "checkpoint";
+      } else {
+        cache_note = "cached trajectory " + store.string() + " not used: " + why + "; re-simulated";
+        needs = merged(t->needs(), needs);
+      }
+    } catch (const CorruptFileError& e) {
+      cache_note = std::string(e.what()) + "; re-simulated";
+      std::cerr << "millviz: " << cache_note << "\n";
+    }
+  }
+  if (!traj) traj = std::make_unique<Trajectory>(scene, needs, req.threads);
+  const long cached_steps = traj->steps();
+
+  Progress progress(req.progress, total, dt);
   const auto t0 = Clock::now();
-  std::string end_reason = "t_end reached";
+  auto last_save = Clock::now();
+  double replay_ms = 0;
   int status = kOk;
   std::string failure;
-  double dem_stop_s = -1;  // when the mechanics stopped because the reaction no longer needed it
-  double video_until_s = -1;  // with --video: frames go on until every ignited particle has alpha >= 0.99
-  try {
-    while (sim.step_index() < total) {
-      sim.step();
-      observe();
-      progress.update(sim.step_index());
-      if (reaction && reaction->ignited()) {
-        const bool outputs_pending =
-            next_snap < snap_steps.size() || next_hist < hist_steps.size() || next_still < still_steps.size();
-        if (outputs_pending) continue;
-        if (video_until_s >= 0) {
-          if (sim.time_s() >= video_until_s) break;
-          continue;
-        }
-        // Every particle reacts: alpha_cum(t) is now closed-form, the mechanics is not needed.
-        // Or nobody is left in its window: no further ignition can happen.
-        if (reaction->ignited_count() == sim.particle_count() || sim.time_s() > reaction->last_window_close_s()) {
-          dem_stop_s = sim.time_s();
-          if (!req.video) break;
-          double last = 0;
-          for (double t : reaction->ignition_times())
-            if (std::isfinite(t)) last = std::max(last, t);
-          video_until_s = last + jmak_time(scene.rate_constant_per_s, scene.avrami_exponent, 0.99);
-        }
+  ReplayOutcome rep;
+  long end = -1;          // the run's last step (outputs are cut there)
+  long reaction_end = -1;  // where the online run's mechanics would stop for the reaction
+  const long chunk = std::max(1L, std::lround(0.02 / dt));
+  bool extended = false;
+  for (;;) {
+    // Decide the end from what is recorded; extend the trajectory while it is undecided.
+    if (with_reaction) {
+      const auto r0 = Clock::now();
+      rep = replay_reaction(*traj, params, dt, scene.seed);
+      replay_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
+      if (!rep.log_sufficient) throw std::logic_error("proximity log starts after the first ignition");
+      reaction_end = rep.end_step;
+    }
+    long e = -1;
+    if (!with_reaction) {
+      e = total;
+    } else if (reaction_end >= 0) {
+      e = reaction_end;
+      if (req.video) {  // frames go on until every ignited particle has alpha >= 0.99
+        double last = 0;
+        for (int id : rep.result.order) last = std::max(last, rep.result.t_ig[id]);
+        const double until = last + jmak_time(params.k_per_s, params.n, 0.99);
+        e = std::max(e, static_cast<long>(std::ceil(until / dt)));
       }
     }
-  } catch (const NonFiniteError& e) {
-    end_reason = "non-finite state";
-    failure = e.what();
-    status = kNonFinite;
+    if (e >= 0) e = std::min(total, std::max(e, last_output_step));
+    if (e < 0 && traj->steps() >= total) e = total;
+    if (e >= 0 && e <= traj->steps()) {
+      end = e;
+      break;
+    }
+    const long target = std::min(total, std::max(traj->steps() + chunk, e));
+    try {
+      traj->extend(target, [&](long st) { progress.update(st); });
+      extended = true;
+    } catch (const NonFiniteError& ex) {
+      failure = ex.what();
+      status = kNonFinite;
+      end = traj->steps();
+      break;
+    }
+    const double since = std::chrono::duration<double>(Clock::now() - last_save).count();
+    if (req.checkpoint_every_s >= 0 && since >= req.checkpoint_every_s) {
+      traj->save(store);  // a kill after this resumes from here
+      last_save = Clock::now();
+    }
   }
   progress.done();
-  const double wall = seconds_since(t0);
+  const double dem_wall = seconds_since(t0);
+  if (status == kOk && extended && use_cache) traj->save(store);
+  if (status == kOk && !use_cache && fs::exists(store)) fs::remove(store);
+  if (status != kOk && extended) traj->save(store);  // for inspection; the next run re-simulates past it
 
-  if (impacts && scene.impact_log) {
-    write_file_atomic(out / "impacts.csv", impacts->csv());
+  std::vector<std::string> written;
+  const double t_last = t_of(end);
+  if (scene.impact_log) {
+    write_file_atomic(out / "impacts.csv", traj->impact_log().csv_until(t_last));
     written.push_back("impacts.csv");
   }
+  const IndicatorRow* row = nullptr;  // the last indicator row at or before the end
+  for (const auto& r : traj->indicators())
+    if (r.step <= end) row = &r;
+  if (scene.energy_balance) {
+    std::ostringstream e;
+    e << "t_s,kinetic_J,spring_J,work_fictitious_J,dissipated_J,residual_J\n";
+    for (const auto& r : traj->indicators()) {
+      if (r.step > end) break;
+      e << fmt(t_of(r.step)) << ',' << fmt(r.kinetic_j) << ',' << fmt(r.spring_j) << ',' << fmt(r.work_fictitious_j)
+        << ',' << fmt(r.dissipated_j) << ',' << fmt(r.residual_j) << '\n';
+    }
+    write_file_atomic(out / "energy.csv", e.str());
+    written.push_back("energy.csv");
+  }
+  const ReactionResult* rr = with_reaction && status == kOk ? &rep.result : nullptr;
+  for (long st : snap_steps) {
+    if (st > end || !traj->snapshots().count(st)) continue;
+    char name[64];
+    std::snprintf(name, sizeof name, "snap_%09ld.vtk", st);
+    std::vector<double> alpha;
+    if (rr) alpha = rr->alphas(t_of(st));
+    write_file_atomic(out / "snapshots" / name, vtk_snapshot(scene, traj->snapshots().at(st), rr ? &alpha : nullptr));
+    written.push_back(std::string("snapshots/") + name);
+  }
+  if (!scene.histogram_times_s.empty()) {
+    std::vector<Histogram> hists;
+    for (long st : hist_steps)
+      if (st <= end && traj->snapshots().count(st)) hists.push_back(x_histogram(scene, traj->snapshots().at(st), scene.histogram_bin_m));
+    write_file_atomic(out / "x_histograms.csv", histograms_csv(hists, scene.particle_count));
+    written.push_back("x_histograms.csv");
+  }
+
+  std::string end_reason = status == kOk ? "t_end reached" : "non-finite state";
   nlohmann::ordered_json rj;
   int reaction_status = kOk;
-  if (reaction && status == kOk) {
+  if (rr) {
+    const double target = 1.0 - 1e-6;  // alpha_cum at which a reaction run is complete
     // alpha_cum on a uniform grid up to completion (closed form past the end of the mechanics) or the horizon
     const double dtg = scene.alpha_cum_interval_s;
-    const bool all = reaction->ignited_count() == sim.particle_count();
-    const double t_stop = all ? t_end : sim.time_s();
+    const bool all = rr->ignited_count() == scene.particle_count;
+    const double t_stop = all ? t_end : t_last;
     std::ostringstream a;
     a << "t_s,alpha_cum,n_ignited\n";
-    const auto& tig = reaction->ignition_times();
-    std::vector<double> sorted_tig(tig.begin(), tig.end());
+    std::vector<double> sorted_tig;
+    for (int id : rr->order) sorted_tig.push_back(rr->t_ig[id]);
     std::sort(sorted_tig.begin(), sorted_tig.end());
     double t_done = -1, t01 = -1, t05 = -1, t09 = -1, last = 0;
     for (long k = 0;; ++k) {
       const double t = k * dtg;
       if (t > t_stop + 1e-12) break;
-      const double ac = reaction->alpha_cum(t);
+      const double ac = rr->alpha_cum(t);
       const long nig = std::upper_bound(sorted_tig.begin(), sorted_tig.end(), t) - sorted_tig.begin();
       a << fmt(t) << ',' << fmt(ac) << ',' << nig << '\n';
       if (t01 < 0 && ac >= 0.1) t01 = t;
@@ -219,62 +311,67 @@ int run_command(const RunRequest& req) {
       }
     }
     write_file_atomic(out / "alpha_cum.csv", a.str());
-    write_file_atomic(out / "ignition.csv", reaction->ignition_csv());
+    write_file_atomic(out / "ignition.csv", rr->ignition_csv());
     written.push_back("alpha_cum.csv");
     written.push_back("ignition.csv");
-    const auto& ig = reaction->first_ignition();
-    if (!reaction->ignited()) {
-      end_reason = "no ball-base impact compressed a particle after relaxation (t >= " +
-                   fmt(scene.relaxation_periods * scene.period_s()) + " s): the reaction never ignited";
+    const auto& ig = rr->first;
+    if (!rr->ignited()) {
+      end_reason = "no ball-base impact compressed a particle after relaxation (t >= " + fmt(params.t_relax_s) +
+                   " s): the reaction never ignited";
       reaction_status = kNoIgnition;
     } else if (t_done >= 0) {
       end_reason = "alpha_cum reached 1 - 1e-6";
     } else if (all) {
       end_reason = "horizon reached before alpha_cum reached 1 - 1e-6 (every particle ignited)";
-    } else if (dem_stop_s >= 0) {
+    } else if (reaction_end >= 0 && reaction_end <= end) {
       end_reason = "reaction extinguished: no reacting particle inside its window, " +
-                   std::to_string(sim.particle_count() - reaction->ignited_count()) + " particles never ignited";
+                   std::to_string(scene.particle_count - rr->ignited_count()) + " particles never ignited";
     } else {
-      end_reason = "horizon reached before alpha_cum reached 1 - 1e-6";
+      end_reason = "horizon reached before alpha_cum reached 1 - 1e-6 (" + std::to_string(rr->ignited_count()) +
+                   " of " + std::to_string(scene.particle_count) + " particles ignited; a longer [reaction] max_time_s or --t-end continues it)";
     }
     rj["ignition"] = {{"particle", ig.particle}, {"t_s", ig.t_s}, {"wall", ig.wall >= 0 ? wall_name(ig.wall) : "none"},
                       {"impact_speed_m_s", ig.impact_speed_m_s}, {"candidates", ig.candidates}};
-    rj["ignited"] = reaction->ignited_count();
+    rj["ignited"] = rr->ignited_count();
     rj["alpha_cum_final"] = last;
-    rj["t_alpha_cum_0.1_s"] = t01 >= 0 ? nlohmann::ordered_json(t01) : nlohmann::ordered_json(nullptr);
-    rj["t_alpha_cum_0.5_s"] = t05 >= 0 ? nlohmann::ordered_json(t05) : nlohmann::ordered_json(nullptr);
-    rj["t_alpha_cum_0.9_s"] = t09 >= 0 ? nlohmann::ordered_json(t09) : nlohmann::ordered_json(nullptr);
-    rj["t_complete_s"] = t_done >= 0 ? nlohmann::ordered_json(t_done) : nlohmann::ordered_json(nullptr);
-    rj["mechanics_stopped_at_s"] = dem_stop_s >= 0 ? nlohmann::ordered_json(dem_stop_s) : nlohmann::ordered_json(nullptr);
-  }
-  if (!scene.histogram_times_s.empty()) {
-    write_file_atomic(out / "x_histograms.csv", histograms_csv(hists, sim.particle_count()));
-    written.push_back("x_histograms.csv");
-  }
-  if (opt.energy_balance) {
-    write_file_atomic(out / "energy.csv", energy_csv.str());
-    written.push_back("energy.csv");
+    auto opt = [](double v) { return v >= 0 ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); };
+    rj["t_alpha_cum_0.1_s"] = opt(t01);
+    rj["t_alpha_cum_0.5_s"] = opt(t05);
+    rj["t_alpha_cum_0.9_s"] = opt(t09);
+    rj["t_complete_s"] = opt(t_done);
+    rj["mechanics_stopped_at_s"] = reaction_end >= 0 && reaction_end <= end ? nlohmann::ordered_json(t_of(reaction_end)) : nlohmann::ordered_json(nullptr);
+    rj["computed_by"] = "replay over the proximity log (README \"Reaction replay\")";
+    rj["replay_ms"] = replay_ms;
+    sum.t01 = t01, sum.t05 = t05, sum.t09 = t09, sum.alpha_cum_final = last, sum.ignited = rr->ignited_count();
   }
 
   nlohmann::ordered_json vj;
-  if (status == kOk && (req.video || !still_frames.empty())) {
+  if (status == kOk && (req.video || !still_steps.empty())) {
     std::vector<double> tig;
-    if (reaction) tig = reaction->ignition_times();
-    if (!still_frames.empty()) {
-      DrawTimes dt;
-      for (auto& n : write_stills(scene, still_frames, tig, out, &dt)) written.push_back(n);
-      vj["stills"] = {{"frames", dt.frames}, {"render_ms_per_frame", dt.render_ms_per_frame},
-                      {"png_ms_per_frame", dt.png_ms_per_frame}};
+    if (rr) tig = rr->t_ig;
+    if (!still_steps.empty()) {
+      std::vector<FrameRecord> stills;
+      for (long st : still_steps)
+        if (auto it = traj->frames().find(st); it != traj->frames().end()) stills.push_back(it->second);
+      DrawTimes d;
+      for (auto& n : write_stills(scene, stills, tig, out, &d)) written.push_back(n);
+      vj["stills"] = {{"frames", d.frames}, {"render_ms_per_frame", d.render_ms_per_frame},
+                      {"png_ms_per_frame", d.png_ms_per_frame}};
     }
     if (req.video) {
+      std::vector<FrameRecord> frames;
+      for (const auto& [st, f] : traj->frames())
+        if (st <= end && st % frame_every == 0) frames.push_back(f);
       const std::string name = scene.name + ".mp4";
       const auto t0v = Clock::now();
-      DrawTimes dt = write_video(scene, video_frames, tig, out / name, req.progress);
+      DrawTimes d = write_video(scene, frames, tig, out / name, req.progress);
       written.push_back(name);
-      vj["video"] = {{"file", name}, {"frames", dt.frames}, {"frame_interval_s", frame_every * scene.dt_s},
-                     {"frame_rate_hz", scene.frame_rate_hz}, {"duration_s", double(dt.frames) / scene.frame_rate_hz},
-                     {"frames_source", "recorded by this run"}, {"render_ms_per_frame", dt.render_ms_per_frame},
-                     {"encode_ms_per_frame", dt.encode_ms_per_frame}, {"wall_time_s", seconds_since(t0v)}};
+      vj["video"] = {{"file", name}, {"frames", d.frames}, {"frame_interval_s", frame_every * dt},
+                     {"frame_rate_hz", scene.frame_rate_hz}, {"duration_s", double(d.frames) / scene.frame_rate_hz},
+                     {"frames_source", cached_steps >= end ? "cached trajectory (not re-simulated)"
+                                                           : (cached_steps > 0 ? "cached trajectory, extended by this run" : "recorded by this run")},
+                     {"render_ms_per_frame", d.render_ms_per_frame}, {"encode_ms_per_frame", d.encode_ms_per_frame},
+                     {"wall_time_s", seconds_since(t0v)}};
     }
   }
 
@@ -286,49 +383,72 @@ int run_command(const RunRequest& req) {
   m["parameters"] = parameters_json(scene);
   m["input_hash"] = full_input_hash(scene);
   m["mechanical_input_hash"] = mechanical_input_hash(scene);
-  m["steps"] = sim.step_index();
-  m["simulated_time_s"] = sim.time_s();
-  m["wall_time_s"] = wall;
-  m["particle_steps_per_s"] = wall > 0 ? (sim.particle_count() + 1.0) * sim.step_index() / wall : 0.0;
+  m["steps"] = end;
+  m["simulated_time_s"] = t_last;
+  m["wall_time_s"] = seconds_since(t_start);
+  const long simulated_now = traj->steps() - cached_steps;
+  m["particle_steps_per_s"] = dem_wall > 0 && simulated_now > 0 ? (scene.particle_count + 1.0) * simulated_now / dem_wall : 0.0;
   m["threads"] = req.threads;
   m["end_reason"] = end_reason;
   if (!failure.empty()) m["failure"] = failure;
+  nlohmann::ordered_json tj;
+  tj["source"] = cached_steps == 0 ? "simulated by this run"
+                                   : (traj->steps() > cached_steps ? source + ", extended by this run" : source);
+  tj["file"] = use_cache ? store.string() : std::string("none (--no-cache)");
+  if (!cache_note.empty()) tj["note"] = cache_note;
+  tj["steps_recorded"] = traj->steps();
+  tj["steps_simulated_by_this_run"] = simulated_now;
+  tj["dem_wall_time_s"] = dem_wall;
+  tj["proximity_thresholds_m"] = traj->needs().thresholds_m;
+  tj["proximity_start_step"] = traj->proximity_start_step();
+  tj["proximity_intervals"] = traj->proximity_intervals();
+  m["trajectory"] = tj;
   nlohmann::ordered_json ei;
-  if (opt.energy_balance) {
-    const auto& e = sim.energy();
-    ei["energy_balance_residual_J"] = e.max_abs_residual_j;
-    ei["energy_dissipated_J"] = e.dissipated_j;
-    ei["energy_balance_residual_rel"] = e.dissipated_j > 0 ? e.max_abs_residual_j / e.dissipated_j : 0.0;
+  if (scene.energy_balance && row) {
+    ei["energy_balance_residual_J"] = row->max_abs_residual_j;
+    ei["energy_dissipated_J"] = row->dissipated_j;
+    ei["energy_balance_residual_rel"] = row->dissipated_j > 0 ? row->max_abs_residual_j / row->dissipated_j : 0.0;
   } else {
     ei["energy_balance_residual_J"] = nullptr;
   }
   nlohmann::ordered_json mo, w0;
-  for (int c = 0; c < kPairClassCount; ++c) mo[pair_class_name(static_cast<PairClass>(c))] = sim.max_overlap_ratio()[c];
+  for (int c = 0; c < kPairClassCount; ++c) mo[pair_class_name(static_cast<PairClass>(c))] = row ? row->max_overlap[c] : 0.0;
   ei["max_overlap_ratio"] = mo;
-  for (const auto& r : stability_report(scene, false)) {
+  ei["indicator_interval_s"] = traj->indicator_every() * dt;
+  for (const auto& r : stability_report(scene, false))
     w0[pair_class_name(r.cls)] = {{"omega0_dt", r.analysis.omega0_dt}, {"scheme", r.scheme}};
-  }
   ei["contact_classes"] = w0;
   m["error_indicators"] = ei;
-  if (reaction) m["reaction"] = rj;
+  if (rr) m["reaction"] = rj;
   if (!vj.empty()) m["images"] = vj;
-  m["neighbour_builds"] = sim.neighbour_builds();
-  if (impacts) m["impacts"] = impacts->impacts().size();
-  m["notes"] = sim.notes();
+  m["neighbour_builds"] = row ? row->neighbour_builds : 0;
+  long n_impacts = 0;
+  for (const auto& im : traj->impacts()) n_impacts += im.t_end_s <= t_last;
+  m["impacts"] = n_impacts;
+  m["notes"] = traj->simulation().notes();
   written.push_back("manifest.json");
   m["outputs"] = written;
   write_file_atomic(out / "manifest.json", m.dump(2) + "\n");
-  if (status != kOk) std::cerr << "millviz: " << failure << "\n  outputs written so far are in " << out.string() << "\n";
+  if (status != kOk)
+    std::cerr << "millviz: " << failure << "\n  outputs written so far are in " << out.string()
+              << "\n  the trajectory up to that step is saved in " << store.string() << "\n";
   if (reaction_status != kOk) {
     std::cerr << "millviz: " << end_reason << "\n";
     status = reaction_status;
-  } else if (reaction && status == kOk) {
+  } else if (rr && req.verbose) {
     std::cout << end_reason << "\n";
   }
-  std::cout << "wrote " << out.string() << "/ (" << written.size() << " files): " << sim.step_index() << " steps, "
-            << fmt(sim.time_s()) << " s simulated in " << fmt(std::round(wall * 100) / 100) << " s\n";
-  return status;
+  sum.wall_s = seconds_since(t_start);
+  sum.status = status;
+  sum.end_reason = end_reason;
+  sum.source = tj["source"];
+  if (req.verbose)
+    std::cout << "wrote " << out.string() << "/ (" << written.size() << " files): " << end << " steps, " << fmt(t_last)
+              << " s simulated; trajectory: " << sum.source << "; " << fmt(std::round(sum.wall_s * 100) / 100) << " s\n";
+  return sum;
 }
+
+int run_command(const RunRequest& req) { return run_scene(req).status; }
 
 int check_command(const std::string& scene_arg, double dt_override) {
   Scene s = load_scene(scene_arg);
@@ -374,6 +494,71 @@ int check_command(const std::string& scene_arg, double dt_override) {
   }
   std::printf("stable: yes\n");
   return kOk;
+}
+
+int table1_command(int threads, const std::string& out_dir, bool no_cache) {
+  // Sixteen runs over three trajectories (one per frequency). With --no-cache, a private cache folder under
+  // the output folder still lets the runs of one frequency share their trajectory.
+  const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
+  ensure_writable_dir(out);
+  if (no_cache) {
+    fs::remove_all(out / "table1-cache");
+    setenv("MILLVIZ_CACHE_DIR", (out / "table1-cache").string().c_str(), 1);
+  }
+  std::vector<std::string> names;
+  for (const auto& n : embedded_scene_names())
+    if (n.rfind("run", 0) == 0) names.push_back(n);
+  // runs of one trajectory together, the slowest reaction (longest horizon) first, so later runs only replay
+  std::vector<std::pair<std::string, Scene>> runs;
+  for (const auto& n : names) runs.emplace_back(n, load_scene(n));
+  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
+    if (a.second.frequency_hz != b.second.frequency_hz) return a.second.frequency_hz < b.second.frequency_hz;
+    return a.second.rate_constant_per_s < b.second.rate_constant_per_s;
+  });
+  std::vector<RunSummary> sums;
+  std::set<std::string> trajectories;
+  const auto t0 = Clock::now();
+  for (const auto& [n, s] : runs) {
+    RunRequest r;
+    r.scene_arg = n;
+    r.threads = threads;
+    r.out_dir = out / n;
+    r.verbose = false;
+    std::fprintf(stderr, "table1: %s (nu = %g Hz, k = %g 1/s, d_ig = %g m, alpha_min = %g)\n", n.c_str(),
+                 s.frequency_hz, s.rate_constant_per_s, s.ignition_gap_m, s.alpha_min);
+    sums.push_back(run_scene(r));
+    trajectories.insert(mechanical_input_hash(s));
+  }
+  std::sort(sums.begin(), sums.end(), [](const auto& a, const auto& b) { return a.scene < b.scene; });
+  std::ostringstream t;
+  t << "run,nu_hz,k_per_s,d_ig_m,alpha_min,t_alpha_cum_0.1_s,t_alpha_cum_0.5_s,t_alpha_cum_0.9_s,alpha_cum_final,"
+       "ignited,wall_time_s,trajectory,end_reason\n";
+  std::printf("%-6s %6s %10s %8s %5s %9s %9s %9s %9s %8s %8s  %s\n", "run", "nu[Hz]", "k[1/s]", "d_ig[m]", "amin",
+              "t0.1[s]", "t0.5[s]", "t0.9[s]", "a_final", "ignited", "wall[s]", "trajectory");
+  auto cell = [](double v) { return v >= 0 ? fmt(v) : std::string(""); };
+  for (const auto& r : sums) {
+    const Scene s = load_scene(r.scene);
+    auto col = [](double v) {
+      char b[32];
+      if (v >= 0) std::snprintf(b, sizeof b, "%9.4f", v);
+      else std::snprintf(b, sizeof b, "%9s", "-");
+      return std::string(b);
+    };
+    std::printf("%-6s %6.1f %10.4g %8.0e %5.2f %s %s %s %9.4f %8d %8.1f  %s\n", r.scene.c_str(), s.frequency_hz,
+                s.rate_constant_per_s, s.ignition_gap_m, s.alpha_min, col(r.t01).c_str(), col(r.t05).c_str(),
+                col(r.t09).c_str(), r.alpha_cum_final, r.ignited, r.wall_s, r.source.c_str());
+    t << r.scene << ',' << fmt(s.frequency_hz) << ',' << fmt(s.rate_constant_per_s) << ',' << fmt(s.ignition_gap_m) << ','
+      << fmt(s.alpha_min) << ',' << cell(r.t01) << ',' << cell(r.t05) << ',' << cell(r.t09) << ','
+      << fmt(r.alpha_cum_final) << ',' << r.ignited << ',' << fmt(r.wall_s) << ",\"" << r.source << "\",\""
+      << r.end_reason << "\"\n";
+  }
+  write_file_atomic(out / "table1.csv", t.str());
+  std::printf("%zu runs from %zu trajectories in %.1f s; table in %s\n", sums.size(), trajectories.size(),
+              seconds_since(t0), (out / "table1.csv").string().c_str());
+  int worst = kOk;
+  for (const auto& r : sums)
+    if (r.status != kOk && r.status != kNoIgnition) worst = r.status;
+  return worst;
 }
 
 int list_command() {

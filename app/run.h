@@ -18,14 +18,28 @@ struct RunRequest {
   bool progress = true;            // progress line on stderr (when it is a terminal)
   bool video = false;              // write out/<scene>/<scene>.mp4
   std::vector<double> still_times_s;  // PNG stills at these times [s]
+  bool no_cache = false;           // neither read nor write the trajectory cache (checkpoints go to the output folder)
+  double checkpoint_every_s = 60;  // wall seconds between checkpoints of the trajectory (0: after every chunk)
+  std::vector<double> thresholds_m;  // proximity thresholds (empty: every d_ig of the scenes sharing the trajectory)
+  bool verbose = true;             // summary lines on stdout
 };
 
 // Exit status of the CLI.
 enum ExitCode { kOk = 0, kRuntimeFailure = 1, kBadInput = 2, kRefused = 3, kNonFinite = 4, kNoIgnition = 5 };
 
+struct RunSummary {
+  std::string scene, end_reason, source;
+  int status = 0;
+  double t01 = -1, t05 = -1, t09 = -1;  // [s] alpha_cum = 0.1, 0.5, 0.9 (-1: not reached)
+  double alpha_cum_final = 0;
+  int ignited = 0;
+  double wall_s = 0;
+};
+RunSummary run_scene(const RunRequest& req);
 int run_command(const RunRequest& req);
 int check_command(const std::string& scene_arg, double dt_override);
 int list_command();
+int table1_command(int threads, const std::string& out_dir, bool no_cache);
 int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps);
 
 }  // namespace millviz

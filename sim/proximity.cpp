@@ -101,12 +101,24 @@ void ProximityRecorder::after_step(const Simulation& sim) {
   }
   const std::size_t K = d_.size();
   const double two_r = 2 * r_;
+  // Squared-distance bounds that decide most pairs without the square root; pairs between them take the
+  // online check's exact expression, so the decision is the same bit for bit.
+  const double out2 = (two_r + d_.back()) * (two_r + d_.back()) * (1 + 1e-9);
+  const double in2 = d_.front() + two_r > 0 ? (two_r + d_.front()) * (two_r + d_.front()) * (1 - 1e-9) : -1.0;
   for (std::size_t p = 0; p < ci_.size(); ++p) {
     const int i = ci_[p], j = cj_[p];
     const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-    const double gap = std::sqrt(ex * ex + ey * ey + ez * ez) - two_r;  // surface gap [m], as the online check
-    std::size_t k = 0;
-    while (k < K && !(gap <= d_[k])) ++k;
+    const double s2 = ex * ex + ey * ey + ez * ez;
+    std::size_t k;
+    if (s2 > out2) {
+      k = K;
+    } else if (s2 < in2) {
+      k = 0;
+    } else {
+      const double gap = std::sqrt(s2) - two_r;  // surface gap [m], as the online check computes it
+      k = 0;
+      while (k < K && !(gap <= d_[k])) ++k;
+    }
     const std::size_t old = k0_[p];
     if (k == old) continue;
     if (k < old) {

@@ -21,3 +21,8 @@ add_executable(millviz_image_tests image/test_image.cpp)
 target_link_libraries(millviz_image_tests PRIVATE millviz_render millviz_sim glm::glm nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(millviz_image_tests PRIVATE MILLVIZ_IMAGE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/image")
 gtest_discover_tests(millviz_image_tests PROPERTIES LABELS image DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/resume_scratch)
+set_tests_properties(cli_resume PROPERTIES LABELS unit)
+# CLI tests never touch the user's cache
+set_tests_properties(cli_bad_input cli_determinism PROPERTIES ENVIRONMENT MILLVIZ_CACHE_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_cache)
