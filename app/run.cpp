@@ -220,7 +220,8 @@ RunSummary run_scene(const RunRequest& req) {
       end = e;
       break;
     }
-    const long target = std::min(total, std::max(traj->steps() + chunk, e));
+    // chunks of 0.02 s, growing with the trajectory (an eighth of it), so that replays stay few
+    const long target = std::min(total, std::max(traj->steps() + std::max(chunk, traj->steps() / 8), e));
     try {
       traj->extend(target, [&](long st) { progress.update(st); });
       extended = true;

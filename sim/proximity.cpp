@@ -138,6 +138,20 @@ std::vector<std::vector<ProximityInterval>> ProximityRecorder::intervals(long la
   return out;
 }
 
+std::vector<ProximityInterval> ProximityRecorder::intervals(std::size_t k, long last_step) const {
+  auto out = closed_[k];
+  for (std::size_t p = 0; p < ci_.size(); ++p)
+    if (k0_[p] <= k) out.push_back({ci_[p], cj_[p], start_[p * d_.size() + k], last_step});
+  return out;
+}
+
+std::size_t ProximityRecorder::interval_count() const {
+  std::size_t n = 0;
+  for (const auto& c : closed_) n += c.size();
+  for (std::size_t p = 0; p < ci_.size(); ++p) n += d_.size() - k0_[p];
+  return n;
+}
+
 void ProximityRecorder::save(ByteWriter& w) const {
   w.vec(d_);
   for (const auto& c : closed_) w.vec(c);

@@ -28,6 +28,8 @@ class ProximityRecorder {
   // Closed intervals per threshold, plus the open ones as if they closed at `last_step` (the last step
   // recorded): the log of the trajectory so far.
   std::vector<std::vector<ProximityInterval>> intervals(long last_step) const;
+  std::vector<ProximityInterval> intervals(std::size_t k, long last_step) const;  // threshold k only
+  std::size_t interval_count() const;  // closed and open, all thresholds
   std::size_t candidate_pairs() const { return ci_.size(); }
   long builds() const { return builds_; }
   void save(ByteWriter& w) const;  // closed intervals and the open state (the candidate list is rebuilt)

@@ -122,14 +122,11 @@ std::vector<ProximityInterval> Trajectory::proximity(double d) const {
   const auto& th = prox_->thresholds();
   const auto it = std::find(th.begin(), th.end(), d);
   if (it == th.end()) throw std::logic_error("proximity threshold not recorded");
-  return prox_->intervals(steps())[static_cast<std::size_t>(it - th.begin())];
+  return prox_->intervals(static_cast<std::size_t>(it - th.begin()), steps());
 }
 
 std::size_t Trajectory::proximity_intervals() const {
-  if (!prox_) return 0;
-  std::size_t n = 0;
-  for (const auto& v : prox_->intervals(steps())) n += v.size();
-  return n;
+  return prox_ ? prox_->interval_count() : 0;
 }
 
 void Trajectory::save(const fs::path& p) const {
