@@ -18,7 +18,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "table1", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "list", "check", "bench", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -52,6 +52,14 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--threads", still.threads, "worker threads")->check(CLI::Range(1, 256));
   render_cmd->add_option("--out", still_out, "output folder (default out/<scene>)");
   render_cmd->add_flag("--no-cache", still.no_cache, "neither read nor write the trajectory cache");
+
+  std::vector<std::string> fig_which;
+  std::string fig_out;
+  int fig_threads = 1;
+  auto* fig_cmd = app.add_subcommand("figures", "the paper's Figures 2-6 with their data and a validation report");
+  fig_cmd->add_option("which", fig_which, "figure numbers (2 3 4 5 6) or all (default all)");
+  fig_cmd->add_option("--out", fig_out, "output folder (default out/figures)");
+  fig_cmd->add_option("--threads", fig_threads, "worker threads")->check(CLI::Range(1, 256));
 
   int table_threads = 1;
   bool table_no_cache = false;
@@ -102,6 +110,7 @@ int main(int argc, char** argv) {
       still.t_end_s = last;
       return run_command(still);
     }
+    if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads);
     if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);

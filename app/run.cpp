@@ -11,7 +11,9 @@
 #include <set>
 #include <sstream>
 
+#include "figures.h"
 #include "frames.h"
+#include <map>
 #include "io.h"
 #include "kinematics.h"
 #include "observers.h"
@@ -560,6 +562,76 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache) {
   for (const auto& r : sums)
     if (r.status != kOk && r.status != kNoIgnition) worst = r.status;
   return worst;
+}
+
+int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads) {
+  std::set<int> want;
+  for (const auto& w : which) {
+    if (w == "all") {
+      for (const auto& r : figure_recipes()) want.insert(r.number);
+      continue;
+    }
+    int n = 0;
+    try {
+      n = std::stoi(w);
+    } catch (...) {
+    }
+    if (n < 2 || n > 6 || std::to_string(n) != w)
+      throw SceneError("figure '" + w + "' does not exist; accepted: 2, 3, 4, 5, 6 or all");
+    want.insert(n);
+  }
+  if (want.empty())
+    for (const auto& r : figure_recipes()) want.insert(r.number);
+  const fs::path out = out_dir.empty() ? fs::path("out") / "figures" : fs::path(out_dir);
+  ensure_writable_dir(out);
+  // plan: only the runs the requested figures name, slowest reaction of each trajectory first
+  std::set<std::string> names;
+  for (const auto& r : figure_recipes())
+    if (want.count(r.number)) names.insert(r.runs.begin(), r.runs.end());
+  std::vector<std::pair<std::string, Scene>> runs;
+  for (const auto& n : names) runs.emplace_back(n, load_scene(n));
+  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
+    if (a.second.frequency_hz != b.second.frequency_hz) return a.second.frequency_hz < b.second.frequency_hz;
+    return a.second.rate_constant_per_s < b.second.rate_constant_per_s;
+  });
+  const auto t0 = Clock::now();
+  std::map<std::string, RunData> data;
+  std::ostringstream runs_md;
+  for (const auto& [n, s] : runs) {
+    RunRequest r;
+    r.scene_arg = n;
+    r.threads = threads;
+    r.out_dir = out / "runs" / n;
+    r.verbose = false;
+    std::fprintf(stderr, "figures: run %s\n", n.c_str());
+    const RunSummary sum = run_scene(r);
+    if (sum.status != kOk) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
+    data.emplace(n, load_run(n, r.out_dir));
+    runs_md << "| " << n << " | " << s.frequency_hz << " | " << s.rate_constant_per_s << " | " << s.ignition_gap_m << " | "
+            << s.alpha_min << " | " << sum.source << " | " << fmt(std::round(sum.wall_s * 10) / 10) << " | " << sum.end_reason << " |\n";
+  }
+  std::ostringstream idx;
+  idx << "# millviz figures\n\nmillviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION "). Paper: Cincotti et al., Figures 2-6. "
+         "Each figure has a PNG, an SVG and the CSV of exactly the plotted data.\n\n";
+  for (int n : want) {
+    std::fprintf(stderr, "figures: figure %d\n", n);
+    const auto o = make_figure(n, data, out);
+    idx << "## Figure " << n << "\n\n![Figure " << n << "](fig" << n << ".png)\n\n" << o.caption << "\n\nFiles:";
+    for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
+    idx << "\n\n";
+  }
+  idx << "## Runs used\n\n| run | nu [Hz] | k [1/s] | d_ig [m] | alpha_min | trajectory | wall time [s] | end |\n"
+         "|---|---|---|---|---|---|---|---|\n" << runs_md.str() << "\nRun outputs (manifests with every parameter): `runs/<run>/`. "
+         "Checks against the paper: [validate.md](validate.md).\n";
+  write_file_atomic(out / "index.md", idx.str());
+  std::ostringstream v;
+  v << "# Checks against the paper\n\nWhat the paper says and what millviz measured on the runs of these figures. Where they "
+       "differ, see README \"Model\" for the reading of the model; the trajectories are chaotic, so single-run numbers "
+       "carry the randomness of one seed.\n\n| claim | paper | millviz | verdict |\n|---|---|---|---|\n";
+  for (const auto& c : claims(data)) v << "| " << c.claim << " | " << c.paper << " | " << c.measured << " | " << c.verdict << " |\n";
+  write_file_atomic(out / "validate.md", v.str());
+  std::printf("wrote %s/ (index.md, validate.md, %zu figures) in %.1f s\n", out.string().c_str(), want.size(), seconds_since(t0));
+  return kOk;
 }
 
 int list_command() {
