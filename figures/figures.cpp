@@ -154,7 +154,13 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
   if (number == 2) {
     const RunData& r = need(runs, "run01");
     const Scene& s = r.scene;
-    const long s0 = 0, s1 = std::lround(0.2 / s.dt_s);
+    // (a) the first snapshot, (b) the one nearest 0.2 s (reaction spreading in run01)
+    const auto& ts = s.snapshot_times_s;
+    if (ts.size() < 2) throw std::runtime_error("figure 2 needs two snapshot times in " + r.name);
+    double tb = ts[1];
+    for (double t : ts)
+      if (std::abs(t - 0.2) < std::abs(tb - 0.2) && t > ts.front()) tb = t;
+    const long s0 = std::lround(ts.front() / s.dt_s), s1 = std::lround(tb / s.dt_s);
     char n0[64], n1[64];
     std::snprintf(n0, sizeof n0, "snap_%09ld.vtk", s0);
     std::snprintf(n1, sizeof n1, "snap_%09ld.vtk", s1);
@@ -180,7 +186,9 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
       write_png(out / img, Image{rs.width_px, rs.height_px, ren.render(fd)});
       o.files.push_back(img);
       Panel p;
-      p.title = k == 0 ? "(a) initial ordered configuration, t = 0 s" : "(b) relaxed, reaction spreading, t = " + fmt(sn->t_s) + " s";
+      char ttl[96];
+      std::snprintf(ttl, sizeof ttl, k == 0 ? "(a) initial ordered configuration, t = %.4g s" : "(b) relaxed, reaction spreading, t = %.4g s", sn->t_s);
+      p.title = ttl;
       p.image_png = (out / img).string();
       f.panels.push_back(p);
       for (std::size_t i = 0; i < sn->alpha.size(); ++i)

@@ -17,8 +17,9 @@ add_test(NAME cli_determinism COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_determinis
 set_tests_properties(cli_determinism PROPERTIES LABELS unit)
 
 find_package(glm REQUIRED)
+pkg_check_modules(CAIRO_T REQUIRED IMPORTED_TARGET cairo)
 add_executable(millviz_image_tests image/test_image.cpp)
-target_link_libraries(millviz_image_tests PRIVATE millviz_render millviz_sim glm::glm nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(millviz_image_tests PRIVATE millviz_figures millviz_render millviz_sim glm::glm PkgConfig::CAIRO_T nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(millviz_image_tests PRIVATE MILLVIZ_IMAGE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/image")
 gtest_discover_tests(millviz_image_tests PROPERTIES LABELS image DISCOVERY_TIMEOUT 60)
 

@@ -14,6 +14,10 @@
 #include <nlohmann/json.hpp>
 
 #include "colormap.h"
+#include "figures.h"
+#include "replay.h"
+#include "trajectory.h"
+#include <cairo.h>
 #include "gl_context.h"
 #include "hash.h"
 #include "image.h"
@@ -51,7 +55,8 @@ std::string rgba_sha256(const Image& img) {
 }
 
 // Checks `img` against the stored baseline `name`; regenerates it when asked to.
-void check_baseline(const std::string& name, const Image& img) {
+// `extra`: other versions the pixels depend on (cairo for figures), compared like the renderer's.
+void check_baseline(const std::string& name, const Image& img, const std::string& extra = "") {
   auto& ctx = context();
   const fs::path json_path = kDir / "baselines.json", ref = kDir / "ref" / (name + ".png");
   nlohmann::ordered_json base = nlohmann::ordered_json::object();
@@ -59,7 +64,7 @@ void check_baseline(const std::string& name, const Image& img) {
   const std::string sha = rgba_sha256(img);
   if (std::getenv("MILLVIZ_REGENERATE_IMAGE_BASELINES")) {
     base[name] = {{"sha256_rgba", sha}, {"width", img.width}, {"height", img.height},
-                  {"gl_renderer", ctx.renderer()}, {"gl_version", ctx.version()}};
+                  {"gl_renderer", ctx.renderer()}, {"gl_version", ctx.version()}, {"other_versions", extra}};
     fs::create_directories(kDir / "ref");
     write_png(ref, img);
     std::ofstream(json_path) << base.dump(2) << "\n";
@@ -69,7 +74,7 @@ void check_baseline(const std::string& name, const Image& img) {
   ASSERT_TRUE(base.contains(name)) << "no baseline for " << name
                                    << "; generate it with MILLVIZ_REGENERATE_IMAGE_BASELINES=1 ctest -L image";
   const auto& b = base[name];
-  if (b["gl_renderer"] == ctx.renderer() && b["gl_version"] == ctx.version()) {
+  if (b["gl_renderer"] == ctx.renderer() && b["gl_version"] == ctx.version() && b.value("other_versions", "") == extra) {
     EXPECT_EQ(sha, b["sha256_rgba"].get<std::string>()) << name << ": pixels differ from the baseline (same renderer "
                                                         << ctx.renderer() << ", " << ctx.version() << ")";
     return;
@@ -242,4 +247,77 @@ TEST(Image, VideoPropertiesAndDecodedFrame) {
   std::cout << "decoded frame 6 vs its source: PSNR " << d.psnr_db << " dB\n";
   EXPECT_GE(d.psnr_db, 35.0);
   if (!::testing::Test::HasFailure()) fs::remove(path);
+}
+
+// Figures 2-6 drawn from a small real run (1000 particles, fast reaction) standing in for every run a
+// figure names: PNG checksums under the pinned configuration (tolerance when cairo or the GL renderer
+// differ), and the CSVs of the plotted data bit for bit.
+TEST(Image, FigureChecksumsOnASmallRun) {
+  context();  // pins the renderer configuration before figure 2 creates its context
+  const Scene scene = parse_scene({"figures-small.toml",
+                                   "base = \"run01\"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\n"
+                                   "rate_constant_per_s = 2000\nalpha_min = 0.05\n[output]\nsnapshot_times_s = [0.0, 0.1]\n"
+                                   "histogram_times_s = [0.05, 0.06, 0.07]\n"});
+  TrajectoryNeeds needs;
+  needs.thresholds_m = {scene.ignition_gap_m};
+  needs.t_relax_s = 0.5 * scene.period_s();
+  for (double t : {0.0, 0.1, 0.05, 0.06, 0.07}) needs.snapshot_steps.push_back(std::lround(t / scene.dt_s));
+  Trajectory tr(scene, needs, 1);
+  tr.extend(std::lround(0.12 / scene.dt_s));
+  const auto rep = replay_reaction(tr, ReactionParams::from(scene), scene.dt_s, scene.seed);
+  ASSERT_GT(rep.result.ignited_count(), 50);
+  const fs::path dir = fs::temp_directory_path() / "millviz_fig_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "snapshots");
+  RunData d;
+  d.scene = scene;
+  d.dir = dir;
+  d.t_ig = rep.result.t_ig;
+  for (long st : {0L, 20000L}) {
+    char name[64];
+    std::snprintf(name, sizeof name, "snap_%09ld.vtk", st);
+    const auto al = rep.result.alphas(st * scene.dt_s);
+    std::ofstream(dir / "snapshots" / name) << vtk_snapshot(scene, tr.snapshots().at(st), &al);
+  }
+  for (int k = 0; k <= 120; ++k) {
+    d.ac_t.push_back(k * 1e-3);
+    d.ac.push_back(rep.result.alpha_cum(k * 1e-3));
+    if (d.t05_s < 0 && d.ac.back() >= 0.5) d.t05_s = d.ac_t.back();
+  }
+  for (double t : {0.05, 0.06, 0.07}) {
+    const auto h = x_histogram(scene, tr.snapshots().at(std::lround(t / scene.dt_s)), scene.histogram_bin_m);
+    RunData::Hist hh{h.t_s, {}, {}};
+    for (std::size_t b = 0; b < h.counts.size(); ++b) {
+      hh.x_m.push_back(h.x_lo_m + (b + 0.5) * h.bin_m);
+      hh.f_per_m.push_back(static_cast<double>(h.counts[b]) / scene.particle_count / h.bin_m);
+    }
+    d.hists.push_back(hh);
+  }
+  std::map<std::string, RunData> runs;
+  for (const char* n : {"run01", "run02", "run04", "run05", "run06", "run09", "run10", "run13", "run16"}) {
+    runs[n] = d;
+    runs[n].name = n;
+  }
+  const std::string cairo = cairo_version_string();
+  for (int f = 2; f <= 6; ++f) {
+    SCOPED_TRACE("figure " + std::to_string(f));
+    make_figure(f, runs, dir);
+    const fs::path png = dir / ("fig" + std::to_string(f) + ".png"), csv = dir / ("fig" + std::to_string(f) + ".csv");
+    std::ifstream c(csv, std::ios::binary);
+    const std::string csv_text((std::istreambuf_iterator<char>(c)), std::istreambuf_iterator<char>());
+    const fs::path json_path = kDir / "baselines.json";
+    nlohmann::ordered_json base = nlohmann::ordered_json::parse(std::ifstream(json_path));
+    const std::string key = "figure" + std::to_string(f) + "_csv";
+    if (std::getenv("MILLVIZ_REGENERATE_IMAGE_BASELINES")) {
+      base[key] = {{"sha256", sha256_hex(csv_text)}};
+      std::ofstream(json_path) << base.dump(2) << "\n";
+    } else {
+      ASSERT_TRUE(base.contains(key)) << "no baseline for " << key;
+      EXPECT_EQ(sha256_hex(csv_text), base[key]["sha256"].get<std::string>()) << csv << ": plotted data changed";
+    }
+    // the PNG: same renderer and cairo as the baseline -> checksum of the pixels, else tolerance
+    Image img = read_png(png);
+    check_baseline("figure" + std::to_string(f), img, "cairo " + cairo);
+  }
+  fs::remove_all(dir);
 }
