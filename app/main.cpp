@@ -40,6 +40,9 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--video", run.video, "also write out/<scene>/<scene>.mp4 (H.264, scene keys [render], [video])");
   run_cmd->add_option("--at", run.still_times_s, "also write PNG stills at these times [s]")->check(CLI::Range(0.0, 1e4));
   run_cmd->add_flag("--no-cache", run.no_cache, "neither read nor write the trajectory cache");
+  run_cmd->add_option("--inject-nonfinite-at", run.inject_nonfinite_s,
+                      "fault injection for tests: a particle's velocity becomes NaN at this time [s]")
+      ->check(CLI::Range(0.0, 1e4));
   run_cmd->add_option("--checkpoint-every", run.checkpoint_every_s,
                       "wall seconds between checkpoints of the trajectory (default 60; 0: every 0.02 s simulated)")
       ->check(CLI::Range(0.0, 1e6));

@@ -1,5 +1,6 @@
 #include "run.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -183,6 +184,7 @@ RunSummary run_scene(const RunRequest& req) {
   }
   if (!traj) traj = std::make_unique<Trajectory>(scene, needs, req.threads);
   const long cached_steps = traj->steps();
+  if (req.inject_nonfinite_s >= 0) traj->inject_nonfinite(std::lround(req.inject_nonfinite_s / dt), scene.particle_count / 2);
 
   Progress progress(req.progress, total, dt);
   const auto t0 = Clock::now();
@@ -243,7 +245,8 @@ RunSummary run_scene(const RunRequest& req) {
   const double dem_wall = seconds_since(t0);
   if (status == kOk && extended && use_cache) traj->save(store);
   if (status == kOk && !use_cache && fs::exists(store)) fs::remove(store);
-  if (status != kOk && extended) traj->save(store);  // for inspection; the next run re-simulates past it
+  const fs::path inspect = out / "nonfinite-checkpoint.traj";
+  if (status != kOk) traj->save(inspect);  // for inspection (Trajectory::load); the cache keeps its last good state
 
   std::vector<std::string> written;
   const double t_last = t_of(end);
@@ -392,6 +395,11 @@ RunSummary run_scene(const RunRequest& req) {
   const long simulated_now = traj->steps() - cached_steps;
   m["particle_steps_per_s"] = dem_wall > 0 && simulated_now > 0 ? (scene.particle_count + 1.0) * simulated_now / dem_wall : 0.0;
   m["threads"] = req.threads;
+  {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    m["peak_memory_bytes"] = static_cast<long>(ru.ru_maxrss) * 1024;  // of the whole process so far
+  }
   m["end_reason"] = end_reason;
   if (!failure.empty()) m["failure"] = failure;
   nlohmann::ordered_json tj;
@@ -434,7 +442,7 @@ RunSummary run_scene(const RunRequest& req) {
   write_file_atomic(out / "manifest.json", m.dump(2) + "\n");
   if (status != kOk)
     std::cerr << "millviz: " << failure << "\n  outputs written so far are in " << out.string()
-              << "\n  the trajectory up to that step is saved in " << store.string() << "\n";
+              << "\n  the state at that step is saved for inspection in " << inspect.string() << "\n";
   if (reaction_status != kOk) {
     std::cerr << "millviz: " << end_reason << "\n";
     status = reaction_status;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 namespace millviz {
 
@@ -111,6 +112,11 @@ void Trajectory::observe() {
 
 void Trajectory::extend(long to_step, const std::function<void(long)>& progress) {
   while (sim_->step_index() < to_step) {
+    if (sim_->step_index() == fault_step_) {
+      const auto X = sim_->x(), Y = sim_->y(), Z = sim_->z();
+      sim_->set_body(fault_id_, {X[fault_id_], Y[fault_id_], Z[fault_id_]},
+                     {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0});
+    }
     sim_->step();
     observe();
     if (progress) progress(sim_->step_index());

@@ -59,6 +59,9 @@ class Trajectory {
   // Steps the mechanics up to `to_step`, recording; `progress(step)` after each step.
   void extend(long to_step, const std::function<void(long)>& progress = {});
 
+  // Fault injection for tests: after step `step`, particle `id` gets a non-finite velocity.
+  void inject_nonfinite(long step, int id) { fault_step_ = step, fault_id_ = id; }
+
   long steps() const { return sim_->step_index(); }
   const TrajectoryNeeds& needs() const { return needs_; }
   const std::vector<CandidateRecord>& candidates() const { return candidates_; }
@@ -83,6 +86,8 @@ class Trajectory {
   std::unique_ptr<ProximityRecorder> prox_;
   long prox_start_ = -1;
   long row_every_ = 1;
+  long fault_step_ = -1;
+  int fault_id_ = 0;
   std::vector<CandidateRecord> candidates_;
   std::map<long, FrameRecord> frames_;
   std::map<long, SnapshotRecord> snapshots_;

@@ -27,3 +27,6 @@ add_test(NAME cli_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.sh $<TAR
 set_tests_properties(cli_resume PROPERTIES LABELS unit)
 # CLI tests never touch the user's cache
 set_tests_properties(cli_bad_input cli_determinism PROPERTIES ENVIRONMENT MILLVIZ_CACHE_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_cache)
+
+add_test(NAME stiff_suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stiff_suite.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/stiff_scratch)
+set_tests_properties(stiff_suite PROPERTIES LABELS stiff)

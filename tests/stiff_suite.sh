@@ -1,0 +1,97 @@
+#!/bin/bash
+# Stiff and extreme cases (CTest label `stiff`, README "Accuracy and stability"): each case either runs
+# stably, with its error indicators reported, or is refused before running with a clear message.
+# Prints a Markdown table of the outcomes. Usage: stiff_suite.sh <millviz binary> <scratch folder>
+set -u
+bin=$1; tmp=$2
+rm -rf "$tmp"; mkdir -p "$tmp"
+export MILLVIZ_CACHE_DIR="$tmp/cache"
+fail=0
+rows=""
+scene() {  # scene <name> <particle count> <extra TOML>
+  printf 'base = "run01"\n[charge]\nparticle_count = %s\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n%b' "$2" "$3" > "$tmp/$1.toml"
+}
+indicators() {  # manifest -> short text of error indicators
+  python3 - "$1" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+e = m["error_indicators"]
+o = e["max_overlap_ratio"]
+r = e.get("energy_balance_residual_rel")
+print("max overlap/diameter: p-w %.2g, p-p %.2g, b-w %.2g; energy residual/dissipated %s; %d steps; peak memory %.0f MB" % (
+    o["particle-wall"], o["particle-particle"], o["ball-wall"], "%.2g" % r if r is not None else "-", m["steps"], m["peak_memory_bytes"] / 2**20))
+PY
+}
+# case <name> <expected exit status> <pattern expected in stdout+stderr, or -> <description> -- <millviz args...>
+case_() {
+  local name=$1 want=$2 pat=$3 what=$4; shift 5
+  "$bin" "$@" --no-progress > "$tmp/$name.log" 2>&1
+  local rc=$?
+  local outcome
+  if [ $rc -ne "$want" ]; then
+    echo "FAIL: $name: exit status $rc, expected $want"; sed 's/^/    /' "$tmp/$name.log" | tail -5; fail=1; outcome="FAIL (exit $rc)"
+  elif [ "$pat" != "-" ] && ! grep -q -E "$pat" "$tmp/$name.log"; then
+    echo "FAIL: $name: output lacks /$pat/"; sed 's/^/    /' "$tmp/$name.log" | tail -5; fail=1; outcome="FAIL (message)"
+  else
+    echo "ok: $name (exit $rc)"
+    if [ -f "$tmp/out_$name/manifest.json" ] && [ $rc -ne 3 ] && [ $rc -ne 2 ]; then outcome="runs (exit $rc): $(indicators "$tmp/out_$name/manifest.json")"
+    else outcome="refused (exit $rc): $(grep -m1 -E "$pat" "$tmp/$name.log" | sed 's/|/\\|/g' | cut -c1-220)"; fi
+  fi
+  rows="$rows| $what | $outcome |\n"
+}
+mech='[reaction]\nenabled = false\n'
+scene literal 1000 "$mech[contacts]\nreading = \"literal\"\n"
+case_ literal 0 - "literal contact reading, exact wall flow, dt = 5 us" -- run "$tmp/literal.toml" --t-end 0.05 --out "$tmp/out_literal"
+scene literal_explicit 1000 "$mech[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\n"
+case_ literal_explicit 3 "largest stable|stable dt|below" "literal reading, explicit walls, dt = 5 us" -- run "$tmp/literal_explicit.toml" --t-end 0.05 --out "$tmp/out_literal_explicit"
+limit=$("$bin" check "$tmp/literal_explicit.toml" 2>/dev/null | awk '$1 == "particle-wall" {print $14}')
+[ -n "$limit" ] || { echo "FAIL: no explicit stability limit from millviz check"; exit 1; }
+below=$(python3 -c "print(0.9 * $limit)"); above=$(python3 -c "print(1.1 * $limit)")
+start_on_base='[initial]\nblock_x_min_m = -0.0292\n'
+scene expl_090 1000 "$mech$start_on_base[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\ndt_s = $below\n"
+case_ expl_090 0 - "explicit walls at 0.9 x their stability limit ($below s), particles starting pressed into a base" -- run "$tmp/expl_090.toml" --t-end $(python3 -c "print(5000 * $below)") --out "$tmp/out_expl_090"
+scene expl_110 1000 "$mech$start_on_base[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\ndt_s = $above\n"
+case_ expl_110 3 "stable" "explicit walls at 1.1 x their stability limit ($above s)" -- run "$tmp/expl_110.toml" --t-end $(python3 -c "print(400 * $above)") --out "$tmp/out_expl_110"
+scene nu40 1000 "$mech[kinematics]\nfrequency_hz = 40.0\n"
+case_ nu40 0 - "nu = 40 Hz" -- run "$tmp/nu40.toml" --t-end 0.05 --out "$tmp/out_nu40"
+fast='[reaction]\nrelaxation_periods = 0.5\n'
+scene k_big 1000 "$fast""rate_constant_per_s = 1.0e5\nalpha_min = 0.05\nignition_gap_m = 2.0e-3\n"
+case_ k_big 0 "alpha_cum reached|extinguished|every particle" "k = 1e5 1/s (window of 1.7 ms; alpha_min 0.05, d_ig 2e-3 m so that it spreads; ignition order checked)" -- run "$tmp/k_big.toml" --t-end 0.3 --out "$tmp/out_k_big"
+python3 - "$tmp/out_k_big/ignition.csv" <<'PY' || { echo "FAIL: k = 1e5: ignition order"; fail=1; }
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+t = {int(r["particle_id"]): float(r["t_ig_s"]) for r in rows}
+prev = -1
+for r in rows:
+    ti = float(r["t_ig_s"]); assert ti >= prev; prev = ti
+    g = int(r["igniter_id"])
+    if g >= 0: assert t[g] < ti, (r, t[g])
+assert len(rows) > 10
+PY
+scene k_small 1000 "$fast""rate_constant_per_s = 1.0e-3\n"
+case_ k_small 0 "horizon reached" "k = 1e-3 1/s (ends at its horizon with a note)" -- run "$tmp/k_small.toml" --t-end 0.1 --out "$tmp/out_k_small"
+scene amin0 1000 "$fast""alpha_min = 0.0\n"
+case_ amin0 0 - "alpha_min = 0" -- run "$tmp/amin0.toml" --t-end 0.15 --out "$tmp/out_amin0"
+scene amin049 1000 "$fast""alpha_min = 0.49\n"
+case_ amin049 0 - "alpha_min = 0.49" -- run "$tmp/amin049.toml" --t-end 0.15 --out "$tmp/out_amin049"
+scene amin05 1000 "$fast""alpha_min = 0.5\n"
+case_ amin05 2 "empty ignition window.*alpha_min < 0.5" "alpha_min = 0.5" -- run "$tmp/amin05.toml" --out "$tmp/out_amin05"
+scene dig0 1000 "$fast""ignition_gap_m = 0.0\n"
+case_ dig0 0 - "d_ig = 0 (touching or overlapping only)" -- run "$tmp/dig0.toml" --t-end 0.15 --out "$tmp/out_dig0"
+scene dig2 1000 "$fast""ignition_gap_m = 2.0e-3\n"
+case_ dig2 0 - "d_ig = 2e-3 m" -- run "$tmp/dig2.toml" --t-end 0.15 --out "$tmp/out_dig2"
+scene one 1 ''
+case_ one 5 "never ignited" "one particle (no impact compresses it: exit 5, said so)" -- run "$tmp/one.toml" --t-end 0.3 --out "$tmp/out_one"
+scene big 50000 "$mech[initial]\nlattice_spacing_m = 4.0e-4\nblock_radius_m = 0.017\n"
+case_ big 0 - "50,000 particles (500 steps)" -- run "$tmp/big.toml" --t-end 0.0025 --out "$tmp/out_big"
+scene overlap 1000 "$mech[initial]\nlattice_spacing_m = 2.0e-4\nblock_x_min_m = -0.0292\n"
+case_ overlap 0 - "particles starting overlapping each other (spacing 2e-4 m < 3e-4 m) and the base" -- run "$tmp/overlap.toml" --t-end 0.05 --out "$tmp/out_overlap"
+scene nonfinite 1000 "$fast"
+case_ nonfinite 4 "non-finite at step [0-9]+ .*particle [0-9]+ (x|vx)" "state turned non-finite mid-run (injected at 0.01 s)" -- run "$tmp/nonfinite.toml" --t-end 0.1 --out "$tmp/out_nonfinite" --no-cache --inject-nonfinite-at 0.01
+python3 -c "import json,sys; json.load(open('$tmp/out_nonfinite/manifest.json'))" && head -1 "$tmp/out_nonfinite/impacts.csv" | grep -q t_start_s \
+  && [ -s "$tmp/out_nonfinite/nonfinite-checkpoint.traj" ] || { echo "FAIL: non-finite: outputs or checkpoint missing"; fail=1; }
+echo
+echo "| case | outcome |"
+echo "|---|---|"
+printf "$rows"
+exit $fail
