@@ -18,7 +18,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "figures", "table1", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "convergence", "list", "check", "bench", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -63,6 +63,20 @@ int main(int argc, char** argv) {
   fig_cmd->add_option("which", fig_which, "figure numbers (2 3 4 5 6) or all (default all)");
   fig_cmd->add_option("--out", fig_out, "output folder (default out/figures)");
   fig_cmd->add_option("--threads", fig_threads, "worker threads")->check(CLI::Range(1, 256));
+
+  std::string conv_scene, conv_out;
+  std::vector<double> conv_dts;
+  std::vector<std::string> conv_schemes;
+  double conv_t_end = 0.12, conv_t_short = 1e-3;
+  int conv_threads = 1;
+  auto* conv_cmd = app.add_subcommand("convergence", "error against wall time over time steps and wall schemes");
+  conv_cmd->add_option("scene", conv_scene, "scene name or path")->required();
+  conv_cmd->add_option("--dt", conv_dts, "time steps [s] (default 20e-6 down to 0.3125e-6, halving)")->check(CLI::Range(1e-9, 1e-4));
+  conv_cmd->add_option("--schemes", conv_schemes, "wall schemes: explicit, exact (default both)");
+  conv_cmd->add_option("--t-end", conv_t_end, "long horizon after the branch point [s] (impact statistics, alpha_cum)")->check(CLI::Range(1e-4, 10.0));
+  conv_cmd->add_option("--t-short", conv_t_short, "trajectory-error horizon after the branch point [s]")->check(CLI::Range(1e-5, 1.0));
+  conv_cmd->add_option("--threads", conv_threads, "worker threads")->check(CLI::Range(1, 256));
+  conv_cmd->add_option("--out", conv_out, "output folder (default out/convergence/<scene>)");
 
   int table_threads = 1;
   bool table_no_cache = false;
@@ -113,6 +127,7 @@ int main(int argc, char** argv) {
       still.t_end_s = last;
       return run_command(still);
     }
+    if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
     if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads);
     if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
     if (*list_cmd) return list_command();

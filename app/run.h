@@ -40,6 +40,8 @@ RunSummary run_scene(const RunRequest& req);
 int run_command(const RunRequest& req);
 int check_command(const std::string& scene_arg, double dt_override);
 int list_command();
+int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
+                        double h_long, double h_short, int threads, const std::string& out_dir);
 int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads);
 int table1_command(int threads, const std::string& out_dir, bool no_cache);
 int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps);

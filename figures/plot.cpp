@@ -87,7 +87,7 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
       step = m * mag;
       break;
     }
-  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
+  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step && t.size() < 40; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
   return t;
 }
 
@@ -109,7 +109,8 @@ void auto_range(const Panel& p, bool x_axis, double& lo, double& hi) {
   for (const auto& s : p.series)
     for (double v : x_axis ? s.x : s.y)
       if (std::isfinite(v) && (!(x_axis ? p.logx : p.logy) || v > 0)) lo = std::min(lo, v), hi = std::max(hi, v);
-  if (!std::isfinite(lo)) lo = 0, hi = 1;
+  const bool log = x_axis ? p.logx : p.logy;
+  if (!std::isfinite(lo)) lo = log ? 1e-3 : 0, hi = 1;
   if (hi == lo) hi = lo + (lo == 0 ? 1 : std::abs(lo) * 0.1);
   if (x_axis ? p.logx : p.logy) {
     lo = std::pow(10.0, std::floor(std::log10(lo)));
@@ -157,7 +158,7 @@ void draw_panel(cairo_t* cr, const Panel& p, double X, double Y, double W, doubl
   auto ticks = [&](bool log, double lo, double hi) {
     if (!log) return nice_ticks(lo, hi, 6);
     std::vector<double> t;
-    for (double e = std::ceil(std::log10(lo) - 1e-9); e <= std::log10(hi) + 1e-9; e += 1) t.push_back(std::pow(10.0, e));
+    for (double e = std::ceil(std::log10(lo) - 1e-9); e <= std::log10(hi) + 1e-9 && t.size() < 40; e += 1) t.push_back(std::pow(10.0, e));
     return t;
   };
   for (double v : ticks(p.logx, x0, x1)) {

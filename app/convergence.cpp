@@ -1,0 +1,249 @@
+// `millviz convergence` (README "Accuracy and stability"): error against wall time over a range of time
+// steps for each wall scheme, against a reference, for one scene. All runs branch from one relaxed state.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "io.h"
+#include "observers.h"
+#include "plot.h"
+#include "reaction.h"
+#include "replay.h"
+#include "run.h"
+#include "simulation.h"
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Sample {
+  std::string scheme;
+  double dt = 0;
+  std::string status = "ok";
+  double wall_s = 0;
+  Vec3 ball;            // [m] at t0 + h_short
+  Vec3 com;             // [m] powder centre of mass at t0 + h_short
+  double impact_hz = 0, mean_speed = 0;  // main ball-base impacts (> 0.5 m/s) over the long horizon
+  std::vector<double> ac;                // alpha_cum on the grid
+  double t05 = -1;
+  double residual_rel = 0, max_overlap = 0, omega0_dt = 0;
+};
+
+Vec3 com_of(const Simulation& s) {
+  Vec3 c;
+  const auto X = s.x(), Y = s.y(), Z = s.z();
+  for (int i = 0; i < s.particle_count(); ++i) c.x += X[i], c.y += Y[i], c.z += Z[i];
+  const double n = std::max(1, s.particle_count());
+  return {c.x / n, c.y / n, c.z / n};
+}
+
+double dist(Vec3 a, Vec3 b) { return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z)); }
+
+// Least-squares slope of log(err) against log(dt).
+double order(const std::vector<std::pair<double, double>>& pts) {
+  std::vector<std::pair<double, double>> p;
+  for (auto [d, e] : pts)
+    if (e > 0 && std::isfinite(e)) p.emplace_back(std::log(d), std::log(e));
+  if (p.size() < 2) return std::nan("");
+  double mx = 0, my = 0;
+  for (auto [x, y] : p) mx += x, my += y;
+  mx /= p.size(), my /= p.size();
+  double sxy = 0, sxx = 0;
+  for (auto [x, y] : p) sxy += (x - mx) * (y - my), sxx += (x - mx) * (x - mx);
+  return sxx > 0 ? sxy / sxx : std::nan("");
+}
+
+}  // namespace
+
+int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
+                        double h_long, double h_short, int threads, const std::string& out_dir) {
+  const Scene base = load_scene(scene_arg);
+  if (dts.empty())
+    for (double d = 20e-6; d > 0.3e-6; d *= 0.5) dts.push_back(d);  // 20 us ... 0.3125 us
+  std::sort(dts.rbegin(), dts.rend());
+  if (schemes.empty()) schemes = {"explicit", "exact"};
+  for (const auto& s : schemes)
+    if (s != "explicit" && s != "exact") throw SceneError("--schemes: '" + s + "' is unknown; accepted: explicit, exact");
+  if (h_short > h_long) throw SceneError("--t-short must not exceed --t-end");
+  const fs::path out = out_dir.empty() ? fs::path("out") / "convergence" / base.name : fs::path(out_dir);
+  ensure_writable_dir(out);
+  // Branch point: the relaxed state after two swings, on the coarsest dt's grid so every dt reaches it exactly.
+  const double t0 = std::round(2.0 * base.period_s() / dts.front()) * dts.front();
+  std::fprintf(stderr, "convergence: relaxing %s to t0 = %g s at its own dt (%g s, %s walls)\n", base.name.c_str(), t0,
+               base.dt_s, wall_scheme_name(base.wall_scheme));
+  SimOptions opt;
+  opt.threads = threads;
+  opt.energy_balance = true;
+  opt.track_ball_contacts = true;
+  std::vector<double> state0;
+  {
+    Simulation sim(base, opt);
+    const long n0 = std::lround(t0 / base.dt_s);
+    while (sim.step_index() < n0) sim.step();
+    state0 = sim.save_state();
+  }
+  ReactionParams rp = ReactionParams::from(base);
+  rp.t_relax_s = t0;  // ignition at the first compressing impact after the branch point
+  const double grid = 1e-3;
+  const int ng = static_cast<int>(std::floor(h_long / grid + 1e-9)) + 1;
+
+  auto run = [&](const std::string& scheme, double dt, double horizon) {
+    Sample smp;
+    smp.scheme = scheme;
+    smp.dt = dt;
+    Scene s = base;
+    s.dt_s = dt;
+    s.wall_scheme = scheme == "exact" ? WallScheme::Exact : WallScheme::Explicit;
+    for (const auto& r : stability_report(s, false)) {
+      smp.omega0_dt = std::max(smp.omega0_dt, r.analysis.omega0_dt);
+      if (!r.stable) {
+        char b[160];
+        std::snprintf(b, sizeof b, "refused: %s unstable (largest stable dt %.3g s)", pair_class_name(r.cls), r.analysis.explicit_dt_max);
+        smp.status = b;
+      }
+    }
+    if (smp.status != "ok") return smp;
+    const auto w0 = Clock::now();
+    Simulation sim(s, opt);
+    sim.load_state(std::lround(t0 / dt), state0);
+    ImpactLog impacts(s.impact_gap_m);
+    OnlineReaction reaction(rp, s.particle_count, s.particle_radius_m(), s.seed);
+    const long n_short = std::lround((t0 + h_short) / dt), n_end = std::lround((t0 + horizon) / dt);
+    int k = 0;
+    try {
+      while (sim.step_index() < n_end) {
+        sim.step();
+        impacts.after_step(sim);
+        reaction.after_step(sim, &impacts);
+        if (sim.step_index() == n_short) smp.ball = sim.ball_position(), smp.com = com_of(sim);
+        while (k < ng && sim.time_s() >= t0 + k * grid - 0.5 * dt) {
+          smp.ac.push_back(reaction.alpha_cum(t0 + k * grid));
+          ++k;
+        }
+      }
+    } catch (const NonFiniteError& e) {
+      smp.status = std::string("non-finite: ") + e.what();
+    }
+    smp.wall_s = std::chrono::duration<double>(Clock::now() - w0).count();
+    int n = 0;
+    double sp = 0;
+    for (const auto& im : impacts.impacts())
+      if (im.wall < 2 && im.normal_speed_m_s > 0.5) ++n, sp += im.normal_speed_m_s;
+    smp.impact_hz = n / horizon;
+    smp.mean_speed = n ? sp / n : 0;
+    for (int q = 0; q < static_cast<int>(smp.ac.size()); ++q)
+      if (smp.ac[q] >= 0.5) {
+        smp.t05 = q * grid;
+        break;
+      }
+    const auto& e = sim.energy();
+    smp.residual_rel = e.dissipated_j > 0 ? e.max_abs_residual_j / e.dissipated_j : 0;
+    for (double o : sim.max_overlap_ratio()) smp.max_overlap = std::max(smp.max_overlap, o);
+    return smp;
+  };
+
+  const double dt_ref = dts.back() / 4;
+  std::fprintf(stderr, "convergence: reference, exact walls at dt = %g s over %g s\n", dt_ref, h_short);
+  const Sample ref_short = run("exact", dt_ref, h_short);
+  std::vector<Sample> rows;
+  for (const auto& sc : schemes)
+    for (double dt : dts) {
+      std::fprintf(stderr, "convergence: %s walls, dt = %g s over %g s\n", sc.c_str(), dt, h_long);
+      rows.push_back(run(sc, dt, h_long));
+    }
+  // long-horizon reference: the exact scheme at the finest dt of the list
+  const Sample* ref_long = nullptr;
+  for (const auto& r : rows)
+    if (r.scheme == "exact" && r.dt == dts.back() && r.status == "ok") ref_long = &r;
+  std::ostringstream csv;
+  csv << "scheme,dt_s,status,wall_time_s,ball_position_error_m,powder_com_error_m,impact_frequency_hz,"
+         "impact_frequency_rel_error,mean_impact_speed_m_s,mean_impact_speed_rel_error,t_alpha_cum_0.5_s,"
+         "t_alpha_cum_0.5_error_s,alpha_cum_max_error,alpha_cum_l2_error,energy_residual_rel,max_overlap_ratio,max_omega0_dt\n";
+  std::map<std::string, std::map<std::string, std::vector<std::pair<double, double>>>> pts;
+  std::map<std::string, std::map<std::string, std::vector<std::pair<double, double>>>> wp;
+  for (const auto& r : rows) {
+    csv << r.scheme << ',' << fmt(r.dt) << ",\"" << r.status << "\"";
+    if (r.status != "ok") {
+      csv << ",,,,,,,,,,,,," << fmt(r.omega0_dt) << '\n';
+      continue;
+    }
+    const double eb = dist(r.ball, ref_short.ball), ec = dist(r.com, ref_short.com);
+    double fi = 0, fs_ = 0, t5 = std::nan(""), amax = std::nan(""), al2 = std::nan("");
+    if (ref_long && &r != ref_long) {
+      fi = ref_long->impact_hz > 0 ? std::abs(r.impact_hz - ref_long->impact_hz) / ref_long->impact_hz : 0;
+      fs_ = ref_long->mean_speed > 0 ? std::abs(r.mean_speed - ref_long->mean_speed) / ref_long->mean_speed : 0;
+      if (r.t05 >= 0 && ref_long->t05 >= 0) t5 = std::abs(r.t05 - ref_long->t05);
+      amax = 0, al2 = 0;
+      const std::size_t m = std::min(r.ac.size(), ref_long->ac.size());
+      for (std::size_t q = 0; q < m; ++q) {
+        const double d = std::abs(r.ac[q] - ref_long->ac[q]);
+        amax = std::max(amax, d);
+        al2 += d * d;
+      }
+      al2 = m ? std::sqrt(al2 / m) : std::nan("");
+    }
+    auto cell = [](double v) { return std::isfinite(v) ? fmt(v) : std::string(""); };
+    csv << ',' << fmt(r.wall_s) << ',' << fmt(eb) << ',' << fmt(ec) << ',' << fmt(r.impact_hz) << ',' << cell(ref_long && &r != ref_long ? fi : std::nan(""))
+        << ',' << fmt(r.mean_speed) << ',' << cell(ref_long && &r != ref_long ? fs_ : std::nan("")) << ',' << cell(r.t05 >= 0 ? r.t05 : std::nan(""))
+        << ',' << cell(t5) << ',' << cell(amax) << ',' << cell(al2) << ',' << fmt(r.residual_rel) << ',' << fmt(r.max_overlap)
+        << ',' << fmt(r.omega0_dt) << '\n';
+    pts[r.scheme]["ball"].emplace_back(r.dt, eb);
+    pts[r.scheme]["com"].emplace_back(r.dt, ec);
+    pts[r.scheme]["residual"].emplace_back(r.dt, r.residual_rel);
+    if (std::isfinite(al2)) pts[r.scheme]["alpha_l2"].emplace_back(r.dt, al2);
+    if (std::isfinite(fi) && ref_long && &r != ref_long) pts[r.scheme]["impact_freq"].emplace_back(r.dt, fi);
+    wp[r.scheme]["ball"].emplace_back(r.wall_s, eb);
+    if (std::isfinite(al2)) wp[r.scheme]["alpha_l2"].emplace_back(r.wall_s, al2);
+  }
+  write_file_atomic(out / "convergence.csv", csv.str());
+  std::ostringstream oc;
+  oc << "scheme,measure,observed_order\n";
+  std::printf("observed convergence orders (slope of log error against log dt):\n");
+  for (const auto& [sc, m] : pts)
+    for (const auto& [meas, v] : m) {
+      const double o = order(v);
+      oc << sc << ',' << meas << ',' << (std::isfinite(o) ? fmt(o) : std::string("")) << '\n';
+      std::printf("  %-8s %-12s %6.2f\n", sc.c_str(), meas.c_str(), o);
+    }
+  write_file_atomic(out / "orders.csv", oc.str());
+  Figure f;
+  f.cols = 2, f.width_px = 1700, f.height_px = 700;
+  const char* titles[2] = {"(a) ball position error at t0 + h_short", "(b) alpha_cum L2 error over the long horizon"};
+  const char* keys[2] = {"ball", "alpha_l2"};
+  for (int k = 0; k < 2; ++k) {
+    Panel p;
+    p.title = titles[k];
+    p.xlabel = "wall time [s]";
+    p.ylabel = k == 0 ? "|x_ball - x_ref| [m]" : "L2 error of alpha_cum [-]";
+    p.logx = p.logy = true;
+    int c = 0;
+    for (const auto& [sc, m] : wp) {
+      auto it = m.find(keys[k]);
+      if (it == m.end()) continue;
+      Series s;
+      s.label = sc + " walls";
+      for (auto [w, e] : it->second) s.x.push_back(w), s.y.push_back(e);
+      s.style = Series::LinePoints;
+      s.colour = c++;
+      p.series.push_back(s);
+    }
+    f.panels.push_back(p);
+  }
+  char cap[256];
+  std::snprintf(cap, sizeof cap, "%s: work-precision from t0 = %g s; h_short = %g s, long horizon %g s; dt from %g to %g s; "
+                "reference: exact walls at %g s (a) and at %g s (b).", base.name.c_str(), t0, h_short, h_long, dts.front(),
+                dts.back(), dt_ref, dts.back());
+  f.caption = cap;
+  write_figure(f, out / "work_precision");
+  std::printf("wrote %s/ (convergence.csv, orders.csv, work_precision.png, work_precision.svg)\n", out.string().c_str());
+  return kOk;
+}
+
+}  // namespace millviz
