@@ -103,6 +103,11 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--reading", bench_reading, "contact assignment")->check(CLI::IsMember({"design", "literal"}));
   bench_cmd->add_option("--steps", bench_steps, "timed steps per repetition")->check(CLI::Range(1L, 100000000L));
   bench_cmd->add_option("--reps", bench_reps, "repetitions (the median is reported)")->check(CLI::Range(1, 101));
+  std::string bench_mode = "step";
+  bench_cmd->add_option("--mode", bench_mode,
+                        "step: DEM throughput; proximity: with the proximity log recorded (its overhead); replay: "
+                        "the scene's reaction replayed on its cached trajectory (run the scene first)")
+      ->check(CLI::IsMember({"step", "proximity", "replay"}));
 
   std::vector<char*> cargs;
   std::string prog = argv[0];
@@ -132,7 +137,7 @@ int main(int argc, char** argv) {
     if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
-    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps);
+    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode);
   } catch (const SceneError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;

@@ -44,6 +44,9 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
                         double h_long, double h_short, int threads, const std::string& out_dir);
 int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads);
 int table1_command(int threads, const std::string& out_dir, bool no_cache);
-int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps);
+// mode: "step" (DEM throughput), "proximity" (the same with the proximity log recorded: its overhead),
+// "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
+int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
+                  const std::string& mode);
 
 }  // namespace millviz

@@ -22,7 +22,7 @@ fail=0
 for f in impacts.csv energy.csv x_histograms.csv alpha_cum.csv ignition.csv snapshots/snap_000020000.vtk; do
   cmp -s "$tmp/a/$f" "$tmp/b/$f" || { echo "FAIL: $f differs between the uninterrupted and the resumed run"; fail=1; }
 done
-strip() { grep -v -E '"(wall_time_s|dem_wall_time_s|particle_steps_per_s|replay_ms|source|file|steps_simulated_by_this_run|steps_recorded|proximity_intervals)"' "$1"; }
+strip() { grep -v -E '"(wall_time_s|dem_wall_time_s|particle_steps_per_s|replay_ms|peak_memory_bytes|source|file|steps_simulated_by_this_run|steps_recorded|proximity_intervals)"' "$1"; }
 strip "$tmp/a/manifest.json" > "$tmp/ma"; strip "$tmp/b/manifest.json" > "$tmp/mb"
 cmp -s "$tmp/ma" "$tmp/mb" || { echo "FAIL: manifests differ beyond timing and provenance"; diff "$tmp/ma" "$tmp/mb" | head; fail=1; }
 # a second command on the same trajectory replays without simulating
