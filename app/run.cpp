@@ -507,6 +507,20 @@ int check_command(const std::string& scene_arg, double dt_override) {
   return kOk;
 }
 
+namespace {
+// Runs of one trajectory together, the slowest reaction (longest horizon) first, so that the later runs of
+// that trajectory only replay on it.
+std::vector<std::pair<std::string, Scene>> sharing_order(const std::vector<std::string>& names) {
+  std::vector<std::pair<std::string, Scene>> runs;
+  for (const auto& n : names) runs.emplace_back(n, load_scene(n));
+  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
+    if (a.second.frequency_hz != b.second.frequency_hz) return a.second.frequency_hz < b.second.frequency_hz;
+    return a.second.rate_constant_per_s < b.second.rate_constant_per_s;
+  });
+  return runs;
+}
+}  // namespace
+
 int table1_command(int threads, const std::string& out_dir, bool no_cache) {
   // Sixteen runs over three trajectories (one per frequency). With --no-cache, a private cache folder under
   // the output folder still lets the runs of one frequency share their trajectory.
@@ -519,13 +533,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache) {
   std::vector<std::string> names;
   for (const auto& n : embedded_scene_names())
     if (n.rfind("run", 0) == 0) names.push_back(n);
-  // runs of one trajectory together, the slowest reaction (longest horizon) first, so later runs only replay
-  std::vector<std::pair<std::string, Scene>> runs;
-  for (const auto& n : names) runs.emplace_back(n, load_scene(n));
-  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
-    if (a.second.frequency_hz != b.second.frequency_hz) return a.second.frequency_hz < b.second.frequency_hz;
-    return a.second.rate_constant_per_s < b.second.rate_constant_per_s;
-  });
+  const auto runs = sharing_order(names);
   std::vector<RunSummary> sums;
   std::set<std::string> trajectories;
   const auto t0 = Clock::now();
@@ -596,12 +604,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   std::set<std::string> names;
   for (const auto& r : figure_recipes())
     if (want.count(r.number)) names.insert(r.runs.begin(), r.runs.end());
-  std::vector<std::pair<std::string, Scene>> runs;
-  for (const auto& n : names) runs.emplace_back(n, load_scene(n));
-  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
-    if (a.second.frequency_hz != b.second.frequency_hz) return a.second.frequency_hz < b.second.frequency_hz;
-    return a.second.rate_constant_per_s < b.second.rate_constant_per_s;
-  });
+  const auto runs = sharing_order(std::vector<std::string>(names.begin(), names.end()));
   const auto t0 = Clock::now();
   std::map<std::string, RunData> data;
   std::ostringstream runs_md;

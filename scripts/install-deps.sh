@@ -11,6 +11,7 @@ PACKAGES="
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   libcairo2-dev fonts-dejavu-core
   libssl-dev
+  python3
 "
 missing=""
 for p in $PACKAGES; do
