@@ -20,13 +20,6 @@ find_package(OpenSSL REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 
-# Git revision for the manifest (fixed at configure time; "unknown" outside a checkout).
-execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE MILLVIZ_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT MILLVIZ_GIT_REVISION)
-  set(MILLVIZ_GIT_REVISION "unknown")
-endif()
-
 enable_testing()
 
 add_subdirectory(scenes)

@@ -1,8 +1,14 @@
 # The millviz CLI: plans what a command needs, runs it, writes outputs. Nothing includes app/.
 add_executable(millviz main.cpp run.cpp frames.cpp convergence.cpp)
 target_link_libraries(millviz PRIVATE millviz_sim millviz_render millviz_figures millviz_scenes nlohmann_json::nlohmann_json)
-target_compile_definitions(millviz PRIVATE MILLVIZ_GIT_REVISION="${MILLVIZ_GIT_REVISION}"
-                                           MILLVIZ_VERSION="${PROJECT_VERSION}")
+# git revision of the build (regenerated at every build, rewritten only when it changes)
+add_custom_target(millviz_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/git_revision.h
+          -P ${CMAKE_SOURCE_DIR}/scripts/git_revision.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/git_revision.h)
+add_dependencies(millviz millviz_git_revision)
+target_include_directories(millviz PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_compile_definitions(millviz PRIVATE MILLVIZ_VERSION="${PROJECT_VERSION}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(millviz PRIVATE CLI11::CLI11)
 endif()

@@ -200,6 +200,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
     if (std::isfinite(al2)) pts[r.scheme]["alpha_l2"].emplace_back(r.dt, al2);
     if (std::isfinite(fi) && ref_long && &r != ref_long) pts[r.scheme]["impact_freq"].emplace_back(r.dt, fi);
     wp[r.scheme]["ball"].emplace_back(r.wall_s, eb);
+    wp[r.scheme]["com"].emplace_back(r.wall_s, ec);
     if (std::isfinite(al2)) wp[r.scheme]["alpha_l2"].emplace_back(r.wall_s, al2);
   }
   write_file_atomic(out / "convergence.csv", csv.str());
@@ -214,14 +215,16 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
     }
   write_file_atomic(out / "orders.csv", oc.str());
   Figure f;
-  f.cols = 2, f.width_px = 1700, f.height_px = 700;
-  const char* titles[2] = {"(a) ball position error at t0 + h_short", "(b) alpha_cum L2 error over the long horizon"};
-  const char* keys[2] = {"ball", "alpha_l2"};
-  for (int k = 0; k < 2; ++k) {
+  f.cols = 3, f.width_px = 2100, f.height_px = 700;
+  const char* titles[3] = {"(a) ball position error at t0 + h_short", "(b) powder centre-of-mass error at t0 + h_short",
+                           "(c) alpha_cum L2 error over the long horizon"};
+  const char* keys[3] = {"ball", "com", "alpha_l2"};
+  const char* ylabels[3] = {"|x_ball - x_ref| [m]", "|x_com - x_com,ref| [m]", "L2 error of alpha_cum [-]"};
+  for (int k = 0; k < 3; ++k) {
     Panel p;
     p.title = titles[k];
     p.xlabel = "wall time [s]";
-    p.ylabel = k == 0 ? "|x_ball - x_ref| [m]" : "L2 error of alpha_cum [-]";
+    p.ylabel = ylabels[k];
     p.logx = p.logy = true;
     int c = 0;
     for (const auto& [sc, m] : wp) {
@@ -234,6 +237,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
       s.colour = c++;
       p.series.push_back(s);
     }
+    if (p.series.empty()) p.title += " (no data: no ignition or no reference)";
     f.panels.push_back(p);
   }
   char cap[256];

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -24,9 +25,7 @@
 #include "trajectory.h"
 #include "hash.h"
 
-#ifndef MILLVIZ_GIT_REVISION
-#define MILLVIZ_GIT_REVISION "unknown"
-#endif
+#include "git_revision.h"
 #ifndef MILLVIZ_VERSION
 #define MILLVIZ_VERSION "0.0.0"
 #endif
@@ -93,12 +92,30 @@ std::vector<double> shared_thresholds(const Scene& scene) {
   return d;
 }
 
+// SHA-256 of this executable: the determinism contract is "same scene, same seed, same binary", so a
+// cached trajectory is reused only by the binary that recorded it.
+const std::string& binary_digest() {
+  static const std::string d = [] {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return sha256_hex(ss.str());
+  }();
+  return d;
+}
+
 // Cache file of a trajectory: mechanical inputs, the impact gap (it defines the ignition candidates) and
-// the binary's version, so a different build never reuses bits it might not reproduce.
+// the binary.
 fs::path cache_file(const Scene& s) {
-  const std::string key = sha256_hex(mechanical_input_hash(s) + "|impact_gap_m=" + fmt(s.impact_gap_m) +
-                                     "|version=" MILLVIZ_VERSION "|revision=" MILLVIZ_GIT_REVISION);
+  const std::string key =
+      sha256_hex(mechanical_input_hash(s) + "|impact_gap_m=" + fmt(s.impact_gap_m) + "|binary=" + binary_digest());
   return trajectory_cache_dir() / (key.substr(0, 24) + ".traj");
+}
+
+// Trajectories kept in memory between the runs of one command (table1, figures).
+std::map<std::string, std::unique_ptr<Trajectory>>& held_trajectories() {
+  static std::map<std::string, std::unique_ptr<Trajectory>> m;
+  return m;
 }
 
 TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
@@ -165,7 +182,18 @@ RunSummary run_scene(const RunRequest& req) {
   if (use_cache) ensure_writable_dir(store.parent_path());
   std::unique_ptr<Trajectory> traj;
   std::string source = "simulated by this run", cache_note;
-  if (fs::exists(store)) {
+  // a trajectory this process already holds (table1, figures) is not read again
+  auto& held = held_trajectories();
+  if (auto it = held.find(store.string()); use_cache && it != held.end() && req.inject_nonfinite_s < 0) {
+    std::string why;
+    if (it->second->serves(needs, &why)) {
+      traj = std::move(it->second);
+      traj->add_future_needs(needs);
+      source = "cache";
+    }
+    held.erase(it);
+  }
+  if (!traj && fs::exists(store) && req.inject_nonfinite_s < 0) {
     try {
       auto t = Trajectory::load(store, scene, req.threads);
       std::string why;
@@ -449,6 +477,7 @@ RunSummary run_scene(const RunRequest& req) {
   } else if (rr && req.verbose) {
     std::cout << end_reason << "\n";
   }
+  if (status == kOk && use_cache && req.keep_trajectory) held[store.string()] = std::move(traj);
   sum.wall_s = seconds_since(t_start);
   sum.status = status;
   sum.end_reason = end_reason;
@@ -543,6 +572,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache) {
     r.threads = threads;
     r.out_dir = out / n;
     r.verbose = false;
+    r.keep_trajectory = true;
     std::fprintf(stderr, "table1: %s (nu = %g Hz, k = %g 1/s, d_ig = %g m, alpha_min = %g)\n", n.c_str(),
                  s.frequency_hz, s.rate_constant_per_s, s.ignition_gap_m, s.alpha_min);
     sums.push_back(run_scene(r));
@@ -614,6 +644,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
     r.threads = threads;
     r.out_dir = out / "runs" / n;
     r.verbose = false;
+    r.keep_trajectory = true;
     std::fprintf(stderr, "figures: run %s\n", n.c_str());
     const RunSummary sum = run_scene(r);
     if (sum.status != kOk) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);

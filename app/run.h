@@ -22,6 +22,7 @@ struct RunRequest {
   double checkpoint_every_s = 60;  // wall seconds between checkpoints of the trajectory (0: after every chunk)
   std::vector<double> thresholds_m;  // proximity thresholds (empty: every d_ig of the scenes sharing the trajectory)
   bool verbose = true;             // summary lines on stdout
+  bool keep_trajectory = false;    // keep the trajectory in memory for the next run of this process
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
 };
 

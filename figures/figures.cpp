@@ -265,6 +265,7 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
     }
     a.ymin = -0.02, a.ymax = 1.02;
     b.series.push_back(curve("alpha_cum, run01", r.ac_t, r.ac, 0));
+    b.legend_bottom_right = true;
     b.ymin = -0.02, b.ymax = 1.02;
     for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << "b,alpha_cum," << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
     f.cols = 2, f.width_px = 1600, f.height_px = 650;
@@ -341,13 +342,15 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
       for (const auto& n : gr.runs) {
         const RunData& r = need(runs, n);
         char lab[128];
-        std::snprintf(lab, sizeof lab, "%s: nu = %g Hz, k = %g 1/s, d_ig = %g m", n.c_str(), r.scene.frequency_hz,
-                      r.scene.rate_constant_per_s, r.scene.ignition_gap_m);
+        if (g == 0) std::snprintf(lab, sizeof lab, "%s: k = %g 1/s", n.c_str(), r.scene.rate_constant_per_s);
+        else if (g == 1) std::snprintf(lab, sizeof lab, "%s: nu = %g Hz", n.c_str(), r.scene.frequency_hz);
+        else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
         p.series.push_back(curve(lab, r.ac_t, r.ac, c++));
         for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
         if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));
       }
       p.ymin = -0.02, p.ymax = 1.02;
+      p.legend_bottom_right = true;
       if (g > 0 && tmax > 0) p.xmin = 0, p.xmax = tmax;
       f.panels.push_back(p);
       ++g;
@@ -437,6 +440,7 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
     const RunData& r = runs.at(n);
     const double half = 0.5 * r.scene.period_s(), w = 0.1;  // window: +-10 % of a half swing
     int in = 0, all = 0;
+    std::vector<int> ph_hist(10, 0);  // ignitions per tenth of a half swing (phase 0 = inversion point)
     double t_first = std::numeric_limits<double>::infinity();
     for (double t : r.t_ig)
       if (std::isfinite(t)) t_first = std::min(t_first, t);
@@ -445,10 +449,14 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
       const double ph = t / half - std::floor(t / half);  // phase within a half swing, 0 = inversion
       ++all;
       in += (ph < w || ph > 1 - w);
+      ph_hist[std::min(9, static_cast<int>(ph * 10))]++;
     }
-    char b[256];
-    std::snprintf(b, sizeof b, "%s: %.1f %% of %d ignitions within +-%.0f %% of a half swing of an inversion point (uniform timing: %.0f %%)",
-                  n.c_str(), all ? 100.0 * in / all : 0.0, all, 100 * w, 200 * w);
+    const int peak = static_cast<int>(std::max_element(ph_hist.begin(), ph_hist.end()) - ph_hist.begin());
+    char b[320];
+    std::snprintf(b, sizeof b, "%s: %.1f %% of %d ignitions within +-%.0f %% of a half swing of an inversion point (uniform timing: %.0f %%); "
+                  "densest tenth of the half swing: phase %.1f-%.1f after an inversion (%.1f %% of ignitions)",
+                  n.c_str(), all ? 100.0 * in / all : 0.0, all, 100 * w, 200 * w, peak / 10.0, (peak + 1) / 10.0,
+                  all ? 100.0 * ph_hist[peak] / all : 0.0);
     c.push_back({"ignition bursts at or near the inversion points", "a significant number of ignitions at or near the inversion points", b,
                  all && in > 2 * w * all * 1.2 ? "agrees" : "differs"});
   }
@@ -456,7 +464,9 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
   std::ostringstream k, nu, d;
   auto t05 = [&](const std::string& n) {
     if (!has(n)) return std::string("not run");
-    return runs.at(n).t05_s > 0 ? fmt(runs.at(n).t05_s) + " s" : std::string("not reached by the horizon");
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4g s", runs.at(n).t05_s);
+    return runs.at(n).t05_s > 0 ? std::string(b) : std::string("not reached by the horizon");
   };
   k << "t(alpha_cum = 0.5): run01 (k = 684.5) " << t05("run01") << ", run05 (68.45) " << t05("run05") << ", run09 (6.845) " << t05("run09");
   nu << "t(alpha_cum = 0.5): run16 (11.6 Hz) " << t05("run16") << ", run01 (14.6 Hz) " << t05("run01") << ", run02 (21.6 Hz) " << t05("run02");

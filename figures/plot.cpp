@@ -228,17 +228,27 @@ void draw_panel(cairo_t* cr, const Panel& p, double X, double Y, double W, doubl
   // legend, top left inside the axes
   if (p.legend) {
     set_font(cr, fs * 0.85);
-    double ly = T + fs * 0.9;
+    int n = 0;
+    double wmax = 0;
+    for (const auto& s : p.series) {
+      if (s.label.empty()) continue;
+      cairo_text_extents_t e;
+      cairo_text_extents(cr, s.label.c_str(), &e);
+      wmax = std::max(wmax, e.width);
+      ++n;
+    }
+    double ly = p.legend_bottom_right ? B - fs * 0.9 - (n - 1) * fs * 1.25 : T + fs * 0.9;
+    const double lx = p.legend_bottom_right ? R - wmax - 50 : L + 10;
     for (const auto& s : p.series) {
       if (s.label.empty()) continue;
       const auto& c = kPalette[s.colour % 8];
       cairo_set_source_rgb(cr, c[0], c[1], c[2]);
       cairo_set_line_width(cr, 2.0);
       if (s.dashed) cairo_set_dash(cr, dash, 2, 0);
-      cairo_move_to(cr, L + 10, ly), cairo_line_to(cr, L + 34, ly), cairo_stroke(cr);
+      cairo_move_to(cr, lx, ly), cairo_line_to(cr, lx + 24, ly), cairo_stroke(cr);
       cairo_set_dash(cr, nullptr, 0, 0);
       cairo_set_source_rgb(cr, 0, 0, 0);
-      text(cr, L + 40, ly, s.label, 0, 0.5);
+      text(cr, lx + 30, ly, s.label, 0, 0.5);
       ly += fs * 1.25;
     }
   }

@@ -27,6 +27,7 @@ struct Panel {
   std::vector<double> vlines;   // dashed vertical lines (e.g. inversion points)
   std::string image_png;        // when set, the panel shows this image instead of axes
   bool legend = true;
+  bool legend_bottom_right = false;  // default: top left inside the axes
 };
 
 struct Figure {

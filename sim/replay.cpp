@@ -15,15 +15,29 @@ namespace {
 constexpr double kNever = std::numeric_limits<double>::infinity();
 }
 
+namespace {
+// Beyond this time after ignition k tau^n > 40, so exp(-k tau^n) < 2^-57 and Eq. (2) rounds to exactly 1.0:
+// skipping pow and exp there changes no bit.
+double tau_one(const ReactionParams& p) { return std::pow(40.0 / p.k_per_s, 1.0 / p.n); }
+}  // namespace
+
 double ReactionResult::alpha_cum(double t) const {
+  const double t1 = tau_one(p);
   double s = 0;  // Eq. (3): alpha_cum = (1/N_p) sum_i alpha_i(t)
-  for (int id : order) s += jmak_alpha(p.k_per_s, p.n, t - t_ig[id]);
+  for (int id : order) {
+    const double tau = t - t_ig[id];
+    s += tau > t1 ? 1.0 : jmak_alpha(p.k_per_s, p.n, tau);
+  }
   return n > 0 ? s / n : 0.0;
 }
 
 std::vector<double> ReactionResult::alphas(double t) const {
+  const double t1 = tau_one(p);
   std::vector<double> a(n, 0.0);
-  for (int id : order) a[id] = jmak_alpha(p.k_per_s, p.n, t - t_ig[id]);
+  for (int id : order) {
+    const double tau = t - t_ig[id];
+    a[id] = tau > t1 ? 1.0 : jmak_alpha(p.k_per_s, p.n, tau);
+  }
   return a;
 }
 

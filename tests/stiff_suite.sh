@@ -18,8 +18,8 @@ m = json.load(open(sys.argv[1]))
 e = m["error_indicators"]
 o = e["max_overlap_ratio"]
 r = e.get("energy_balance_residual_rel")
-print("max overlap/diameter: p-w %.2g, p-p %.2g, b-w %.2g; energy residual/dissipated %s; %d steps; peak memory %.0f MB" % (
-    o["particle-wall"], o["particle-particle"], o["ball-wall"], "%.2g" % r if r is not None else "-", m["steps"], m["peak_memory_bytes"] / 2**20))
+print("max overlap/diameter: p-w %.2g, p-p %.2g, b-w %.2g; energy residual/dissipated %s; %d steps in %.1f s; peak memory %.0f MB" % (
+    o["particle-wall"], o["particle-particle"], o["ball-wall"], "%.2g" % r if r is not None else "-", m["steps"], m["wall_time_s"], m["peak_memory_bytes"] / 2**20))
 PY
 }
 # case <name> <expected exit status> <pattern expected in stdout+stderr, or -> <description> -- <millviz args...>
@@ -34,7 +34,8 @@ case_() {
     echo "FAIL: $name: output lacks /$pat/"; sed 's/^/    /' "$tmp/$name.log" | tail -5; fail=1; outcome="FAIL (message)"
   else
     echo "ok: $name (exit $rc)"
-    if [ -f "$tmp/out_$name/manifest.json" ] && [ $rc -ne 3 ] && [ $rc -ne 2 ]; then outcome="runs (exit $rc): $(indicators "$tmp/out_$name/manifest.json")"
+    if [ $rc -eq 4 ]; then outcome="stopped (exit 4): $(grep -m1 -E "$pat" "$tmp/$name.log" | cut -c1-200); outputs so far valid, checkpoint written"
+    elif [ -f "$tmp/out_$name/manifest.json" ] && [ $rc -ne 3 ] && [ $rc -ne 2 ]; then outcome="runs (exit $rc): $(indicators "$tmp/out_$name/manifest.json")"
     else outcome="refused (exit $rc): $(grep -m1 -E "$pat" "$tmp/$name.log" | sed 's/|/\\|/g' | cut -c1-220)"; fi
   fi
   rows="$rows| $what | $outcome |\n"
@@ -51,7 +52,7 @@ start_on_base='[initial]\nblock_x_min_m = -0.0292\n'
 scene expl_090 1000 "$mech$start_on_base[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\ndt_s = $below\n"
 case_ expl_090 0 - "explicit walls at 0.9 x their stability limit ($below s), particles starting pressed into a base" -- run "$tmp/expl_090.toml" --t-end $(python3 -c "print(5000 * $below)") --out "$tmp/out_expl_090"
 scene expl_110 1000 "$mech$start_on_base[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\ndt_s = $above\n"
-case_ expl_110 3 "stable" "explicit walls at 1.1 x their stability limit ($above s)" -- run "$tmp/expl_110.toml" --t-end $(python3 -c "print(400 * $above)") --out "$tmp/out_expl_110"
+case_ expl_110 3 "largest stable dt" "explicit walls at 1.1 x their stability limit ($above s)" -- run "$tmp/expl_110.toml" --t-end $(python3 -c "print(400 * $above)") --out "$tmp/out_expl_110"
 scene nu40 1000 "$mech[kinematics]\nfrequency_hz = 40.0\n"
 case_ nu40 0 - "nu = 40 Hz" -- run "$tmp/nu40.toml" --t-end 0.05 --out "$tmp/out_nu40"
 fast='[reaction]\nrelaxation_periods = 0.5\n'

@@ -58,6 +58,7 @@ std::string rgba_sha256(const Image& img) {
 // `extra`: other versions the pixels depend on (cairo for figures), compared like the renderer's.
 void check_baseline(const std::string& name, const Image& img, const std::string& extra = "") {
   auto& ctx = context();
+  ctx.make_current();  // another context (figure 2's) may have been current
   const fs::path json_path = kDir / "baselines.json", ref = kDir / "ref" / (name + ".png");
   nlohmann::ordered_json base = nlohmann::ordered_json::object();
   if (fs::exists(json_path)) base = nlohmann::ordered_json::parse(std::ifstream(json_path));
