@@ -242,7 +242,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
   }
   char cap[256];
   std::snprintf(cap, sizeof cap, "%s: work-precision from t0 = %g s; h_short = %g s, long horizon %g s; dt from %g to %g s; "
-                "reference: exact walls at %g s (a) and at %g s (b).", base.name.c_str(), t0, h_short, h_long, dts.front(),
+                "reference: exact walls at %g s (a, b) and at %g s (c).", base.name.c_str(), t0, h_short, h_long, dts.front(),
                 dts.back(), dt_ref, dts.back());
   f.caption = cap;
   write_figure(f, out / "work_precision");

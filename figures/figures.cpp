@@ -286,6 +286,7 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
       std::sort(t.begin(), t.end());
       Panel u, d;
       u.title = std::string(letters[k]) + " " + name + ", " + label_k(r.scene.rate_constant_per_s);
+      if (t.size() < 2) u.title += " (died out after the first ignition)";
       u.xlabel = d.xlabel = "t [s]";
       u.ylabel = "F(t_ig) [-]";
       d.ylabel = "dF/dt [1/s]";
@@ -457,8 +458,9 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
                   "densest tenth of the half swing: phase %.1f-%.1f after an inversion (%.1f %% of ignitions)",
                   n.c_str(), all ? 100.0 * in / all : 0.0, all, 100 * w, 200 * w, peak / 10.0, (peak + 1) / 10.0,
                   all ? 100.0 * ph_hist[peak] / all : 0.0);
+    const bool near = all && in > 2 * w * all * 1.2, burst = all && ph_hist[peak] > 0.2 * all;
     c.push_back({"ignition bursts at or near the inversion points", "a significant number of ignitions at or near the inversion points", b,
-                 all && in > 2 * w * all * 1.2 ? "agrees" : "differs"});
+                 near ? "agrees" : (burst ? "bursts agree; their phase differs (see the densest tenth)" : "differs")});
   }
   // propagation against k, nu, d_ig: t(alpha_cum = 0.5)
   std::ostringstream k, nu, d;
