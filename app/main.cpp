@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   auto* run_cmd = app.add_subcommand("run", "simulate a scene and write its outputs to out/<scene>/");
   run_cmd->add_option("scene", run.scene_arg, "embedded scene name (see `millviz list`) or path to a .toml file")->required();
-  run_cmd->add_option("--t-end", run.t_end_s, "simulated time [s] (default: the scene's [integration] t_end_s)")
+  run_cmd->add_option("--t-end", run.t_end_s, "horizon [s] (default: [reaction] max_time_s, or [integration] t_end_s without the reaction)")
       ->check(CLI::Range(0.0, 1e4));
   run_cmd->add_option("--threads", run.threads, "worker threads (results are identical for any count)")
       ->check(CLI::Range(1, 256));
