@@ -108,6 +108,8 @@ int main(int argc, char** argv) {
                         "step: DEM throughput; proximity: with the proximity log recorded (its overhead); replay: "
                         "the scene's reaction replayed on its cached trajectory (run the scene first)")
       ->check(CLI::IsMember({"step", "proximity", "replay"}));
+  std::string bench_file;
+  bench_cmd->add_option("--trajectory", bench_file, "replay mode: trajectory file to replay on (default: the scene's cache entry)");
 
   std::vector<char*> cargs;
   std::string prog = argv[0];
@@ -137,7 +139,7 @@ int main(int argc, char** argv) {
     if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
-    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode);
+    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file);
   } catch (const SceneError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;

@@ -687,7 +687,7 @@ int list_command() {
 }
 
 int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
-                  const std::string& mode) {
+                  const std::string& mode, const std::string& trajectory_file) {
   Scene s = load_scene(scene_arg);
   if (reading != s.reading) {
     // re-resolve the classes with the other assignment table
@@ -697,7 +697,7 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
     s = parse_scene({"bench-" + reading + ".toml", text});
   }
   if (mode == "replay") {
-    const fs::path f = cache_file(s);
+    const fs::path f = trajectory_file.empty() ? cache_file(s) : fs::path(trajectory_file);
     if (!fs::exists(f)) throw SceneError("no cached trajectory for " + s.name + " (" + f.string() + "): run `millviz run " + s.name + "` first");
     auto tr = Trajectory::load(f, s, threads);
     const ReactionParams p = ReactionParams::from(s);

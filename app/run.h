@@ -47,7 +47,8 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
 int table1_command(int threads, const std::string& out_dir, bool no_cache);
 // mode: "step" (DEM throughput), "proximity" (the same with the proximity log recorded: its overhead),
 // "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
+// `trajectory_file` (replay mode): a trajectory file to replay on instead of the scene's cache entry.
 int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
-                  const std::string& mode);
+                  const std::string& mode, const std::string& trajectory_file = "");
 
 }  // namespace millviz

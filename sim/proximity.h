@@ -30,6 +30,13 @@ class ProximityRecorder {
   std::vector<std::vector<ProximityInterval>> intervals(long last_step) const;
   std::vector<ProximityInterval> intervals(std::size_t k, long last_step) const;  // threshold k only
   std::size_t interval_count() const;  // closed and open, all thresholds
+  // Calls f(interval) for every interval of threshold k (open ones end at last_step), without copying.
+  template <class F>
+  void for_each_interval(std::size_t k, long last_step, F&& f) const {
+    for (const auto& v : closed_[k]) f(v);
+    for (std::size_t p = 0; p < ci_.size(); ++p)
+      if (k0_[p] <= k) f(ProximityInterval{ci_[p], cj_[p], start_[p * d_.size() + k], last_step});
+  }
   std::size_t candidate_pairs() const { return ci_.size(); }
   long builds() const { return builds_; }
   void save(ByteWriter& w) const;  // closed intervals and the open state (the candidate list is rebuilt)

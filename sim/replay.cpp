@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdint>
 #include <queue>
+#include <stdexcept>
 #include <sstream>
 
 #include "io.h"
@@ -119,20 +121,22 @@ ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, dou
   }
 
   // 2. Earliest arrival over the proximity intervals of d_ig (both directions), in order of ignition step.
-  const auto iv = tr.proximity(p.d_ig_m);
-  std::vector<int> head(n + 1, 0);
-  for (const auto& v : iv) ++head[v.i + 1], ++head[v.j + 1];
+  // Adjacency per particle (compressed rows), read from the log without copying it; steps as 32-bit.
+  if (horizon > std::numeric_limits<std::int32_t>::max())
+    throw std::runtime_error("replay supports trajectories of up to 2^31 steps");
+  std::vector<std::int64_t> head(n + 1, 0);
+  tr.for_each_proximity(p.d_ig_m, [&](const ProximityInterval& v) { ++head[v.i + 1], ++head[v.j + 1]; });
   for (int k = 0; k < n; ++k) head[k + 1] += head[k];
   struct Arc {
-    int other;
-    long first, last;
+    std::int32_t other, first, last;
   };
-  std::vector<Arc> arcs(head[n]);
-  std::vector<int> fill(head.begin(), head.end() - 1);
-  for (const auto& v : iv) {
-    arcs[fill[v.i]++] = {v.j, v.first, v.last};
-    arcs[fill[v.j]++] = {v.i, v.first, v.last};
-  }
+  std::vector<Arc> arcs(static_cast<std::size_t>(head[n]));
+  std::vector<std::int64_t> fill(head.begin(), head.end() - 1);
+  tr.for_each_proximity(p.d_ig_m, [&](const ProximityInterval& v) {
+    const auto a = static_cast<std::int32_t>(v.first), b = static_cast<std::int32_t>(v.last);
+    arcs[static_cast<std::size_t>(fill[v.i]++)] = {v.j, a, b};
+    arcs[static_cast<std::size_t>(fill[v.j]++)] = {v.i, a, b};
+  });
   const double tau_open = jmak_time(p.k_per_s, p.n, p.alpha_min);
   const double tau_close = jmak_time(p.k_per_s, p.n, 1.0 - p.alpha_min);
   const long ci = p.check_interval_steps;
@@ -161,11 +165,11 @@ ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, dou
     c0 += (ci - c0 % ci) % ci;
     while (!in_window(c0, si) && t_of(c0) - t_of(si) < tau_open) c0 += ci;
     if (!in_window(c0, si)) continue;  // empty window on the schedule
-    for (int a = head[i]; a < head[i + 1]; ++a) {
-      const Arc& e = arcs[a];
+    for (std::int64_t a = head[i]; a < head[i + 1]; ++a) {
+      const Arc& e = arcs[static_cast<std::size_t>(a)];
       const int j = e.other;
       if (s_ig[j] >= 0) continue;
-      long c = std::max(c0, e.first);
+      long c = std::max(c0, static_cast<long>(e.first));
       c += (ci - c % ci) % ci;
       if (c > e.last || !in_window(c, si)) continue;
       if (c < best[j] || (c == best[j] && i < best_by[j])) {

@@ -123,12 +123,16 @@ void Trajectory::extend(long to_step, const std::function<void(long)>& progress)
   }
 }
 
-std::vector<ProximityInterval> Trajectory::proximity(double d) const {
-  if (!prox_) return {};
+std::size_t Trajectory::threshold_index(double d) const {
   const auto& th = prox_->thresholds();
   const auto it = std::find(th.begin(), th.end(), d);
   if (it == th.end()) throw std::logic_error("proximity threshold not recorded");
-  return prox_->intervals(static_cast<std::size_t>(it - th.begin()), steps());
+  return static_cast<std::size_t>(it - th.begin());
+}
+
+std::vector<ProximityInterval> Trajectory::proximity(double d) const {
+  if (!prox_) return {};
+  return prox_->intervals(threshold_index(d), steps());
 }
 
 std::size_t Trajectory::proximity_intervals() const {

@@ -68,6 +68,11 @@ class Trajectory {
   long proximity_start_step() const { return prox_start_; }  // -1: not started
   // Proximity intervals for threshold d (must be one of needs().thresholds_m), up to steps().
   std::vector<ProximityInterval> proximity(double d_m) const;
+  // The same without copying: f(interval) for each.
+  template <class F>
+  void for_each_proximity(double d_m, F&& f) const {
+    if (prox_) prox_->for_each_interval(threshold_index(d_m), steps(), f);
+  }
   std::size_t proximity_intervals() const;
   const std::map<long, FrameRecord>& frames() const { return frames_; }
   const std::map<long, SnapshotRecord>& snapshots() const { return snapshots_; }
@@ -79,6 +84,7 @@ class Trajectory {
 
  private:
   void observe();
+  std::size_t threshold_index(double d_m) const;
   Scene scene_;
   TrajectoryNeeds needs_;
   std::unique_ptr<Simulation> sim_;
