@@ -201,7 +201,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
     if (std::isfinite(fi) && ref_long && &r != ref_long) pts[r.scheme]["impact_freq"].emplace_back(r.dt, fi);
     wp[r.scheme]["ball"].emplace_back(r.wall_s, eb);
     wp[r.scheme]["com"].emplace_back(r.wall_s, ec);
-    if (std::isfinite(al2)) wp[r.scheme]["alpha_l2"].emplace_back(r.wall_s, al2);
+    if (std::isfinite(al2) && al2 > 0) wp[r.scheme]["alpha_l2"].emplace_back(r.wall_s, al2);
   }
   write_file_atomic(out / "convergence.csv", csv.str());
   std::ostringstream oc;
@@ -237,7 +237,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
       s.colour = c++;
       p.series.push_back(s);
     }
-    if (p.series.empty()) p.title += " (no data: no ignition or no reference)";
+    if (p.series.empty()) p.title += " (no data: no ignition, or no error)";
     f.panels.push_back(p);
   }
   char cap[256];
