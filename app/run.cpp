@@ -229,7 +229,7 @@ RunSummary run_scene(const RunRequest& req) {
     // Decide the end from what is recorded; extend the trajectory while it is undecided.
     if (with_reaction) {
       const auto r0 = Clock::now();
-      rep = replay_reaction(*traj, params, dt, scene.seed);
+      rep = replay_reaction(*traj, params, dt, scene.seed, total);
       replay_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
       if (!rep.log_sufficient) throw std::logic_error("proximity log starts after the first ignition");
       reaction_end = rep.end_step;

@@ -88,7 +88,8 @@ ReactionResult online_result(const OnlineReaction& r, const ReactionParams& p, i
   return out;
 }
 
-ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, double dt, std::uint64_t seed) {
+ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, double dt, std::uint64_t seed,
+                              long max_step) {
   ReplayOutcome out;
   ReactionResult& R = out.result;
   const int n = tr.simulation().particle_count();
@@ -96,13 +97,14 @@ ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, dou
   R.n = n;
   R.t_ig.assign(n, kNever);
   R.igniter.assign(n, -1);
-  const long horizon = tr.steps();
+  const long horizon = max_step >= 0 ? std::min(tr.steps(), max_step) : tr.steps();
   auto t_of = [&](long step) { return static_cast<double>(step) * dt; };  // t = step dt, as the engine
 
   // 1. First ignition: the first step at t >= t_relax with particles compressed between ball and a base
   // (base- before base+), one of them chosen with the scene's seed (as OnlineReaction::ignite_first).
   long s0 = -1;
   for (const auto& c : tr.candidates()) {
+    if (c.step > horizon) break;
     if (!(t_of(c.step) >= p.t_relax_s)) continue;
     if (s0 >= 0 && c.step != s0) break;
     if (s0 >= 0) continue;  // base+ record of the same step: base- was first
@@ -125,7 +127,9 @@ ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, dou
   if (horizon > std::numeric_limits<std::int32_t>::max())
     throw std::runtime_error("replay supports trajectories of up to 2^31 steps");
   std::vector<std::int64_t> head(n + 1, 0);
-  tr.for_each_proximity(p.d_ig_m, [&](const ProximityInterval& v) { ++head[v.i + 1], ++head[v.j + 1]; });
+  tr.for_each_proximity(p.d_ig_m, [&](const ProximityInterval& v) {
+    if (v.first <= horizon) ++head[v.i + 1], ++head[v.j + 1];
+  });
   for (int k = 0; k < n; ++k) head[k + 1] += head[k];
   struct Arc {
     std::int32_t other, first, last;
@@ -133,7 +137,8 @@ ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, dou
   std::vector<Arc> arcs(static_cast<std::size_t>(head[n]));
   std::vector<std::int64_t> fill(head.begin(), head.end() - 1);
   tr.for_each_proximity(p.d_ig_m, [&](const ProximityInterval& v) {
-    const auto a = static_cast<std::int32_t>(v.first), b = static_cast<std::int32_t>(v.last);
+    if (v.first > horizon) return;
+    const auto a = static_cast<std::int32_t>(v.first), b = static_cast<std::int32_t>(std::min<long>(v.last, horizon));
     arcs[static_cast<std::size_t>(fill[v.i]++)] = {v.j, a, b};
     arcs[static_cast<std::size_t>(fill[v.j]++)] = {v.i, a, b};
   });

@@ -37,6 +37,9 @@ struct ReplayOutcome {
   bool log_sufficient = true;  // false: the proximity log starts after this parameter set's first ignition
 };
 
-ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, double dt_s, std::uint64_t seed);
+// `max_step` >= 0: use the trajectory only up to that step (a run whose horizon ends before the cached
+// trajectory does gets the result it would get from a trajectory of its own length).
+ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, double dt_s, std::uint64_t seed,
+                              long max_step = -1);
 
 }  // namespace millviz

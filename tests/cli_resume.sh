@@ -29,6 +29,12 @@ cmp -s "$tmp/ma" "$tmp/mb" || { echo "FAIL: manifests differ beyond timing and p
 printf 'base = "resume.toml"\n[reaction]\nrate_constant_per_s = 2000\n' > "$tmp/faster.toml"
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" run "$tmp/faster.toml" --out "$tmp/c" --no-progress > /dev/null || { echo "FAIL: run on the cached trajectory"; exit 1; }
 grep -q '"steps_simulated_by_this_run": 0' "$tmp/c/manifest.json" || { echo "FAIL: a faster reaction on a cached trajectory re-simulated"; fail=1; }
+# a shorter horizon on a longer cached trajectory gives what a trajectory of its own length gives
+MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" run "$tmp/resume.toml" --t-end 0.06 --out "$tmp/short-cached" --no-progress > /dev/null
+MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" run "$tmp/resume.toml" --t-end 0.06 --out "$tmp/short-fresh" --no-progress --no-cache > /dev/null
+for f in ignition.csv alpha_cum.csv impacts.csv energy.csv; do
+  cmp -s "$tmp/short-cached/$f" "$tmp/short-fresh/$f" || { echo "FAIL: $f of a short run differs between a long cached trajectory and its own"; fail=1; }
+done
 # a corrupt cache file is reported and replaced
 f=$(ls "$tmp/cache-a"/*.traj | head -1)
 printf 'garbage' | dd of="$f" bs=1 seek=200 conv=notrunc 2>/dev/null
