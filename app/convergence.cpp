@@ -116,21 +116,19 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
     ImpactLog impacts(s.impact_gap_m);
     OnlineReaction reaction(rp, s.particle_count, s.particle_radius_m(), s.seed);
     const long n_short = std::lround((t0 + h_short) / dt), n_end = std::lround((t0 + horizon) / dt);
-    int k = 0;
     try {
       while (sim.step_index() < n_end) {
         sim.step();
         impacts.after_step(sim);
         reaction.after_step(sim, &impacts);
         if (sim.step_index() == n_short) smp.ball = sim.ball_position(), smp.com = com_of(sim);
-        while (k < ng && sim.time_s() >= t0 + k * grid - 0.5 * dt) {
-          smp.ac.push_back(reaction.alpha_cum(t0 + k * grid));
-          ++k;
-        }
       }
     } catch (const NonFiniteError& e) {
       smp.status = std::string("non-finite: ") + e.what();
     }
+    // alpha_cum(t) depends only on the ignitions up to t, so the grid is taken from the final result
+    const ReactionResult res = reaction.result();
+    for (int k = 0; k < ng && t0 + k * grid <= sim.time_s() + 0.5 * dt; ++k) smp.ac.push_back(res.alpha_cum(t0 + k * grid));
     smp.wall_s = std::chrono::duration<double>(Clock::now() - w0).count();
     int n = 0;
     double sp = 0;

@@ -2,12 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
 #include "gl_context.h"
 #include "image.h"
-#include "reaction.h"
 #include "renderer.h"
 #include "video.h"
 
@@ -27,7 +27,7 @@ RenderSettings render_settings(const Scene& s) {
   return r;
 }
 
-FrameData frame_data(const Scene& s, const FrameRecord& f, const std::vector<double>& t_ig) {
+FrameData frame_data(const Scene& s, const FrameRecord& f, const ReactionResult* reaction) {
   FrameData d;
   d.centres = f.xyz;
   d.ball_centre = f.ball;
@@ -37,16 +37,17 @@ FrameData frame_data(const Scene& s, const FrameRecord& f, const std::vector<dou
   d.vial_length_m = static_cast<float>(s.vial_length_m);
   d.t_s = static_cast<double>(f.step) * s.dt_s;
   d.period_s = s.period_s();
-  const std::size_t n = f.xyz.size() / 3;
-  d.scalar.assign(n, 0.0f);
-  for (std::size_t i = 0; i < n && i < t_ig.size(); ++i)  // Eq. (2) at the frame's time
-    d.scalar[i] = static_cast<float>(jmak_alpha(s.rate_constant_per_s, s.avrami_exponent, d.t_s - t_ig[i]));
+  d.scalar.assign(f.xyz.size() / 3, 0.0f);
+  if (reaction) {
+    const auto a = reaction->alphas(d.t_s);  // Eq. (2) at the frame's time
+    std::copy(a.begin(), a.end(), d.scalar.begin());
+  }
   return d;
 }
 
 }  // namespace
 
-DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const std::vector<double>& t_ig,
+DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const ReactionResult* reaction,
                       const std::filesystem::path& path, bool progress) {
   DrawTimes times;
   VideoSettings vs;
@@ -63,7 +64,7 @@ DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, co
   std::vector<std::uint8_t> px;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     auto t0 = Clock::now();
-    r.render_into(frame_data(s, frames[k], t_ig), px);
+    r.render_into(frame_data(s, frames[k], reaction), px);
     render_ms += ms_since(t0);
     t0 = Clock::now();
     writer->add_frame(px);
@@ -86,7 +87,7 @@ DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, co
 }
 
 std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRecord>& frames,
-                                      const std::vector<double>& t_ig, const std::filesystem::path& dir,
+                                      const ReactionResult* reaction, const std::filesystem::path& dir,
                                       DrawTimes* times) {
   auto ctx = create_osmesa_context();
   Renderer r(*ctx, render_settings(s));
@@ -94,7 +95,7 @@ std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRec
   double render_ms = 0, png_ms = 0;
   for (const auto& f : frames) {
     auto t0 = Clock::now();
-    Image img{s.width_px, s.height_px, r.render(frame_data(s, f, t_ig))};
+    Image img{s.width_px, s.height_px, r.render(frame_data(s, f, reaction))};
     render_ms += ms_since(t0);
     char name[64];
     std::snprintf(name, sizeof name, "still_t%.6f.png", static_cast<double>(f.step) * s.dt_s);

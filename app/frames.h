@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "observers.h"
+#include "reaction.h"
 #include "scene.h"
 
 namespace millviz {
@@ -16,13 +17,13 @@ struct DrawTimes {
   long frames = 0;
 };
 
-// t_ig: ignition time per particle id [s] (+inf: never); empty: no reaction (alpha = 0 everywhere).
+// `reaction`: gives alpha at each frame's time (nullptr: no reaction, alpha = 0 everywhere).
 // Writes `path` (MP4) atomically; progress on stderr when `progress`.
-DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const std::vector<double>& t_ig,
+DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const ReactionResult* reaction,
                       const std::filesystem::path& path, bool progress);
 // One PNG per frame, named still_t<time>.png in `dir`; returns the file names.
 std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRecord>& frames,
-                                      const std::vector<double>& t_ig, const std::filesystem::path& dir,
+                                      const ReactionResult* reaction, const std::filesystem::path& dir,
                                       DrawTimes* times = nullptr);
 
 }  // namespace millviz

@@ -182,29 +182,27 @@ RunSummary run_scene(const RunRequest& req) {
   if (use_cache) ensure_writable_dir(store.parent_path());
   std::unique_ptr<Trajectory> traj;
   std::string source = "simulated by this run", cache_note;
-  // a trajectory this process already holds (table1, figures) is not read again
-  auto& held = held_trajectories();
-  if (auto it = held.find(store.string()); use_cache && it != held.end() && req.inject_nonfinite_s < 0) {
+  // Reuse a trajectory this process already holds (table1, figures), else the file, when it serves.
+  auto adopt = [&](std::unique_ptr<Trajectory> t, const std::string& src) {
     std::string why;
-    if (it->second->serves(needs, &why)) {
-      traj = std::move(it->second);
+    if (t->serves(needs, &why)) {
+      traj = std::move(t);
       traj->add_future_needs(needs);
-      source = "cache";
+      source = src;
+    } else {
+      cache_note = "cached trajectory " + store.string() + " not used: " + why + "; re-simulated";
+      needs = merged(t->needs(), needs);
     }
+  };
+  auto& held = held_trajectories();
+  const bool reuse = req.inject_nonfinite_s < 0;  // a fault is injected into a fresh simulation only
+  if (auto it = held.find(store.string()); reuse && use_cache && it != held.end()) {
+    auto t = std::move(it->second);
     held.erase(it);
-  }
-  if (!traj && fs::exists(store) && req.inject_nonfinite_s < 0) {
+    adopt(std::move(t), "cache");
+  } else if (reuse && fs::exists(store)) {
     try {
-      auto t = Trajectory::load(store, scene, req.threads);
-      std::string why;
-      if (t->serves(needs, &why)) {
-        traj = std::move(t);
-        traj->add_future_needs(needs);
-        source = use_cache ? "cache" : "checkpoint";
-      } else {
-        cache_note = "cached trajectory " + store.string() + " not used: " + why + "; re-simulated";
-        needs = merged(t->needs(), needs);
-      }
+      adopt(Trajectory::load(store, scene, req.threads), use_cache ? "cache" : "checkpoint");
     } catch (const CorruptFileError& e) {
       cache_note = std::string(e.what()) + "; re-simulated";
       std::cerr << "millviz: " << cache_note << "\n";
@@ -325,9 +323,8 @@ RunSummary run_scene(const RunRequest& req) {
     const double t_stop = all ? t_end : t_last;
     std::ostringstream a;
     a << "t_s,alpha_cum,n_ignited\n";
-    std::vector<double> sorted_tig;
+    std::vector<double> sorted_tig;  // ignition order is time order
     for (int id : rr->order) sorted_tig.push_back(rr->t_ig[id]);
-    std::sort(sorted_tig.begin(), sorted_tig.end());
     double t_done = -1, t01 = -1, t05 = -1, t09 = -1, last = 0;
     for (long k = 0;; ++k) {
       const double t = k * dtg;
@@ -381,14 +378,12 @@ RunSummary run_scene(const RunRequest& req) {
 
   nlohmann::ordered_json vj;
   if (status == kOk && (req.video || !still_steps.empty())) {
-    std::vector<double> tig;
-    if (rr) tig = rr->t_ig;
     if (!still_steps.empty()) {
       std::vector<FrameRecord> stills;
       for (long st : still_steps)
         if (auto it = traj->frames().find(st); it != traj->frames().end()) stills.push_back(it->second);
       DrawTimes d;
-      for (auto& n : write_stills(scene, stills, tig, out, &d)) written.push_back(n);
+      for (auto& n : write_stills(scene, stills, rr, out, &d)) written.push_back(n);
       vj["stills"] = {{"frames", d.frames}, {"render_ms_per_frame", d.render_ms_per_frame},
                       {"png_ms_per_frame", d.png_ms_per_frame}};
     }
@@ -398,7 +393,7 @@ RunSummary run_scene(const RunRequest& req) {
         if (st <= end && st % frame_every == 0) frames.push_back(f);
       const std::string name = scene.name + ".mp4";
       const auto t0v = Clock::now();
-      DrawTimes d = write_video(scene, frames, tig, out / name, req.progress);
+      DrawTimes d = write_video(scene, frames, rr, out / name, req.progress);
       written.push_back(name);
       vj["video"] = {{"file", name}, {"frames", d.frames}, {"frame_interval_s", frame_every * dt},
                      {"frame_rate_hz", scene.frame_rate_hz}, {"duration_s", double(d.frames) / scene.frame_rate_hz},
@@ -731,8 +726,7 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   while (sim.step_index() < relax) sim.step();
   std::unique_ptr<ProximityRecorder> prox;
   if (mode == "proximity")
-    prox = std::make_unique<ProximityRecorder>(shared_thresholds(s), s.particle_radius_m(), s.particle_count,
-                                               s.half_length_m(), s.vial_radius_m);
+    prox = ProximityRecorder::for_scene(shared_thresholds(s), s);
   std::vector<double> rates;
   for (int r = 0; r < reps; ++r) {
     const long b0 = sim.neighbour_builds();

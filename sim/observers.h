@@ -52,17 +52,11 @@ struct Histogram {
   std::vector<long> counts;
 };
 Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin_m);
-inline Histogram x_histogram(const Simulation& sim, double bin_m) {
-  return x_histogram(sim.scene(), capture_snapshot(sim), bin_m);
-}
 std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
 
 // Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, radius [m],
 // velocity [m/s], kind (0 particle, 1 ball), and an optional per-particle scalar.
 std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
-inline std::string vtk_snapshot(const Simulation& sim, const std::vector<double>* alpha = nullptr) {
-  return vtk_snapshot(sim.scene(), capture_snapshot(sim), alpha);
-}
 
 // Powder and ball positions at one step, in particle-id order, single precision (video frames, stills;
 // the conversion degree is a function of the ignition times and is computed when the frame is drawn).

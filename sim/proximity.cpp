@@ -130,18 +130,9 @@ void ProximityRecorder::after_step(const Simulation& sim) {
   }
 }
 
-std::vector<std::vector<ProximityInterval>> ProximityRecorder::intervals(long last_step) const {
-  auto out = closed_;
-  const std::size_t K = d_.size();
-  for (std::size_t p = 0; p < ci_.size(); ++p)
-    for (std::size_t q = k0_[p]; q < K; ++q) out[q].push_back({ci_[p], cj_[p], start_[p * K + q], last_step});
-  return out;
-}
-
 std::vector<ProximityInterval> ProximityRecorder::intervals(std::size_t k, long last_step) const {
-  auto out = closed_[k];
-  for (std::size_t p = 0; p < ci_.size(); ++p)
-    if (k0_[p] <= k) out.push_back({ci_[p], cj_[p], start_[p * d_.size() + k], last_step});
+  std::vector<ProximityInterval> out;
+  for_each_interval(k, last_step, [&](const ProximityInterval& v) { out.push_back(v); });
   return out;
 }
 

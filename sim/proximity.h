@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "serial.h"
@@ -23,12 +24,16 @@ class ProximityRecorder {
   // The vial (half length along x, radius) bounds the cell grid; particles outside fall in its edge cells.
   ProximityRecorder(std::vector<double> thresholds_m, double particle_radius_m, int particle_count,
                     double vial_half_length_m, double vial_radius_m, double skin_m = 4.0e-4);
+  // The recorder for a scene's powder and vial.
+  static std::unique_ptr<ProximityRecorder> for_scene(const std::vector<double>& thresholds_m, const Scene& s) {
+    return std::make_unique<ProximityRecorder>(thresholds_m, s.particle_radius_m(), s.particle_count, s.half_length_m(),
+                                               s.vial_radius_m);
+  }
   void after_step(const Simulation& sim);
   const std::vector<double>& thresholds() const { return d_; }
-  // Closed intervals per threshold, plus the open ones as if they closed at `last_step` (the last step
+  // Closed intervals of threshold k, plus the open ones as if they closed at `last_step` (the last step
   // recorded): the log of the trajectory so far.
-  std::vector<std::vector<ProximityInterval>> intervals(long last_step) const;
-  std::vector<ProximityInterval> intervals(std::size_t k, long last_step) const;  // threshold k only
+  std::vector<ProximityInterval> intervals(std::size_t k, long last_step) const;
   std::size_t interval_count() const;  // closed and open, all thresholds
   // Calls f(interval) for every interval of threshold k (open ones end at last_step), without copying.
   template <class F>

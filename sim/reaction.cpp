@@ -36,25 +36,6 @@ OnlineReaction::OnlineReaction(const ReactionParams& p, int n, double r, std::ui
   cell_next_.assign(n_, -1);
 }
 
-double OnlineReaction::alpha_cum(double t) const {
-  // Eq. (3): alpha_cum = (1/N_p) sum over ignited particles of alpha_i(t)
-  double s = 0;
-  for (int id : order_) s += alpha(id, t);
-  return n_ > 0 ? s / n_ : 0.0;
-}
-
-std::vector<double> OnlineReaction::alphas(double t) const {
-  std::vector<double> a(n_, 0.0);
-  for (int id : order_) a[id] = alpha(id, t);
-  return a;
-}
-
-double OnlineReaction::last_window_close_s() const {
-  double t = -kNever;
-  for (int id : order_) t = std::max(t, t_ig_[id] + tau_close_);
-  return t;
-}
-
 void OnlineReaction::after_step(const Simulation& sim, const ImpactLog* impacts) {
   if (!ignited()) {
     if (sim.time_s() >= p_.t_relax_s) ignite_first(sim, impacts);
@@ -161,11 +142,60 @@ void OnlineReaction::propagate(const Simulation& sim) {
   }
 }
 
-std::string OnlineReaction::ignition_csv() const {
+namespace {
+// Beyond this time after ignition k tau^n > 40, so exp(-k tau^n) < 2^-57 and Eq. (2) rounds to exactly 1.0:
+// skipping pow and exp there changes no bit.
+double tau_one(const ReactionParams& p) { return std::pow(40.0 / p.k_per_s, 1.0 / p.n); }
+}  // namespace
+
+double ReactionResult::alpha_cum(double t) const {
+  const double t1 = tau_one(p);
+  double s = 0;  // Eq. (3): alpha_cum = (1/N_p) sum_i alpha_i(t)
+  for (int id : order) {
+    const double tau = t - t_ig[id];
+    s += tau > t1 ? 1.0 : jmak_alpha(p.k_per_s, p.n, tau);
+  }
+  return n > 0 ? s / n : 0.0;
+}
+
+std::vector<double> ReactionResult::alphas(double t) const {
+  const double t1 = tau_one(p);
+  std::vector<double> a(n, 0.0);
+  for (int id : order) {
+    const double tau = t - t_ig[id];
+    a[id] = tau > t1 ? 1.0 : jmak_alpha(p.k_per_s, p.n, tau);
+  }
+  return a;
+}
+
+double ReactionResult::last_window_close_s() const {
+  const double tau_close = jmak_time(p.k_per_s, p.n, 1.0 - p.alpha_min);
+  double t = -kNever;
+  for (int id : order) t = std::max(t, t_ig[id] + tau_close);
+  return t;
+}
+
+std::string ReactionResult::ignition_csv() const {
   std::ostringstream o;
   o << "particle_id,t_ig_s,igniter_id,gap_at_ignition_m\n";
-  for (int id : order_) o << id << ',' << fmt(t_ig_[id]) << ',' << igniter_[id] << ',' << fmt(gap_[id]) << '\n';
+  for (int id : order) {
+    o << id << ',' << fmt(t_ig[id]) << ',' << igniter[id] << ',';
+    if (!gap_m.empty()) o << fmt(gap_m[id]);
+    o << '\n';
+  }
   return o.str();
+}
+
+ReactionResult OnlineReaction::result() const {
+  ReactionResult r;
+  r.p = p_;
+  r.n = n_;
+  r.t_ig = t_ig_;
+  r.igniter = igniter_;
+  r.gap_m = gap_;
+  r.order = order_;
+  r.first = first_;
+  return r;
 }
 
 }  // namespace millviz

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,24 @@ struct IgnitionEvent {
   int candidates = 0;          // particles compressed between ball and base at that step
 };
 
+// What a reaction gave: ignition times and igniters per particle, from the online implementation or the
+// replay (sim/replay.h); alpha and alpha_cum follow from them in closed form (Eqs. 2-3).
+struct ReactionResult {
+  ReactionParams p;
+  int n = 0;
+  std::vector<double> t_ig;      // [s] per id, +inf: never
+  std::vector<int> igniter;      // per id, -1: first ignition or never
+  std::vector<double> gap_m;     // [m] surface gap at ignition; empty when unknown (replay)
+  std::vector<int> order;        // ids in ignition order (time, then id)
+  IgnitionEvent first;
+  bool ignited() const { return first.particle >= 0; }
+  int ignited_count() const { return static_cast<int>(order.size()); }
+  double alpha_cum(double t_s) const;  // Eq. (3)
+  std::vector<double> alphas(double t_s) const;
+  double last_window_close_s() const;  // after this no particle can ignite another
+  std::string ignition_csv() const;    // particle_id,t_ig_s,igniter_id,gap_at_ignition_m
+};
+
 class OnlineReaction {
  public:
   OnlineReaction(const ReactionParams& p, int particle_count, double particle_radius_m, std::uint64_t seed);
@@ -51,13 +70,8 @@ class OnlineReaction {
   bool ignited() const { return first_.particle >= 0; }
   const IgnitionEvent& first_ignition() const { return first_; }
   int ignited_count() const { return n_ignited_; }
-  double alpha(int id, double t_s) const { return jmak_alpha(p_.k_per_s, p_.n, t_s - t_ig_[id]); }
-  double alpha_cum(double t_s) const;  // Eq. (3)
-  std::vector<double> alphas(double t_s) const;
   const std::vector<double>& ignition_times() const { return t_ig_; }
-  // Time [s] after which no particle can ignite another: every ignited one has left its window.
-  double last_window_close_s() const;
-  std::string ignition_csv() const;
+  ReactionResult result() const;  // the state so far, with the gap at each ignition
 
  private:
   void ignite_first(const Simulation& sim, const ImpactLog* impacts);

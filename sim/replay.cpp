@@ -8,84 +8,12 @@
 #include <stdexcept>
 #include <sstream>
 
-#include "io.h"
 #include "rng.h"
 
 namespace millviz {
 
 namespace {
 constexpr double kNever = std::numeric_limits<double>::infinity();
-}
-
-namespace {
-// Beyond this time after ignition k tau^n > 40, so exp(-k tau^n) < 2^-57 and Eq. (2) rounds to exactly 1.0:
-// skipping pow and exp there changes no bit.
-double tau_one(const ReactionParams& p) { return std::pow(40.0 / p.k_per_s, 1.0 / p.n); }
-}  // namespace
-
-double ReactionResult::alpha_cum(double t) const {
-  const double t1 = tau_one(p);
-  double s = 0;  // Eq. (3): alpha_cum = (1/N_p) sum_i alpha_i(t)
-  for (int id : order) {
-    const double tau = t - t_ig[id];
-    s += tau > t1 ? 1.0 : jmak_alpha(p.k_per_s, p.n, tau);
-  }
-  return n > 0 ? s / n : 0.0;
-}
-
-std::vector<double> ReactionResult::alphas(double t) const {
-  const double t1 = tau_one(p);
-  std::vector<double> a(n, 0.0);
-  for (int id : order) {
-    const double tau = t - t_ig[id];
-    a[id] = tau > t1 ? 1.0 : jmak_alpha(p.k_per_s, p.n, tau);
-  }
-  return a;
-}
-
-double ReactionResult::last_window_close_s() const {
-  const double tau_close = jmak_time(p.k_per_s, p.n, 1.0 - p.alpha_min);
-  double t = -kNever;
-  for (int id : order) t = std::max(t, t_ig[id] + tau_close);
-  return t;
-}
-
-std::string ReactionResult::ignition_csv() const {
-  std::ostringstream o;
-  o << "particle_id,t_ig_s,igniter_id,gap_at_ignition_m\n";
-  for (int id : order) {
-    o << id << ',' << fmt(t_ig[id]) << ',' << igniter[id] << ',';
-    if (!gap_m.empty()) o << fmt(gap_m[id]);
-    o << '\n';
-  }
-  return o.str();
-}
-
-ReactionResult online_result(const OnlineReaction& r, const ReactionParams& p, int n) {
-  ReactionResult out;
-  out.p = p;
-  out.n = n;
-  out.t_ig = r.ignition_times();
-  out.first = r.first_ignition();
-  out.igniter.assign(n, -1);
-  out.gap_m.assign(n, 0.0);
-  for (int id = 0; id < n; ++id)
-    if (std::isfinite(out.t_ig[id])) out.order.push_back(id);
-  std::stable_sort(out.order.begin(), out.order.end(), [&](int a, int b) { return out.t_ig[a] < out.t_ig[b]; });
-  // igniters and gaps from the online CSV, so both paths print the same way
-  std::istringstream in(r.ignition_csv());
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    int id, ig;
-    double t, g;
-    char c;
-    std::istringstream ls(line);
-    ls >> id >> c >> t >> c >> ig >> c >> g;
-    out.igniter[id] = ig;
-    out.gap_m[id] = g;
-  }
-  return out;
 }
 
 ReplayOutcome replay_reaction(const Trajectory& tr, const ReactionParams& p, double dt, std::uint64_t seed,

@@ -1,4 +1,4 @@
-// Reaction results and the replay (README "Reaction replay"): the earliest-arrival computation over a
+// The replay (README "Reaction replay"): the earliest-arrival computation over a
 // trajectory's proximity log that gives, for the trajectory's check schedule, exactly the ignition times of
 // the online reaction (paper Eqs. 2-3 and its two rules; DESIGN "One-way coupling").
 #pragma once
@@ -10,24 +10,6 @@
 #include "trajectory.h"
 
 namespace millviz {
-
-struct ReactionResult {
-  ReactionParams p;
-  int n = 0;
-  std::vector<double> t_ig;      // [s] per id, +inf: never
-  std::vector<int> igniter;      // per id, -1: first ignition or never
-  std::vector<double> gap_m;     // [m] surface gap at ignition; empty when unknown (replay)
-  std::vector<int> order;        // ids in ignition order (time, then id)
-  IgnitionEvent first;
-  bool ignited() const { return first.particle >= 0; }
-  int ignited_count() const { return static_cast<int>(order.size()); }
-  double alpha_cum(double t_s) const;  // Eq. (3)
-  std::vector<double> alphas(double t_s) const;
-  double last_window_close_s() const;  // after this no particle can ignite another
-  std::string ignition_csv() const;    // particle_id,t_ig_s,igniter_id,gap_at_ignition_m
-};
-
-ReactionResult online_result(const OnlineReaction& r, const ReactionParams& p, int n);
 
 struct ReplayOutcome {
   ReactionResult result;

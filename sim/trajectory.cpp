@@ -87,8 +87,7 @@ void Trajectory::observe() {
   if (!needs_.thresholds_m.empty() && !prox_ && sim.time_s() >= needs_.t_relax_s && !candidates_.empty() &&
       candidates_.back().step == st) {
     // the earliest possible ignition: the log is needed from the next step on
-    prox_ = std::make_unique<ProximityRecorder>(needs_.thresholds_m, scene_.particle_radius_m(), sim.particle_count(),
-                                                scene_.half_length_m(), scene_.vial_radius_m);
+    prox_ = ProximityRecorder::for_scene(needs_.thresholds_m, scene_);
     prox_start_ = st + 1;
   }
   const bool frame = (needs_.frame_every > 0 && st % needs_.frame_every == 0) ||
@@ -200,8 +199,7 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   t->prox_.reset();
   t->prox_start_ = r.pod<long>();
   if (t->prox_start_ >= 0) {
-    t->prox_ = std::make_unique<ProximityRecorder>(n.thresholds_m, scene.particle_radius_m(), scene.particle_count,
-                                                   scene.half_length_m(), scene.vial_radius_m);
+    t->prox_ = ProximityRecorder::for_scene(n.thresholds_m, scene);
     t->prox_->load(r);
   }
   const auto nf = r.pod<std::uint64_t>();

@@ -89,5 +89,5 @@ TEST(Propagation, AlphaCumIsTheMeanOfTheParticles) {
   Row r = row_scene(0.3);
   r.reaction->ignite(2, 0.0);
   const double t = 0.02;
-  EXPECT_DOUBLE_EQ(r.reaction->alpha_cum(t), jmak_alpha(684.5, 1.649, t) / 4);  // Eq. (3), N_p = 4
+  EXPECT_DOUBLE_EQ(r.reaction->result().alpha_cum(t), jmak_alpha(684.5, 1.649, t) / 4);  // Eq. (3), N_p = 4
 }

@@ -53,7 +53,7 @@ TEST(Replay, IdenticalToOnlineForEveryParticle) {
     SCOPED_TRACE("parameter set " + std::to_string(k));
     const auto rep = replay_reaction(tr, ps[k], scene.dt_s, scene.seed);
     ASSERT_TRUE(rep.log_sufficient);
-    const auto on = online_result(*online[k], ps[k], scene.particle_count);
+    const auto on = online[k]->result();
     ASSERT_TRUE(on.ignited());
     EXPECT_EQ(rep.result.first.particle, on.first.particle);
     EXPECT_GT(on.ignited_count(), 20) << "too few ignitions to test propagation";

@@ -195,7 +195,7 @@ TEST(Image, SmallRunSnapshotChecksums) {
   f.period_s = scene.period_s();
   f.particle_radius_m = static_cast<float>(scene.particle_radius_m());
   f.ball_radius_m = static_cast<float>(scene.ball_radius_m());
-  const auto al = reaction.alphas(sim.time_s());
+  const auto al = reaction.result().alphas(sim.time_s());
   f.scalar.assign(al.begin(), al.end());
   int reacting = 0;
   for (double a : al) reacting += a > 0.05;
