@@ -22,6 +22,7 @@ find_package(PkgConfig REQUIRED)
 
 enable_testing()
 
+add_subdirectory(util)
 add_subdirectory(scenes)
 add_subdirectory(sim)
 add_subdirectory(render)

@@ -1,4 +1,5 @@
 #include "run.h"
+#include "constants.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -507,15 +508,14 @@ int check_command(const std::string& scene_arg, double dt_override) {
     if (r.stable) std::printf("%8.4f %9.3g\n", r.at_dt.restitution, r.at_dt.contact_time);
     else std::printf("%8s %9s\n", "-", "-");
   }
-  const double pi = 3.14159265358979323846;
-  const double vp = pi / 6 * std::pow(s.particle_diameter_m, 3), vb = pi / 6 * std::pow(s.ball_diameter_m, 3);
+  const double vp = kPi / 6 * std::pow(s.particle_diameter_m, 3), vb = kPi / 6 * std::pow(s.ball_diameter_m, 3);
   std::printf("\nimplied densities: powder %.4g kg/m^3, ball %.4g kg/m^3 (mass and diameter are independent inputs)\n",
               s.particle_mass_kg / vp, s.ball_mass_kg / vb);
   const auto mp = vial_motion_params(s);
-  const double w = 2 * pi * s.frequency_hz;
+  const double w = 2 * kPi * s.frequency_hz;
   std::printf("vial: peak centre acceleration %.4g m/s^2 = %.3g g (sampled; L theta0 w^2 = %.4g m/s^2), "
               "stroke 2 L sin(theta0) = %.4g m, peak speed L theta0 w = %.4g m/s\n",
-              peak_centre_acceleration(mp), peak_centre_acceleration(mp) / 9.80665,
+              peak_centre_acceleration(mp), peak_centre_acceleration(mp) / kStandardGravity_m_s2,
               s.arm_length_m * s.theta0_rad * w * w, 2 * s.arm_length_m * std::sin(s.theta0_rad),
               s.arm_length_m * s.theta0_rad * w);
   std::printf("e(dt), t_c(dt): restitution and contact time of one isolated collision with the scheme in use at this dt\n");

@@ -1,4 +1,5 @@
 #include "plot.h"
+#include "constants.h"
 
 #include <cairo-ft.h>
 #include <cairo-svg.h>
@@ -179,7 +180,7 @@ void draw_panel(cairo_t* cr, const Panel& p, double X, double Y, double W, doubl
   }
   set_font(cr, fs);
   text(cr, 0.5 * (L + R), B + fs * 2.2, p.xlabel, 0.5, 0);
-  text(cr, X + fs * 0.6, 0.5 * (T + B), p.ylabel, 0.5, 0, -M_PI / 2);
+  text(cr, X + fs * 0.6, 0.5 * (T + B), p.ylabel, 0.5, 0, -kPi / 2);
   cairo_save(cr);
   cairo_rectangle(cr, L, T, R - L, B - T);
   cairo_clip(cr);
@@ -216,7 +217,7 @@ void draw_panel(cairo_t* cr, const Panel& p, double X, double Y, double W, doubl
     if (s.style == Series::Points || s.style == Series::LinePoints)
       for (std::size_t k = 0; k < s.x.size(); ++k) {
         if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k]) || (p.logx && s.x[k] <= 0) || (p.logy && s.y[k] <= 0)) continue;
-        cairo_arc(cr, tx(s.x[k]), ty(s.y[k]), 3.2, 0, 2 * M_PI);
+        cairo_arc(cr, tx(s.x[k]), ty(s.y[k]), 3.2, 0, 2 * kPi);
         cairo_fill(cr);
       }
   }

@@ -1,4 +1,5 @@
 #include "renderer.h"
+#include "constants.h"
 
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/gl.h>
@@ -219,7 +220,7 @@ void push(std::vector<float>& v, glm::vec3 p, glm::vec3 n) {
 std::vector<float> sphere_mesh(int slices, int stacks) {
   std::vector<float> v;
   auto at = [&](int i, int j) {
-    const double th = M_PI * j / stacks, ph = 2 * M_PI * i / slices;
+    const double th = kPi * j / stacks, ph = 2 * kPi * i / slices;
     return glm::vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
   };
   for (int j = 0; j < stacks; ++j)
@@ -234,7 +235,7 @@ std::vector<float> sphere_mesh(int slices, int stacks) {
 std::vector<float> cylinder_mesh(float r, float h, int n) {
   std::vector<float> v;
   auto ring = [&](int i) {
-    const double ph = 2 * M_PI * i / n;
+    const double ph = 2 * kPi * i / n;
     return glm::vec2(static_cast<float>(std::cos(ph)), static_cast<float>(std::sin(ph)));
   };
   for (int i = 0; i < n; ++i) {
@@ -255,7 +256,7 @@ std::vector<float> rings_mesh(float r, float h, int n) {
   for (float x : {-h, h})
     for (int i = 0; i < n; ++i)
       for (int k : {i, i + 1}) {
-        const double ph = 2 * M_PI * k / n;
+        const double ph = 2 * kPi * k / n;
         push(v, {x, r * static_cast<float>(std::cos(ph)), r * static_cast<float>(std::sin(ph))}, {0, 0, 0});
       }
   return v;

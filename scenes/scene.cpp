@@ -1,4 +1,5 @@
 #include "scene.h"
+#include "constants.h"
 
 #include <cmath>
 #include <filesystem>
@@ -295,7 +296,6 @@ std::vector<Layer> load_chain(SceneText first, const std::filesystem::path& dir)
   return layers;
 }
 
-constexpr double kPi = 3.14159265358979323846;
 
 Scene build(std::vector<Layer>& layers, const std::string& name) {
   Reader r(layers);

@@ -1,4 +1,5 @@
 #include "contact.h"
+#include "constants.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -177,8 +178,8 @@ ContactAnalysis analyse_contact(double k, double g, double m, double dt) {
   a.zeta = g / (2.0 * std::sqrt(k * m));
   if (a.zeta < 1.0) {
     const double s = std::sqrt(1.0 - a.zeta * a.zeta);
-    a.restitution = std::exp(-a.zeta * M_PI / s);  // e = exp(-zeta pi / sqrt(1 - zeta^2))
-    a.contact_time = M_PI / (a.omega0 * s);      // t_c = pi / omega_d
+    a.restitution = std::exp(-a.zeta * kPi / s);  // e = exp(-zeta pi / sqrt(1 - zeta^2))
+    a.contact_time = kPi / (a.omega0 * s);      // t_c = pi / omega_d
   } else {
     a.restitution = 0.0;
     a.contact_time = std::numeric_limits<double>::infinity();

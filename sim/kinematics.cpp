@@ -1,11 +1,12 @@
 #include "kinematics.h"
+#include "constants.h"
 
 #include <cmath>
 
 namespace millviz {
 
 namespace {
-constexpr double kTwoPi = 6.283185307179586476925;
+constexpr double kTwoPi = 2 * kPi;
 
 Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& w) {
   Eigen::Matrix3d m;
