@@ -14,6 +14,7 @@
 #include "replay.h"
 #include "run.h"
 #include "simulation.h"
+#include "step_loop.h"
 
 namespace millviz {
 
@@ -86,7 +87,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
   {
     Simulation sim(base, opt);
     const long n0 = std::lround(t0 / base.dt_s);
-    while (sim.step_index() < n0) sim.step();
+    StepLoop().advance(sim, n0);
     state0 = sim.save_state();
   }
   ReactionParams rp = ReactionParams::from(base);
@@ -116,13 +117,12 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
     ImpactLog impacts(s.impact_gap_m);
     OnlineReaction reaction(rp, s.particle_count, s.particle_radius_m(), s.seed);
     const long n_short = std::lround((t0 + h_short) / dt), n_end = std::lround((t0 + horizon) / dt);
+    StepLoop loop;
+    loop.add(Trigger::always(), [&](const Simulation& sm) { impacts.after_step(sm); });
+    loop.add(Trigger::always(), [&](const Simulation& sm) { reaction.after_step(sm, &impacts); });
+    loop.add(Trigger::at({n_short}), [&](const Simulation& sm) { smp.ball = sm.ball_position(), smp.com = com_of(sm); });
     try {
-      while (sim.step_index() < n_end) {
-        sim.step();
-        impacts.after_step(sim);
-        reaction.after_step(sim, &impacts);
-        if (sim.step_index() == n_short) smp.ball = sim.ball_position(), smp.com = com_of(sim);
-      }
+      loop.advance(sim, n_end);
     } catch (const NonFiniteError& e) {
       smp.status = std::string("non-finite: ") + e.what();
     }

@@ -9,6 +9,7 @@
 #include "gl_context.h"
 #include "image.h"
 #include "renderer.h"
+#include "run_folder.h"
 #include "video.h"
 
 namespace millviz {
@@ -97,8 +98,7 @@ std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRec
     auto t0 = Clock::now();
     Image img{s.width_px, s.height_px, r.render(frame_data(s, f, reaction))};
     render_ms += ms_since(t0);
-    char name[64];
-    std::snprintf(name, sizeof name, "still_t%.6f.png", static_cast<double>(f.step) * s.dt_s);
+    const std::string name = run_files::still(static_cast<double>(f.step) * s.dt_s);
     t0 = Clock::now();
     write_png(dir / name, img);
     png_ms += ms_since(t0);

@@ -10,6 +10,8 @@
 
 namespace millviz {
 
+class TrajectoryStore;
+
 struct RunRequest {
   std::string scene_arg;           // name or path
   double t_end_s = -1;             // < 0: scene's [integration] t_end_s
@@ -18,11 +20,12 @@ struct RunRequest {
   bool progress = true;            // progress line on stderr (when it is a terminal)
   bool video = false;              // write out/<scene>/<scene>.mp4
   std::vector<double> still_times_s;  // PNG stills at these times [s]
-  bool no_cache = false;           // neither read nor write the trajectory cache (checkpoints go to the output folder)
+  bool no_cache = false;           // run_command: neither read nor write the trajectory cache (checkpoints go to the output folder)
+  TrajectoryStore* store = nullptr;  // run_scene: the trajectory store (null: none; checkpoints go to the output folder)
   double checkpoint_every_s = 60;  // wall seconds between checkpoints of the trajectory (0: after every chunk)
   std::vector<double> thresholds_m;  // proximity thresholds (empty: every d_ig of the scenes sharing the trajectory)
   bool verbose = true;             // summary lines on stdout
-  bool keep_trajectory = false;    // keep the trajectory in memory for the next run of this process
+  bool keep_trajectory = false;    // hold the trajectory in the store's memory for the next run of this process
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
 };
 
@@ -37,7 +40,9 @@ struct RunSummary {
   int ignited = 0;
   double wall_s = 0;
 };
+// The run pipeline (app/pipeline.h) for one scene, with the trajectory store req.store.
 RunSummary run_scene(const RunRequest& req);
+// run_scene with the default store (none with --no-cache).
 int run_command(const RunRequest& req);
 int check_command(const std::string& scene_arg, double dt_override);
 int list_command();

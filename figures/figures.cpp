@@ -21,62 +21,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) throw std::runtime_error(p.string() + ": missing (the run did not write it)");
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> r;
-    std::string cell;
-    std::istringstream ls(line);
-    while (std::getline(ls, cell, ',')) r.push_back(cell);
-    rows.push_back(r);
-  }
-  return rows;
-}
-
-double num(const std::string& s) { return s.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(s); }
-
-// Positions and alpha of the particles in a snapshot written by the run (legacy VTK, our own layout).
-struct Snap {
-  std::vector<float> xyz, alpha;
-  std::array<float, 3> ball{};
-  double t_s = 0;
-};
-Snap read_snapshot(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) throw std::runtime_error(p.string() + ": missing snapshot");
-  Snap s;
-  std::string line;
-  std::getline(in, line);
-  std::getline(in, line);
-  if (auto k = line.find("t_s="); k != std::string::npos) s.t_s = std::stod(line.substr(k + 4));
-  std::string w;
-  long n = 0;
-  while (in >> w)
-    if (w == "POINTS") break;
-  in >> n >> w;
-  std::vector<double> pts(3 * n);
-  for (auto& v : pts) in >> v;
-  for (long i = 0; i + 1 < n; ++i)
-    for (int c = 0; c < 3; ++c) s.xyz.push_back(static_cast<float>(pts[3 * i + c]));
-  for (int c = 0; c < 3; ++c) s.ball[c] = static_cast<float>(pts[3 * (n - 1) + c]);
-  while (in >> w)
-    if (w == "alpha") break;
-  if (in) {
-    in >> w >> w >> w >> w;  // double 1 LOOKUP_TABLE default
-    for (long i = 0; i + 1 < n; ++i) {
-      double a;
-      in >> a;
-      s.alpha.push_back(static_cast<float>(a));
-    }
-  }
-  s.alpha.resize(n - 1, 0.0f);
-  return s;
-}
-
 const RunData& need(const std::map<std::string, RunData>& runs, const std::string& n) {
   auto it = runs.find(n);
   if (it == runs.end()) throw std::runtime_error("figure needs run " + n);
@@ -108,32 +52,6 @@ double horizon(const RunData& r) { return r.ac_t.empty() ? 0 : r.ac_t.back(); }
 
 }  // namespace
 
-RunData load_run(const std::string& name, const fs::path& dir) {
-  RunData r;
-  r.name = name;
-  r.dir = dir;
-  r.scene = load_scene(name);
-  r.t_ig.assign(r.scene.particle_count, std::numeric_limits<double>::infinity());
-  for (const auto& row : read_csv(dir / "ignition.csv")) r.t_ig[std::stoi(row[0])] = num(row[1]);
-  for (const auto& row : read_csv(dir / "alpha_cum.csv")) r.ac_t.push_back(num(row[0])), r.ac.push_back(num(row[1]));
-  if (fs::exists(dir / "x_histograms.csv"))
-    for (const auto& row : read_csv(dir / "x_histograms.csv")) {
-      const double t = num(row[0]);
-      if (r.hists.empty() || r.hists.back().t_s != t) r.hists.push_back({t, {}, {}});
-      r.hists.back().x_m.push_back(num(row[3]));
-      r.hists.back().f_per_m.push_back(num(row[6]));
-    }
-  if (fs::exists(dir / "impacts.csv"))
-    for (const auto& row : read_csv(dir / "impacts.csv")) {
-      const int wall = row[2] == "base-" ? 0 : (row[2] == "base+" ? 1 : 2);
-      r.impacts.push_back({num(row[0]), num(row[3]), num(row[4]), num(row[5]), wall});
-    }
-  std::ifstream mf(dir / "manifest.json");
-  const auto m = nlohmann::json::parse(mf);
-  if (m.contains("reaction") && !m["reaction"]["t_alpha_cum_0.5_s"].is_null()) r.t05_s = m["reaction"]["t_alpha_cum_0.5_s"];
-  return r;
-}
-
 const std::vector<FigureRecipe>& figure_recipes() {
   static const std::vector<FigureRecipe> r = {
       {2, "initial and relaxed configurations, 14.6 Hz, coloured by conversion degree", {"run01"}},
@@ -161,17 +79,14 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
     for (double t : ts)
       if (std::abs(t - 0.2) < std::abs(tb - 0.2) && t > ts.front()) tb = t;
     const long s0 = std::lround(ts.front() / s.dt_s), s1 = std::lround(tb / s.dt_s);
-    char n0[64], n1[64];
-    std::snprintf(n0, sizeof n0, "snap_%09ld.vtk", s0);
-    std::snprintf(n1, sizeof n1, "snap_%09ld.vtk", s1);
-    const Snap a = read_snapshot(r.dir / "snapshots" / n0), b = read_snapshot(r.dir / "snapshots" / n1);
+    const SnapshotFile a = r.snapshot(s0), b = r.snapshot(s1);
     auto ctx = create_osmesa_context();
     RenderSettings rs;
     rs.width_px = 960, rs.height_px = 540;
     Renderer ren(*ctx, rs);
     csv << "panel,t_s,particle_id,x_m,y_m,z_m,alpha\n";
     int k = 0;
-    for (const Snap* sn : {&a, &b}) {
+    for (const SnapshotFile* sn : {&a, &b}) {
       FrameData fd;
       fd.centres = sn->xyz;
       fd.scalar = sn->alpha;
@@ -408,7 +323,7 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
     const double a = 1.05 * r.scene.lattice_spacing_m, a2 = a * a;
     std::ostringstream m;
     double last = 1;
-    const Snap s0 = read_snapshot(r.dir / "snapshots" / "snap_000000000.vtk");
+    const SnapshotFile s0 = r.snapshot(0);
     const std::size_t n = s0.alpha.size();
     std::vector<std::pair<int, int>> pairs;
     for (std::size_t i = 0; i < n; ++i)
@@ -418,10 +333,9 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
       }
     for (double t : r.scene.snapshot_times_s) {
       if (t <= 0) continue;
-      char name[64];
-      std::snprintf(name, sizeof name, "snap_%09ld.vtk", std::lround(t / r.scene.dt_s));
-      if (!fs::exists(r.dir / "snapshots" / name)) continue;
-      const Snap s1 = read_snapshot(r.dir / "snapshots" / name);
+      const long st = std::lround(t / r.scene.dt_s);
+      if (!r.has_snapshot(st)) continue;
+      const SnapshotFile s1 = r.snapshot(st);
       long kept = 0;
       for (auto [i, j] : pairs) {
         const double dx = s1.xyz[3 * i] - s1.xyz[3 * j], dy = s1.xyz[3 * i + 1] - s1.xyz[3 * j + 1], dz = s1.xyz[3 * i + 2] - s1.xyz[3 * j + 2];

@@ -8,30 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "run_folder.h"
 #include "scene.h"
 
 namespace millviz {
-
-// What a figure recipe reads from a run's output folder.
-struct RunData {
-  std::string name;
-  Scene scene;
-  std::filesystem::path dir;
-  std::vector<double> t_ig;                 // [s] per particle id, +inf: never
-  std::vector<double> ac_t, ac;             // alpha_cum.csv
-  struct Hist {
-    double t_s = 0;
-    std::vector<double> x_m, f_per_m;
-  };
-  std::vector<Hist> hists;                  // x_histograms.csv
-  struct Imp {
-    double t_s, speed_m_s, ke_before_j, ke_after_j;
-    int wall;
-  };
-  std::vector<Imp> impacts;                 // impacts.csv
-  double t05_s = -1;                        // manifest: t at alpha_cum = 0.5
-};
-RunData load_run(const std::string& name, const std::filesystem::path& dir);
 
 struct FigureRecipe {
   int number;

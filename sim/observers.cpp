@@ -2,10 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <sstream>
-
-#include "io.h"
 
 namespace millviz {
 
@@ -52,7 +48,6 @@ void ImpactLog::after_step(const Simulation& sim) {
   }
 }
 
-std::string ImpactLog::csv() const { return csv_until(std::numeric_limits<double>::infinity()); }
 
 namespace {
 void put_impact(ByteWriter& w, const Impact& im) {
@@ -95,20 +90,6 @@ void ImpactLog::load(ByteReader& r) {
   for (std::uint64_t k = 0; k < n; ++k) done_.push_back(get_impact(r));
 }
 
-std::string ImpactLog::csv_until(double t_last_s) const {
-  std::ostringstream o;
-  o << "t_start_s,t_end_s,wall,normal_speed_m_s,ke_before_J,ke_after_J,min_gap_m,n_compressed,compressed_ids\n";
-  for (const auto& im : done_) {
-    if (im.t_end_s > t_last_s) break;
-    o << fmt(im.t_start_s) << ',' << fmt(im.t_end_s) << ',' << wall_name(im.wall) << ',' << fmt(im.normal_speed_m_s)
-      << ',' << fmt(im.ke_before_j) << ',' << fmt(im.ke_after_j) << ',' << fmt(im.min_gap_m) << ','
-      << im.compressed.size() << ',';
-    for (std::size_t k = 0; k < im.compressed.size(); ++k) o << (k ? " " : "") << im.compressed[k];
-    o << '\n';
-  }
-  return o.str();
-}
-
 SnapshotRecord capture_snapshot(const Simulation& sim) {
   SnapshotRecord r;
   r.step = sim.step_index();
@@ -140,50 +121,6 @@ Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin
     h.counts[std::clamp(b, 0, nb - 1)]++;
   }
   return h;
-}
-
-std::string histograms_csv(const std::vector<Histogram>& hs, int n) {
-  std::ostringstream o;
-  o << "t_s,x_lo_m,x_hi_m,x_center_m,count,fraction,f_per_m\n";
-  for (const auto& h : hs)
-    for (std::size_t b = 0; b < h.counts.size(); ++b) {
-      const double lo = h.x_lo_m + b * h.bin_m;
-      const double frac = n > 0 ? static_cast<double>(h.counts[b]) / n : 0.0;
-      o << fmt(h.t_s) << ',' << fmt(lo) << ',' << fmt(lo + h.bin_m) << ',' << fmt(lo + 0.5 * h.bin_m) << ','
-        << h.counts[b] << ',' << fmt(frac) << ',' << fmt(frac / h.bin_m) << '\n';
-    }
-  return o.str();
-}
-
-std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& r, const std::vector<double>* alpha) {
-  const int n = static_cast<int>(r.x.size());
-  std::ostringstream o;
-  o.precision(9);
-  o << "# vtk DataFile Version 3.0\n"
-    << "millviz snapshot scene=" << scene.name << " t_s=" << fmt(r.t_s) << " step=" << r.step
-    << " (vial frame, SI units)\nASCII\nDATASET POLYDATA\n";
-  o << "POINTS " << n + 1 << " double\n";
-  for (int i = 0; i < n; ++i) o << r.x[i] << ' ' << r.y[i] << ' ' << r.z[i] << '\n';
-  const Vec3 b = r.ball_x, bv = r.ball_v;
-  o << b.x << ' ' << b.y << ' ' << b.z << '\n';
-  o << "VERTICES " << n + 1 << ' ' << 2 * (n + 1) << '\n';
-  for (int i = 0; i <= n; ++i) o << "1 " << i << '\n';
-  o << "POINT_DATA " << n + 1 << "\nSCALARS id int 1\nLOOKUP_TABLE default\n";
-  for (int i = 0; i <= n; ++i) o << i << '\n';
-  o << "SCALARS kind int 1\nLOOKUP_TABLE default\n";
-  for (int i = 0; i <= n; ++i) o << (i == n ? 1 : 0) << '\n';
-  o << "SCALARS radius double 1\nLOOKUP_TABLE default\n";
-  for (int i = 0; i < n; ++i) o << scene.particle_radius_m() << '\n';
-  o << scene.ball_radius_m() << '\n';
-  if (alpha) {
-    o << "SCALARS alpha double 1\nLOOKUP_TABLE default\n";
-    for (int i = 0; i < n; ++i) o << (*alpha)[i] << '\n';
-    o << 0 << '\n';
-  }
-  o << "VECTORS velocity double\n";
-  for (int i = 0; i < n; ++i) o << r.vx[i] << ' ' << r.vy[i] << ' ' << r.vz[i] << '\n';
-  o << bv.x << ' ' << bv.y << ' ' << bv.z << '\n';
-  return o.str();
 }
 
 std::vector<long> steps_for_times(const std::vector<double>& t, double dt) {

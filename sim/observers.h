@@ -21,9 +21,6 @@ class ImpactLog {
   const Impact* open_impact(int wall) const { return open_[wall] ? &cur_[wall] : nullptr; }
   // Particle ids (ascending) compressed between the ball and `wall` at the last observed step.
   const std::vector<int>& compressed_now(int wall) const { return now_[wall]; }
-  std::string csv() const;  // header names column and unit
-  // Impacts closed at or before step `last` only (a run that ends before the trajectory does).
-  std::string csv_until(double t_last_s) const;
   void save(ByteWriter& w) const;  // open impacts, marks and the closed list (checkpoints)
   void load(ByteReader& r);
 
@@ -52,11 +49,6 @@ struct Histogram {
   std::vector<long> counts;
 };
 Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin_m);
-std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
-
-// Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, radius [m],
-// velocity [m/s], kind (0 particle, 1 ball), and an optional per-particle scalar.
-std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
 
 // Powder and ball positions at one step, in particle-id order, single precision (video frames, stills;
 // the conversion degree is a function of the ignition times and is computed when the frame is drawn).

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 
 namespace millviz {
@@ -39,7 +38,8 @@ Trajectory::Trajectory(const Scene& scene, const TrajectoryNeeds& needs, int thr
   }
   sim_ = std::make_unique<Simulation>(scene_, sim_options(needs_, threads));
   row_every_ = std::max(1L, std::lround(1e-4 / scene_.dt_s));  // one indicator row per 0.1 ms
-  observe();
+  add_observers();
+  loop_.observe(*sim_);
 }
 
 bool Trajectory::serves(const TrajectoryNeeds& n, std::string* why) const {
@@ -72,54 +72,68 @@ void Trajectory::add_future_needs(const TrajectoryNeeds& n) {
     std::sort(have->begin(), have->end());
     have->erase(std::unique(have->begin(), have->end()), have->end());
   }
+  retrigger_outputs();
 }
 
-void Trajectory::observe() {
-  const Simulation& sim = *sim_;
-  const long st = sim.step_index();
-  impacts_.after_step(sim);
+void Trajectory::add_observers() {
+  loop_.add(Trigger::always(), [this](const Simulation& sim) { impacts_.after_step(sim); });
+  loop_.add(Trigger::always(), [this](const Simulation& sim) { observe_candidates(sim); });
+  prox_observer_ = loop_.add(Trigger::from_step(prox_start_ >= 0 ? prox_start_ : std::numeric_limits<long>::max()),
+                             [this](const Simulation& sim) { prox_->after_step(sim); });
+  if (!needs_.thresholds_m.empty())
+    loop_.add(Trigger::always(), [this](const Simulation& sim) { start_proximity_if_due(sim); });
+  frame_observer_ = loop_.add(Trigger::never(), [this](const Simulation& sim) { frames_[sim.step_index()] = capture_frame(sim); });
+  snapshot_observer_ =
+      loop_.add(Trigger::never(), [this](const Simulation& sim) { snapshots_[sim.step_index()] = capture_snapshot(sim); });
+  loop_.add(Trigger::every(row_every_), [this](const Simulation& sim) { record_indicators(sim); });
+  retrigger_outputs();
+}
+
+void Trajectory::retrigger_outputs() {
+  Trigger frames = Trigger::at(needs_.frame_steps);
+  if (needs_.frame_every > 0) frames.also_every(needs_.frame_every);
+  loop_.retrigger(frame_observer_, frames);
+  loop_.retrigger(snapshot_observer_, Trigger::at(needs_.snapshot_steps));
+}
+
+void Trajectory::observe_candidates(const Simulation& sim) {
   for (int w = 0; w < 2; ++w) {  // ignition candidates at the two bases
     const Impact* open = impacts_.open_impact(w);
     const auto& c = impacts_.compressed_now(w);
-    if (open && !c.empty()) candidates_.push_back({st, w, open->normal_speed_m_s, c});
-  }
-  if (prox_) prox_->after_step(sim);
-  if (!needs_.thresholds_m.empty() && !prox_ && sim.time_s() >= needs_.t_relax_s && !candidates_.empty() &&
-      candidates_.back().step == st) {
-    // the earliest possible ignition: the log is needed from the next step on
-    prox_ = ProximityRecorder::for_scene(needs_.thresholds_m, scene_);
-    prox_start_ = st + 1;
-  }
-  const bool frame = (needs_.frame_every > 0 && st % needs_.frame_every == 0) ||
-                     std::binary_search(needs_.frame_steps.begin(), needs_.frame_steps.end(), st);
-  if (frame) frames_[st] = capture_frame(sim);
-  if (std::binary_search(needs_.snapshot_steps.begin(), needs_.snapshot_steps.end(), st))
-    snapshots_[st] = capture_snapshot(sim);
-  if (st % row_every_ == 0) {
-    IndicatorRow r;
-    r.step = st;
-    if (needs_.energy) {
-      const auto& e = sim.energy();
-      r.kinetic_j = e.kinetic_j, r.spring_j = e.spring_j, r.work_fictitious_j = e.work_fictitious_j;
-      r.dissipated_j = e.dissipated_j, r.residual_j = e.residual_j(), r.max_abs_residual_j = e.max_abs_residual_j;
-    }
-    for (int c = 0; c < kPairClassCount; ++c) r.max_overlap[c] = sim.max_overlap_ratio()[c];
-    r.neighbour_builds = sim.neighbour_builds();
-    rows_.push_back(r);
+    if (open && !c.empty()) candidates_.push_back({sim.step_index(), w, open->normal_speed_m_s, c});
   }
 }
 
-void Trajectory::extend(long to_step, const std::function<void(long)>& progress) {
-  while (sim_->step_index() < to_step) {
-    if (sim_->step_index() == fault_step_) {
-      const auto X = sim_->x(), Y = sim_->y(), Z = sim_->z();
-      sim_->set_body(fault_id_, {X[fault_id_], Y[fault_id_], Z[fault_id_]},
-                     {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0});
-    }
-    sim_->step();
-    observe();
-    if (progress) progress(sim_->step_index());
+void Trajectory::start_proximity_if_due(const Simulation& sim) {
+  const long st = sim.step_index();
+  if (!prox_ && sim.time_s() >= needs_.t_relax_s && !candidates_.empty() && candidates_.back().step == st) {
+    // the earliest possible ignition: the log is needed from the next step on
+    prox_ = ProximityRecorder::for_scene(needs_.thresholds_m, scene_);
+    prox_start_ = st + 1;
+    loop_.retrigger(prox_observer_, Trigger::from_step(prox_start_));
   }
+}
+
+void Trajectory::record_indicators(const Simulation& sim) {
+  IndicatorRow r;
+  r.step = sim.step_index();
+  if (needs_.energy) {
+    const auto& e = sim.energy();
+    r.kinetic_j = e.kinetic_j, r.spring_j = e.spring_j, r.work_fictitious_j = e.work_fictitious_j;
+    r.dissipated_j = e.dissipated_j, r.residual_j = e.residual_j(), r.max_abs_residual_j = e.max_abs_residual_j;
+  }
+  for (int c = 0; c < kPairClassCount; ++c) r.max_overlap[c] = sim.max_overlap_ratio()[c];
+  r.neighbour_builds = sim.neighbour_builds();
+  rows_.push_back(r);
+}
+
+void Trajectory::extend(long to_step, const std::function<void(long)>& progress) {
+  auto inject = [this](Simulation& sim) {  // fault injection (tests) before the step it names
+    if (sim.step_index() != fault_step_) return;
+    const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+    sim.set_body(fault_id_, {X[fault_id_], Y[fault_id_], Z[fault_id_]}, {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0});
+  };
+  loop_.advance(*sim_, to_step, inject, progress);
 }
 
 std::size_t Trajectory::threshold_index(double d) const {
@@ -198,6 +212,7 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   }
   t->prox_.reset();
   t->prox_start_ = r.pod<long>();
+  t->loop_.retrigger(t->prox_observer_, t->prox_start_ >= 0 ? Trigger::from_step(t->prox_start_) : Trigger::never());
   if (t->prox_start_ >= 0) {
     t->prox_ = ProximityRecorder::for_scene(n.thresholds_m, scene);
     t->prox_->load(r);
@@ -221,11 +236,5 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   return t;
 }
 
-fs::path trajectory_cache_dir() {
-  if (const char* d = std::getenv("MILLVIZ_CACHE_DIR"); d && *d) return d;
-  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "millviz";
-  if (const char* h = std::getenv("HOME"); h && *h) return fs::path(h) / ".cache" / "millviz";
-  return fs::path(".cache") / "millviz";
-}
 
 }  // namespace millviz

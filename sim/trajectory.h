@@ -13,6 +13,7 @@
 #include "observers.h"
 #include "proximity.h"
 #include "simulation.h"
+#include "step_loop.h"
 
 namespace millviz {
 
@@ -83,7 +84,13 @@ class Trajectory {
   long indicator_every() const { return row_every_; }
 
  private:
-  void observe();
+  // The observers of the recording, in this order: impacts, ignition candidates, proximity log (from
+  // its start step on), the log's start decision, frames, snapshots, indicator rows.
+  void add_observers();
+  void retrigger_outputs();  // frames and snapshots after needs_ changed
+  void observe_candidates(const Simulation& sim);
+  void start_proximity_if_due(const Simulation& sim);
+  void record_indicators(const Simulation& sim);
   std::size_t threshold_index(double d_m) const;
   Scene scene_;
   TrajectoryNeeds needs_;
@@ -98,9 +105,8 @@ class Trajectory {
   std::map<long, FrameRecord> frames_;
   std::map<long, SnapshotRecord> snapshots_;
   std::vector<IndicatorRow> rows_;
+  StepLoop loop_;
+  std::size_t prox_observer_ = 0, frame_observer_ = 0, snapshot_observer_ = 0;
 };
-
-// Cache folder: $MILLVIZ_CACHE_DIR, else $XDG_CACHE_HOME/millviz, else $HOME/.cache/millviz.
-std::filesystem::path trajectory_cache_dir();
 
 }  // namespace millviz

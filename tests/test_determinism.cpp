@@ -4,9 +4,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "observers.h"
+#include "run_folder.h"
 #include "simulation.h"
+#include "step_loop.h"
 #include "test_util.h"
 
 using namespace millviz;
@@ -25,11 +28,10 @@ Result run(const Scene& s, int threads, long steps) {
   o.track_ball_contacts = true;
   Simulation sim(s, o);
   ImpactLog log(s.impact_gap_m);
-  for (long k = 0; k < steps; ++k) {
-    sim.step();
-    log.after_step(sim);
-  }
-  return {sim.save_state(), log.csv(), sim.energy().residual_j()};
+  StepLoop loop;
+  loop.add(Trigger::always(), [&](const Simulation& sm) { log.after_step(sm); });
+  loop.advance(sim, steps);
+  return {sim.save_state(), impacts_csv(log.impacts(), std::numeric_limits<double>::infinity()), sim.energy().residual_j()};
 }
 
 bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {

@@ -24,6 +24,7 @@
 #include "observers.h"
 #include "reaction.h"
 #include "renderer.h"
+#include "run_folder.h"
 #include "scene.h"
 #include "simulation.h"
 #include "video.h"
@@ -275,10 +276,8 @@ TEST(Image, FigureChecksumsOnASmallRun) {
   d.dir = dir;
   d.t_ig = rep.result.t_ig;
   for (long st : {0L, 20000L}) {
-    char name[64];
-    std::snprintf(name, sizeof name, "snap_%09ld.vtk", st);
     const auto al = rep.result.alphas(st * scene.dt_s);
-    std::ofstream(dir / "snapshots" / name) << vtk_snapshot(scene, tr.snapshots().at(st), &al);
+    std::ofstream(dir / run_files::snapshot(st)) << vtk_snapshot(scene, tr.snapshots().at(st), &al);
   }
   for (int k = 0; k <= 120; ++k) {
     d.ac_t.push_back(k * 1e-3);

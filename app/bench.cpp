@@ -1,0 +1,86 @@
+// `millviz bench`: DEM throughput, the proximity log's overhead, and the replay time (README "Speed").
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "pipeline.h"
+#include "proximity.h"
+#include "replay.h"
+#include "run.h"
+#include "simulation.h"
+#include "step_loop.h"
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
+                  const std::string& mode, const std::string& trajectory_file) {
+  Scene s = load_scene(scene_arg);
+  if (reading != s.reading) {
+    // re-resolve the classes with the other assignment table
+    if (s.source.rfind("scenes/", 0) != 0)
+      throw SceneError("--reading " + reading + " works with embedded scenes; set [contacts] reading in " + s.source);
+    std::string text = "base = \"" + s.name + "\"\n[contacts]\nreading = \"" + reading + "\"\n";
+    s = parse_scene({"bench-" + reading + ".toml", text});
+  }
+  if (mode == "replay") {
+    const fs::path f = trajectory_file.empty() ? TrajectoryStore(TrajectoryStore::default_dir()).file_for(s) : fs::path(trajectory_file);
+    if (!fs::exists(f)) throw SceneError("no cached trajectory for " + s.name + " (" + f.string() + "): run `millviz run " + s.name + "` first");
+    auto tr = Trajectory::load(f, s, threads);
+    const ReactionParams p = ReactionParams::from(s);
+    std::vector<double> ms;
+    ReplayOutcome o;
+    for (int r = 0; r < reps; ++r) {
+      const auto t0 = Clock::now();
+      o = replay_reaction(*tr, p, s.dt_s, s.seed);
+      ms.push_back(seconds_since(t0) * 1e3);
+    }
+    std::sort(ms.begin(), ms.end());
+    const double T = tr->steps() * s.dt_s;
+    const double rec = tr->proximity_start_step() >= 0 ? (tr->steps() - tr->proximity_start_step()) * s.dt_s : 0;
+    std::printf("replay of %s on %.4g s of cached trajectory (proximity log over the last %.4g s, %zu intervals, "
+                "%.3g intervals and %.3g MB per simulated second of log, thresholds", s.name.c_str(), T, rec,
+                tr->proximity_intervals(), rec > 0 ? tr->proximity_intervals() / rec : 0.0,
+                rec > 0 ? tr->proximity_intervals() * sizeof(ProximityInterval) / rec / 1e6 : 0.0);
+    for (double d : tr->needs().thresholds_m) std::printf(" %g", d);
+    std::printf(" m): %d ignited\nmedian of %d replays: %.1f ms (min %.1f, max %.1f)\n", o.result.ignited_count(), reps,
+                ms[ms.size() / 2], ms.front(), ms.back());
+    return kOk;
+  }
+  SimOptions opt;
+  opt.threads = threads;
+  Simulation sim(s, opt);
+  const long relax = std::lround(2.0 * s.period_s() / s.dt_s);
+  std::printf("bench: %d particles + 1 ball, nu = %g Hz, reading = %s, wall scheme = %s, threads = %d, mode = %s\n",
+              s.particle_count, s.frequency_hz, s.reading.c_str(), wall_scheme_name(s.wall_scheme), threads, mode.c_str());
+  std::printf("relaxing for two swings (%ld steps)...\n", relax);
+  std::fflush(stdout);
+  StepLoop loop;
+  loop.advance(sim, relax);
+  std::unique_ptr<ProximityRecorder> prox;
+  if (mode == "proximity") {
+    prox = ProximityRecorder::for_scene(shared_proximity_thresholds(s), s);
+    loop.add(Trigger::always(), [&](const Simulation& sm) { prox->after_step(sm); });
+  }
+  std::vector<double> rates;
+  for (int r = 0; r < reps; ++r) {
+    const long b0 = sim.neighbour_builds();
+    const auto t0 = Clock::now();
+    loop.advance(sim, sim.step_index() + steps);
+    const double el = seconds_since(t0);
+    const double rate = (s.particle_count + 1.0) * steps / el;
+    rates.push_back(rate);
+    std::printf("rep %d: %ld steps in %.3f s, %.4g particle-steps/s, %ld neighbour builds, %zu pairs in list", r + 1,
+                steps, el, rate, sim.neighbour_builds() - b0, sim.neighbour_pairs());
+    if (prox) std::printf(", proximity: %ld candidate builds, %zu candidate pairs, %zu intervals", prox->builds(), prox->candidate_pairs(), prox->interval_count());
+    std::printf("\n");
+    std::fflush(stdout);
+  }
+  std::sort(rates.begin(), rates.end());
+  std::printf("median of %d reps (min %.4g, max %.4g)\n", reps, rates.front(), rates.back());
+  std::printf("particle-steps/s: %.6g\n", rates[rates.size() / 2]);
+  return kOk;
+}
+
+}  // namespace millviz

@@ -1,0 +1,224 @@
+// The commands that are not one run: check, list, table1, figures.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "constants.h"
+#include "figures.h"
+#include "git_revision.h"
+#include "io.h"
+#include "kinematics.h"
+#include "pipeline.h"
+#include "run.h"
+#include "run_folder.h"
+#include "simulation.h"
+
+#ifndef MILLVIZ_VERSION
+#define MILLVIZ_VERSION "0.0.0"
+#endif
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+int check_command(const std::string& scene_arg, double dt_override) {
+  Scene s = load_scene(scene_arg);
+  if (dt_override > 0) s.dt_s = dt_override;
+  std::printf("scene %s (%s)\n  dt = %g s, wall scheme = %s, contact end = %s, reading = %s\n", s.name.c_str(),
+              s.source.c_str(), s.dt_s, wall_scheme_name(s.wall_scheme),
+              s.contact_end == ContactEnd::ZeroOverlap ? "zero overlap" : "no attraction", s.reading.c_str());
+  std::printf("\n%-18s %10s %10s %10s %10s %8s %7s %9s %8s %9s %9s %-8s %6s %12s %8s %9s\n", "class", "kappa",
+              "gamma", "m_eff", "omega0", "zeta", "e", "t_c", "w0*dt", "g*dt/m", "set", "scheme", "stable",
+              "dt_max_expl", "e(dt)", "t_c(dt)");
+  std::printf("%-18s %10s %10s %10s %10s %8s %7s %9s %8s %9s %9s %-8s %6s %12s %8s %9s\n", "", "[kg/s^2]", "[kg/s]",
+              "[kg]", "[rad/s]", "[-]", "[-]", "[s]", "[-]", "[-]", "", "", "", "[s]", "[-]", "[s]");
+  bool all_stable = true;
+  for (const auto& r : stability_report(s)) {
+    const auto& a = r.analysis;
+    all_stable &= r.stable;
+    std::printf("%-18s %10.4g %10.4g %10.4g %10.4g %8.4g %7.4f %9.3g %8.3g %9.3g %9s %-8s %6s %12.3g ",
+                pair_class_name(r.cls), a.kappa, a.gamma, a.m_eff, a.omega0, a.zeta, a.restitution, a.contact_time,
+                a.omega0_dt, a.gamma_dt_m, s.pair_set_name[int(r.cls)].c_str(), r.scheme.c_str(),
+                r.stable ? "yes" : "NO", a.explicit_dt_max);
+    if (r.stable) std::printf("%8.4f %9.3g\n", r.at_dt.restitution, r.at_dt.contact_time);
+    else std::printf("%8s %9s\n", "-", "-");
+  }
+  const double vp = kPi / 6 * std::pow(s.particle_diameter_m, 3), vb = kPi / 6 * std::pow(s.ball_diameter_m, 3);
+  std::printf("\nimplied densities: powder %.4g kg/m^3, ball %.4g kg/m^3 (mass and diameter are independent inputs)\n",
+              s.particle_mass_kg / vp, s.ball_mass_kg / vb);
+  const auto mp = vial_motion_params(s);
+  const double w = 2 * kPi * s.frequency_hz;
+  std::printf("vial: peak centre acceleration %.4g m/s^2 = %.3g g (sampled; L theta0 w^2 = %.4g m/s^2), "
+              "stroke 2 L sin(theta0) = %.4g m, peak speed L theta0 w = %.4g m/s\n",
+              peak_centre_acceleration(mp), peak_centre_acceleration(mp) / kStandardGravity_m_s2,
+              s.arm_length_m * s.theta0_rad * w * w, 2 * s.arm_length_m * std::sin(s.theta0_rad),
+              s.arm_length_m * s.theta0_rad * w);
+  std::printf("e(dt), t_c(dt): restitution and contact time of one isolated collision with the scheme in use at this dt\n");
+  if (!all_stable) {
+    try {
+      require_stable(s);
+    } catch (const UnstableSchemeError& e) {
+      std::fprintf(stderr, "millviz: %s\n", e.what());
+    }
+    return kRefused;
+  }
+  std::printf("stable: yes\n");
+  return kOk;
+}
+
+namespace {
+// Runs of one trajectory together, the slowest reaction (longest horizon) first, so that the later runs of
+// that trajectory only replay on it.
+std::vector<std::pair<std::string, Scene>> sharing_order(const std::vector<std::string>& names) {
+  std::vector<std::pair<std::string, Scene>> runs;
+  for (const auto& n : names) runs.emplace_back(n, load_scene(n));
+  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
+    if (a.second.frequency_hz != b.second.frequency_hz) return a.second.frequency_hz < b.second.frequency_hz;
+    return a.second.rate_constant_per_s < b.second.rate_constant_per_s;
+  });
+  return runs;
+}
+}  // namespace
+
+int table1_command(int threads, const std::string& out_dir, bool no_cache) {
+  // Sixteen runs over three trajectories (one per frequency). With --no-cache, a private cache folder under
+  // the output folder still lets the runs of one frequency share their trajectory.
+  const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
+  ensure_writable_dir(out);
+  if (no_cache) fs::remove_all(out / "table1-cache");
+  TrajectoryStore store(no_cache ? out / "table1-cache" : TrajectoryStore::default_dir());
+  std::vector<std::string> names;
+  for (const auto& n : embedded_scene_names())
+    if (n.rfind("run", 0) == 0) names.push_back(n);
+  const auto runs = sharing_order(names);
+  std::vector<RunSummary> sums;
+  std::set<std::string> trajectories;
+  const auto t0 = Clock::now();
+  for (const auto& [n, s] : runs) {
+    RunRequest r;
+    r.scene_arg = n;
+    r.threads = threads;
+    r.out_dir = out / n;
+    r.verbose = false;
+    r.keep_trajectory = true;
+    r.store = &store;
+    std::fprintf(stderr, "table1: %s (nu = %g Hz, k = %g 1/s, d_ig = %g m, alpha_min = %g)\n", n.c_str(),
+                 s.frequency_hz, s.rate_constant_per_s, s.ignition_gap_m, s.alpha_min);
+    sums.push_back(run_scene(r));
+    trajectories.insert(mechanical_input_hash(s));
+  }
+  std::sort(sums.begin(), sums.end(), [](const auto& a, const auto& b) { return a.scene < b.scene; });
+  std::ostringstream t;
+  t << "run,nu_hz,k_per_s,d_ig_m,alpha_min,t_alpha_cum_0.1_s,t_alpha_cum_0.5_s,t_alpha_cum_0.9_s,alpha_cum_final,"
+       "ignited,wall_time_s,trajectory,end_reason\n";
+  std::printf("%-6s %6s %10s %8s %5s %9s %9s %9s %9s %8s %8s  %s\n", "run", "nu[Hz]", "k[1/s]", "d_ig[m]", "amin",
+              "t0.1[s]", "t0.5[s]", "t0.9[s]", "a_final", "ignited", "wall[s]", "trajectory");
+  auto cell = [](double v) { return v >= 0 ? fmt(v) : std::string(""); };
+  for (const auto& r : sums) {
+    const Scene s = load_scene(r.scene);
+    auto col = [](double v) {
+      char b[32];
+      if (v >= 0) std::snprintf(b, sizeof b, "%9.4f", v);
+      else std::snprintf(b, sizeof b, "%9s", "-");
+      return std::string(b);
+    };
+    std::printf("%-6s %6.1f %10.4g %8.0e %5.2f %s %s %s %9.4f %8d %8.1f  %s\n", r.scene.c_str(), s.frequency_hz,
+                s.rate_constant_per_s, s.ignition_gap_m, s.alpha_min, col(r.t01).c_str(), col(r.t05).c_str(),
+                col(r.t09).c_str(), r.alpha_cum_final, r.ignited, r.wall_s, r.source.c_str());
+    t << r.scene << ',' << fmt(s.frequency_hz) << ',' << fmt(s.rate_constant_per_s) << ',' << fmt(s.ignition_gap_m) << ','
+      << fmt(s.alpha_min) << ',' << cell(r.t01) << ',' << cell(r.t05) << ',' << cell(r.t09) << ','
+      << fmt(r.alpha_cum_final) << ',' << r.ignited << ',' << fmt(r.wall_s) << ",\"" << r.source << "\",\""
+      << r.end_reason << "\"\n";
+  }
+  write_file_atomic(out / "table1.csv", t.str());
+  std::printf("%zu runs from %zu trajectories in %.1f s; table in %s\n", sums.size(), trajectories.size(),
+              seconds_since(t0), (out / "table1.csv").string().c_str());
+  int worst = kOk;
+  for (const auto& r : sums)
+    if (r.status != kOk && r.status != kNoIgnition) worst = r.status;
+  return worst;
+}
+
+int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads) {
+  std::set<int> want;
+  for (const auto& w : which) {
+    if (w == "all") {
+      for (const auto& r : figure_recipes()) want.insert(r.number);
+      continue;
+    }
+    int n = 0;
+    try {
+      n = std::stoi(w);
+    } catch (...) {
+    }
+    if (n < 2 || n > 6 || std::to_string(n) != w)
+      throw SceneError("figure '" + w + "' does not exist; accepted: 2, 3, 4, 5, 6 or all");
+    want.insert(n);
+  }
+  if (want.empty())
+    for (const auto& r : figure_recipes()) want.insert(r.number);
+  const fs::path out = out_dir.empty() ? fs::path("out") / "figures" : fs::path(out_dir);
+  ensure_writable_dir(out);
+  // plan: only the runs the requested figures name, slowest reaction of each trajectory first
+  std::set<std::string> names;
+  for (const auto& r : figure_recipes())
+    if (want.count(r.number)) names.insert(r.runs.begin(), r.runs.end());
+  const auto runs = sharing_order(std::vector<std::string>(names.begin(), names.end()));
+  const auto t0 = Clock::now();
+  TrajectoryStore store(TrajectoryStore::default_dir());
+  std::map<std::string, RunData> data;
+  std::ostringstream runs_md;
+  for (const auto& [n, s] : runs) {
+    RunRequest r;
+    r.scene_arg = n;
+    r.threads = threads;
+    r.out_dir = out / "runs" / n;
+    r.verbose = false;
+    r.keep_trajectory = true;
+    r.store = &store;
+    std::fprintf(stderr, "figures: run %s\n", n.c_str());
+    const RunSummary sum = run_scene(r);
+    if (sum.status != kOk) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
+    data.emplace(n, load_run(n, r.out_dir));
+    runs_md << "| " << n << " | " << s.frequency_hz << " | " << s.rate_constant_per_s << " | " << s.ignition_gap_m << " | "
+            << s.alpha_min << " | " << sum.source << " | " << fmt(std::round(sum.wall_s * 10) / 10) << " | " << sum.end_reason << " |\n";
+  }
+  std::ostringstream idx;
+  idx << "# millviz figures\n\nmillviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION "). Paper: Cincotti et al., Figures 2-6. "
+         "Each figure has a PNG, an SVG and the CSV of exactly the plotted data.\n\n";
+  for (int n : want) {
+    std::fprintf(stderr, "figures: figure %d\n", n);
+    const auto o = make_figure(n, data, out);
+    idx << "## Figure " << n << "\n\n![Figure " << n << "](fig" << n << ".png)\n\n" << o.caption << "\n\nFiles:";
+    for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
+    idx << "\n\n";
+  }
+  idx << "## Runs used\n\n| run | nu [Hz] | k [1/s] | d_ig [m] | alpha_min | trajectory | wall time [s] | end |\n"
+         "|---|---|---|---|---|---|---|---|\n" << runs_md.str() << "\nRun outputs (manifests with every parameter): `runs/<run>/`. "
+         "Checks against the paper: [validate.md](validate.md).\n";
+  write_file_atomic(out / "index.md", idx.str());
+  std::ostringstream v;
+  v << "# Checks against the paper\n\nWhat the paper says and what millviz measured on the runs of these figures. Where they "
+       "differ, see README \"Model\" for the reading of the model; the trajectories are chaotic, so single-run numbers "
+       "carry the randomness of one seed.\n\n| claim | paper | millviz | verdict |\n|---|---|---|---|\n";
+  for (const auto& c : claims(data)) v << "| " << c.claim << " | " << c.paper << " | " << c.measured << " | " << c.verdict << " |\n";
+  write_file_atomic(out / "validate.md", v.str());
+  std::printf("wrote %s/ (index.md, validate.md, %zu figures) in %.1f s\n", out.string().c_str(), want.size(), seconds_since(t0));
+  return kOk;
+}
+
+int list_command() {
+  std::printf("%-8s %8s %12s %10s %9s  %s\n", "scene", "nu[Hz]", "k[1/s]", "d_ig[m]", "alpha_min", "description");
+  for (const auto& n : embedded_scene_names()) {
+    Scene s = load_scene(n);
+    std::printf("%-8s %8.3g %12.4g %10.3g %9.3g  %s\n", n.c_str(), s.frequency_hz, s.rate_constant_per_s,
+                s.ignition_gap_m, s.alpha_min, s.description.c_str());
+  }
+  return kOk;
+}
+
+}  // namespace millviz

@@ -1,0 +1,366 @@
+#include "pipeline.h"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "frames.h"
+#include "git_revision.h"
+#include "io.h"
+#include "observers.h"
+#include "simulation.h"
+
+#ifndef MILLVIZ_VERSION
+#define MILLVIZ_VERSION "0.0.0"
+#endif
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+namespace {
+
+// Progress line on stderr, refreshed at most every 0.5 s, only on a terminal.
+class Progress {
+ public:
+  Progress(bool enabled, long total_steps, double dt)
+      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), t0_(Clock::now()), last_(t0_) {}
+  void update(long step) {
+    if (!on_) return;
+    auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < 0.5 && step < total_) return;
+    last_ = now;
+    const double el = seconds_since(t0_);
+    const double rate = el > 0 ? step / el : 0;
+    const double eta = rate > 0 ? (total_ - step) / rate : 0;
+    std::fprintf(stderr, "\r  t = %.4f / %.4f s   %.0f steps/s   ETA %.0f s   ", step * dt_, total_ * dt_, rate, eta);
+    std::fflush(stderr);
+  }
+  void done() {
+    if (on_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool on_;
+  long total_;
+  double dt_;
+  Clock::time_point t0_, last_;
+};
+
+// Proximity thresholds recorded by default: every d_ig of the embedded scenes that share this scene's
+// trajectory, and the scene's own (README "Trajectory cache").
+std::vector<double> shared_thresholds(const Scene& scene) {
+  std::vector<double> d = {scene.ignition_gap_m};
+  const std::string h = mechanical_input_hash(scene);
+  for (const auto& n : embedded_scene_names()) {
+    Scene o = load_scene(n);
+    if (o.reaction_enabled && mechanical_input_hash(o) == h) d.push_back(o.ignition_gap_m);
+  }
+  std::sort(d.begin(), d.end());
+  d.erase(std::unique(d.begin(), d.end()), d.end());
+  return d;
+}
+
+// The end step the recorded trajectory implies (-1: undecided, extend further).
+long decide_end(const RunRequest& req, const RunPlan& p, const Trajectory& traj, const Advance& a) {
+  long e = -1;
+  if (!p.with_reaction) {
+    e = p.total_steps;
+  } else if (a.reaction_end >= 0) {
+    e = a.reaction_end;
+    if (req.video) {  // frames go on until every ignited particle has alpha >= 0.99
+      double last = 0;
+      for (int id : a.replay.result.order) last = std::max(last, a.replay.result.t_ig[id]);
+      const double until = last + jmak_time(p.params.k_per_s, p.params.n, 0.99);  // Eq. (2) inverted
+      e = std::max(e, static_cast<long>(std::ceil(until / p.scene.dt_s)));
+    }
+  }
+  if (e >= 0) e = std::min(p.total_steps, std::max(e, p.last_output_step));
+  if (e < 0 && traj.steps() >= p.total_steps) e = p.total_steps;
+  return e;
+}
+
+}  // namespace
+
+std::vector<double> shared_proximity_thresholds(const Scene& scene) { return shared_thresholds(scene); }
+
+RunPlan plan_run(const RunRequest& req) {
+  RunPlan p;
+  p.scene = load_scene(req.scene_arg);
+  const Scene& scene = p.scene;
+  p.with_reaction = scene.reaction_enabled;
+  // Horizon: --t-end if given; else the reaction's max_time_s (the run stops earlier once alpha_cum
+  // reaches 1 - 1e-6 or the reaction dies out), or t_end_s for a mechanics-only scene.
+  p.t_end_s = req.t_end_s >= 0 ? req.t_end_s : (p.with_reaction ? scene.max_time_s : scene.t_end_s);
+  if (!std::isfinite(p.t_end_s) || p.t_end_s > 1e4)
+    throw SceneError("--t-end " + fmt(p.t_end_s) + " is out of range; accepted range: 0 <= value <= 10000 [s]");
+  require_stable(scene);
+  p.out = req.out_dir.empty() ? fs::path("out") / scene.name : req.out_dir;
+  ensure_writable_dir(p.out);
+  if (!scene.snapshot_times_s.empty()) ensure_writable_dir(p.out / run_files::kSnapshotDir);
+  const double dt = scene.dt_s;
+  p.total_steps = std::lround(p.t_end_s / dt);
+  for (double t : req.still_times_s)
+    if (t > p.t_end_s + 0.5 * dt)
+      throw SceneError("--at " + fmt(t) + " is beyond the run's horizon " + fmt(p.t_end_s) +
+                       " s; accepted range: 0 <= value <= " + fmt(p.t_end_s) + " [s]");
+  // What the outputs need of the mechanics.
+  p.params = ReactionParams::from(scene);
+  p.snapshot_steps = steps_for_times(scene.snapshot_times_s, dt);
+  p.histogram_steps = steps_for_times(scene.histogram_times_s, dt);
+  p.still_steps = steps_for_times(req.still_times_s, dt);
+  p.frame_every = std::max(1L, std::lround(scene.frame_interval_s / dt));
+  TrajectoryNeeds& needs = p.needs;
+  needs.energy = scene.energy_balance;
+  if (p.with_reaction) {
+    needs.thresholds_m = req.thresholds_m.empty() ? shared_thresholds(scene) : req.thresholds_m;
+    needs.thresholds_m.push_back(scene.ignition_gap_m);
+    needs.t_relax_s = p.params.t_relax_s;
+  }
+  needs.frame_every = req.video ? p.frame_every : 0;
+  needs.frame_steps = p.still_steps;
+  needs.snapshot_steps = p.snapshot_steps;
+  needs.snapshot_steps.insert(needs.snapshot_steps.end(), p.histogram_steps.begin(), p.histogram_steps.end());
+  for (const auto* v : {&p.snapshot_steps, &p.histogram_steps, &p.still_steps})
+    for (long st : *v)
+      if (st <= p.total_steps) p.last_output_step = std::max(p.last_output_step, st);
+  return p;
+}
+
+Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajectory& traj, const fs::path& store_file) {
+  Advance a;
+  Progress progress(req.progress, p.total_steps, p.scene.dt_s);
+  const auto t0 = Clock::now();
+  auto last_save = Clock::now();
+  const long chunk = std::max(1L, std::lround(0.02 / p.scene.dt_s));
+  for (;;) {
+    // Decide the end from what is recorded; extend the trajectory while it is undecided.
+    if (p.with_reaction) {
+      const auto r0 = Clock::now();
+      a.replay = replay_reaction(traj, p.params, p.scene.dt_s, p.scene.seed, p.total_steps);
+      a.replay_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
+      if (!a.replay.log_sufficient) throw std::logic_error("proximity log starts after the first ignition");
+      a.reaction_end = a.replay.end_step;
+    }
+    const long e = decide_end(req, p, traj, a);
+    if (e >= 0 && e <= traj.steps()) {
+      a.end = e;
+      break;
+    }
+    // chunks of 0.02 s, growing with the trajectory (an eighth of it), so that replays stay few
+    const long target = std::min(p.total_steps, std::max(traj.steps() + std::max(chunk, traj.steps() / 8), e));
+    try {
+      traj.extend(target, [&](long st) { progress.update(st); });
+      a.extended = true;
+    } catch (const NonFiniteError& ex) {
+      a.failure = ex.what();
+      a.status = kNonFinite;
+      a.end = traj.steps();
+      break;
+    }
+    const double since = std::chrono::duration<double>(Clock::now() - last_save).count();
+    if (req.checkpoint_every_s >= 0 && since >= req.checkpoint_every_s) {
+      traj.save(store_file);  // a kill after this resumes from here
+      last_save = Clock::now();
+    }
+  }
+  progress.done();
+  a.dem_wall_s = seconds_since(t0);
+  return a;
+}
+
+void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Advance& a, const ReactionResult* rr,
+                             RunFolder& folder) {
+  const Scene& scene = p.scene;
+  const double t_last = static_cast<double>(a.end) * scene.dt_s;
+  if (scene.impact_log) folder.write(run_files::kImpacts, impacts_csv(traj.impacts(), t_last));
+  if (scene.energy_balance) folder.write(run_files::kEnergy, energy_csv(traj.indicators(), a.end, scene.dt_s));
+  for (long st : p.snapshot_steps) {
+    if (st > a.end || !traj.snapshots().count(st)) continue;
+    std::vector<double> alpha;
+    if (rr) alpha = rr->alphas(static_cast<double>(st) * scene.dt_s);  // Eq. (2) per particle
+    folder.write(run_files::snapshot(st), vtk_snapshot(scene, traj.snapshots().at(st), rr ? &alpha : nullptr));
+  }
+  if (!scene.histogram_times_s.empty()) {
+    std::vector<Histogram> hists;
+    for (long st : p.histogram_steps)
+      if (st <= a.end && traj.snapshots().count(st))
+        hists.push_back(x_histogram(scene, traj.snapshots().at(st), scene.histogram_bin_m));
+    folder.write(run_files::kHistograms, histograms_csv(hists, scene.particle_count));
+  }
+}
+
+namespace {
+
+std::string reaction_end_reason(const RunPlan& p, const Advance& a, const ReactionResult& rr, const AlphaCumCurve& c,
+                                bool all_ignited) {
+  if (!rr.ignited())
+    return "no ball-base impact compressed a particle after relaxation (t >= " + fmt(p.params.t_relax_s) +
+           " s): the reaction never ignited";
+  if (c.t_complete_s >= 0) return "alpha_cum reached 1 - 1e-6";
+  if (all_ignited) return "horizon reached before alpha_cum reached 1 - 1e-6 (every particle ignited)";
+  if (a.reaction_end >= 0 && a.reaction_end <= a.end)
+    return "reaction extinguished: no reacting particle inside its window, " +
+           std::to_string(p.scene.particle_count - rr.ignited_count()) + " particles never ignited";
+  return "horizon reached before alpha_cum reached 1 - 1e-6 (" + std::to_string(rr.ignited_count()) + " of " +
+         std::to_string(p.scene.particle_count) +
+         " particles ignited; a longer [reaction] max_time_s or --t-end continues it)";
+}
+
+}  // namespace
+
+ReactionOutputs write_reaction_outputs(const RunPlan& p, const Advance& a, const ReactionResult& rr, RunFolder& folder) {
+  ReactionOutputs o;
+  // alpha_cum on a uniform grid up to completion (closed form past the end of the mechanics) or the horizon
+  const bool all = rr.ignited_count() == p.scene.particle_count;
+  const double t_last = static_cast<double>(a.end) * p.scene.dt_s;
+  o.curve = alpha_cum_curve(rr, p.scene.alpha_cum_interval_s, all ? p.t_end_s : t_last);
+  folder.write(run_files::kAlphaCum, alpha_cum_csv(o.curve));
+  folder.write(run_files::kIgnition, ignition_csv(rr));
+  o.end_reason = reaction_end_reason(p, a, rr, o.curve, all);
+  if (!rr.ignited()) o.status = kNoIgnition;
+  const auto& ig = rr.first;
+  auto& rj = o.json;
+  rj["ignition"] = {{"particle", ig.particle}, {"t_s", ig.t_s}, {"wall", ig.wall >= 0 ? wall_name(ig.wall) : "none"},
+                    {"impact_speed_m_s", ig.impact_speed_m_s}, {"candidates", ig.candidates}};
+  rj["ignited"] = rr.ignited_count();
+  rj["alpha_cum_final"] = o.curve.final_alpha_cum;
+  auto opt = [](double v) { return v >= 0 ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); };
+  rj["t_alpha_cum_0.1_s"] = opt(o.curve.t01_s);
+  rj["t_alpha_cum_0.5_s"] = opt(o.curve.t05_s);
+  rj["t_alpha_cum_0.9_s"] = opt(o.curve.t09_s);
+  rj["t_complete_s"] = opt(o.curve.t_complete_s);
+  rj["mechanics_stopped_at_s"] = a.reaction_end >= 0 && a.reaction_end <= a.end
+                                     ? nlohmann::ordered_json(static_cast<double>(a.reaction_end) * p.scene.dt_s)
+                                     : nlohmann::ordered_json(nullptr);
+  rj["computed_by"] = "replay over the proximity log (README \"Reaction replay\")";
+  rj["replay_ms"] = a.replay_ms;
+  return o;
+}
+
+nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, const Trajectory& traj, const Advance& a,
+                                    const ReactionResult* rr, long cached_steps, RunFolder& folder) {
+  nlohmann::ordered_json vj;
+  if (!p.still_steps.empty()) {
+    std::vector<FrameRecord> stills;
+    for (long st : p.still_steps)
+      if (auto it = traj.frames().find(st); it != traj.frames().end()) stills.push_back(it->second);
+    DrawTimes d;
+    for (auto& n : write_stills(p.scene, stills, rr, folder.dir(), &d)) folder.record(n);
+    vj["stills"] = {{"frames", d.frames}, {"render_ms_per_frame", d.render_ms_per_frame},
+                    {"png_ms_per_frame", d.png_ms_per_frame}};
+  }
+  if (req.video) {
+    std::vector<FrameRecord> frames;
+    for (const auto& [st, f] : traj.frames())
+      if (st <= a.end && st % p.frame_every == 0) frames.push_back(f);
+    const std::string name = run_files::video(p.scene.name);
+    const auto t0v = Clock::now();
+    DrawTimes d = write_video(p.scene, frames, rr, folder.path(name), req.progress);
+    folder.record(name);
+    const char* src = cached_steps >= a.end ? "cached trajectory (not re-simulated)"
+                                            : (cached_steps > 0 ? "cached trajectory, extended by this run" : "recorded by this run");
+    vj["video"] = {{"file", name}, {"frames", d.frames}, {"frame_interval_s", p.frame_every * p.scene.dt_s},
+                   {"frame_rate_hz", p.scene.frame_rate_hz}, {"duration_s", double(d.frames) / p.scene.frame_rate_hz},
+                   {"frames_source", src}, {"render_ms_per_frame", d.render_ms_per_frame},
+                   {"encode_ms_per_frame", d.encode_ms_per_frame}, {"wall_time_s", seconds_since(t0v)}};
+  }
+  return vj;
+}
+
+namespace {
+
+nlohmann::json parameters_json(const Scene& s) {
+  nlohmann::json p = nlohmann::json::array();
+  for (auto& r : resolved_parameters(s)) p.push_back({{"key", r.key}, {"value", r.value}, {"unit", r.unit}});
+  return p;
+}
+
+const IndicatorRow* last_row_at(const Trajectory& traj, long end) {  // the last indicator row at or before the end
+  const IndicatorRow* row = nullptr;
+  for (const auto& r : traj.indicators())
+    if (r.step <= end) row = &r;
+  return row;
+}
+
+nlohmann::ordered_json trajectory_json(const ManifestInputs& in) {
+  const long simulated_now = in.traj.steps() - in.cached_steps;
+  nlohmann::ordered_json tj;
+  tj["source"] = in.cached_steps == 0 ? "simulated by this run"
+                                      : (in.traj.steps() > in.cached_steps ? in.found.source + ", extended by this run" : in.found.source);
+  tj["file"] = in.req.store && in.req.store->enabled() ? in.found.file.string() : std::string("none (--no-cache)");
+  if (!in.found.note.empty()) tj["note"] = in.found.note;
+  tj["steps_recorded"] = in.traj.steps();
+  tj["steps_simulated_by_this_run"] = simulated_now;
+  tj["dem_wall_time_s"] = in.adv.dem_wall_s;
+  tj["proximity_thresholds_m"] = in.traj.needs().thresholds_m;
+  tj["proximity_start_step"] = in.traj.proximity_start_step();
+  tj["proximity_intervals"] = in.traj.proximity_intervals();
+  return tj;
+}
+
+nlohmann::ordered_json indicators_json(const ManifestInputs& in, const IndicatorRow* row) {
+  const Scene& scene = in.plan.scene;
+  nlohmann::ordered_json ei;
+  if (scene.energy_balance && row) {
+    ei["energy_balance_residual_J"] = row->max_abs_residual_j;
+    ei["energy_dissipated_J"] = row->dissipated_j;
+    ei["energy_balance_residual_rel"] = row->dissipated_j > 0 ? row->max_abs_residual_j / row->dissipated_j : 0.0;
+  } else {
+    ei["energy_balance_residual_J"] = nullptr;
+  }
+  nlohmann::ordered_json mo, w0;
+  for (int c = 0; c < kPairClassCount; ++c) mo[pair_class_name(static_cast<PairClass>(c))] = row ? row->max_overlap[c] : 0.0;
+  ei["max_overlap_ratio"] = mo;
+  ei["indicator_interval_s"] = in.traj.indicator_every() * scene.dt_s;
+  for (const auto& r : stability_report(scene, false))
+    w0[pair_class_name(r.cls)] = {{"omega0_dt", r.analysis.omega0_dt}, {"scheme", r.scheme}};
+  ei["contact_classes"] = w0;
+  return ei;
+}
+
+}  // namespace
+
+nlohmann::ordered_json manifest_json(const ManifestInputs& in, const std::vector<std::string>& outputs) {
+  const Scene& scene = in.plan.scene;
+  const long end = in.adv.end;
+  const double t_last = static_cast<double>(end) * scene.dt_s;
+  nlohmann::ordered_json m;
+  m["version"] = MILLVIZ_VERSION;
+  m["git_revision"] = MILLVIZ_GIT_REVISION;
+  m["scene"] = scene.name;
+  m["scene_source"] = scene.source;
+  m["parameters"] = parameters_json(scene);
+  m["input_hash"] = full_input_hash(scene);
+  m["mechanical_input_hash"] = mechanical_input_hash(scene);
+  m["steps"] = end;
+  m["simulated_time_s"] = t_last;
+  m["wall_time_s"] = seconds_since(in.t_start);
+  const long simulated_now = in.traj.steps() - in.cached_steps;
+  m["particle_steps_per_s"] =
+      in.adv.dem_wall_s > 0 && simulated_now > 0 ? (scene.particle_count + 1.0) * simulated_now / in.adv.dem_wall_s : 0.0;
+  m["threads"] = in.req.threads;
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  m["peak_memory_bytes"] = static_cast<long>(ru.ru_maxrss) * 1024;  // of the whole process so far
+  m["end_reason"] = in.end_reason;
+  if (!in.adv.failure.empty()) m["failure"] = in.adv.failure;
+  m["trajectory"] = trajectory_json(in);
+  const IndicatorRow* row = last_row_at(in.traj, end);
+  m["error_indicators"] = indicators_json(in, row);
+  if (in.reaction) m["reaction"] = *in.reaction;
+  if (in.images && !in.images->empty()) m["images"] = *in.images;
+  m["neighbour_builds"] = row ? row->neighbour_builds : 0;
+  long n_impacts = 0;
+  for (const auto& im : in.traj.impacts()) n_impacts += im.t_end_s <= t_last;
+  m["impacts"] = n_impacts;
+  m["notes"] = in.traj.simulation().notes();
+  m["outputs"] = outputs;
+  return m;
+}
+
+}  // namespace millviz

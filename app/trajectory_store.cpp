@@ -1,0 +1,89 @@
+#include "trajectory_store.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "hash.h"
+#include "io.h"
+#include "serial.h"
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// SHA-256 of this executable: the determinism contract is "same scene, same seed, same binary", so a
+// cached trajectory is reused only by the binary that recorded it.
+const std::string& binary_digest() {
+  static const std::string d = [] {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return sha256_hex(ss.str());
+  }();
+  return d;
+}
+
+TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
+  a.energy = a.energy || b.energy;
+  if (a.thresholds_m.empty()) a.t_relax_s = b.t_relax_s;
+  else if (!b.thresholds_m.empty()) a.t_relax_s = std::min(a.t_relax_s, b.t_relax_s);
+  a.thresholds_m.insert(a.thresholds_m.end(), b.thresholds_m.begin(), b.thresholds_m.end());
+  a.snapshot_steps.insert(a.snapshot_steps.end(), b.snapshot_steps.begin(), b.snapshot_steps.end());
+  a.frame_steps.insert(a.frame_steps.end(), b.frame_steps.begin(), b.frame_steps.end());
+  if (b.frame_every > 0) a.frame_every = b.frame_every;
+  return a;
+}
+
+}  // namespace
+
+fs::path TrajectoryStore::default_dir() {
+  if (const char* d = std::getenv("MILLVIZ_CACHE_DIR"); d && *d) return d;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "millviz";
+  if (const char* h = std::getenv("HOME"); h && *h) return fs::path(h) / ".cache" / "millviz";
+  return fs::path(".cache") / "millviz";
+}
+
+fs::path TrajectoryStore::file_for(const Scene& s) const {
+  const std::string key =
+      sha256_hex(mechanical_input_hash(s) + "|impact_gap_m=" + fmt(s.impact_gap_m) + "|binary=" + binary_digest());
+  return dir_ / (key.substr(0, 24) + ".traj");
+}
+
+TrajectoryStore::Found TrajectoryStore::find(const Scene& s, TrajectoryNeeds needs, const fs::path& fallback,
+                                             int threads, bool reuse) {
+  Found f;
+  f.file = enabled() ? file_for(s) : fallback;
+  if (enabled()) ensure_writable_dir(f.file.parent_path());
+  f.source = "simulated by this run";
+  auto adopt = [&](std::unique_ptr<Trajectory> t, const std::string& src) {
+    std::string why;
+    if (t->serves(needs, &why)) {
+      f.trajectory = std::move(t);
+      f.trajectory->add_future_needs(needs);
+      f.source = src;
+    } else {
+      f.note = "cached trajectory " + f.file.string() + " not used: " + why + "; re-simulated";
+      needs = merged(t->needs(), needs);
+    }
+  };
+  if (auto it = held_.find(f.file.string()); reuse && enabled() && it != held_.end()) {
+    auto t = std::move(it->second);
+    held_.erase(it);
+    adopt(std::move(t), "cache");
+  } else if (reuse && fs::exists(f.file)) {
+    try {
+      adopt(Trajectory::load(f.file, s, threads), enabled() ? "cache" : "checkpoint");
+    } catch (const CorruptFileError& e) {
+      f.note = std::string(e.what()) + "; re-simulated";
+      std::cerr << "millviz: " << f.note << "\n";
+    }
+  }
+  if (!f.trajectory) f.trajectory = std::make_unique<Trajectory>(s, needs, threads);
+  return f;
+}
+
+}  // namespace millviz

@@ -1,0 +1,46 @@
+// The trajectory store (README "Trajectory cache"): cached trajectories in one folder, keyed by the
+// mechanical inputs, the impact gap (it defines the ignition candidates) and the binary; and the
+// trajectories one command holds in memory between its runs (table1, figures). The folder is chosen by
+// the caller and passed in; the core (sim/) knows nothing of it.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "scene.h"
+#include "trajectory.h"
+
+namespace millviz {
+
+class TrajectoryStore {
+ public:
+  // `dir` empty: no cache; a run then keeps its resumable state in its own folder (`fallback` below).
+  explicit TrajectoryStore(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  // $MILLVIZ_CACHE_DIR, else $XDG_CACHE_HOME/millviz, else $HOME/.cache/millviz, else ./.cache/millviz.
+  static std::filesystem::path default_dir();
+
+  bool enabled() const { return !dir_.empty(); }
+  const std::filesystem::path& dir() const { return dir_; }
+  // Cache file of a scene's trajectory (store enabled).
+  std::filesystem::path file_for(const Scene& s) const;
+
+  struct Found {
+    std::unique_ptr<Trajectory> trajectory;  // never null
+    std::filesystem::path file;              // where it is saved: the cache entry or `fallback`
+    std::string source;                      // "cache", "checkpoint" or "simulated by this run"
+    std::string note;                        // why a stored trajectory was not used
+  };
+  // A held or saved trajectory that serves `needs` (its future needs extended by them), else a new one
+  // whose needs also cover what the unusable stored one had. `reuse` false: always a new one.
+  Found find(const Scene& s, TrajectoryNeeds needs, const std::filesystem::path& fallback, int threads, bool reuse);
+  // Keeps a trajectory in memory for the next find() of this process.
+  void hold(const std::filesystem::path& file, std::unique_ptr<Trajectory> t) { held_[file.string()] = std::move(t); }
+
+ private:
+  std::filesystem::path dir_;
+  std::map<std::string, std::unique_ptr<Trajectory>> held_;
+};
+
+}  // namespace millviz

@@ -1,0 +1,207 @@
+#include "run_folder.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "io.h"
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+namespace run_files {
+std::string snapshot(long step) {
+  char name[64];
+  std::snprintf(name, sizeof name, "snap_%09ld.vtk", step);
+  return std::string(kSnapshotDir) + "/" + name;
+}
+std::string still(double t_s) {
+  char name[64];
+  std::snprintf(name, sizeof name, "still_t%.6f.png", t_s);
+  return name;
+}
+std::string video(const std::string& scene_name) { return scene_name + ".mp4"; }
+}  // namespace run_files
+
+void RunFolder::write(const std::string& name, std::string_view content) {
+  write_file_atomic(dir_ / name, content);
+  written_.push_back(name);
+}
+
+std::string impacts_csv(const std::vector<Impact>& impacts, double t_last_s) {
+  std::ostringstream o;
+  o << "t_start_s,t_end_s,wall,normal_speed_m_s,ke_before_J,ke_after_J,min_gap_m,n_compressed,compressed_ids\n";
+  for (const auto& im : impacts) {
+    if (im.t_end_s > t_last_s) break;
+    o << fmt(im.t_start_s) << ',' << fmt(im.t_end_s) << ',' << wall_name(im.wall) << ',' << fmt(im.normal_speed_m_s)
+      << ',' << fmt(im.ke_before_j) << ',' << fmt(im.ke_after_j) << ',' << fmt(im.min_gap_m) << ','
+      << im.compressed.size() << ',';
+    for (std::size_t k = 0; k < im.compressed.size(); ++k) o << (k ? " " : "") << im.compressed[k];
+    o << '\n';
+  }
+  return o.str();
+}
+
+std::string energy_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s) {
+  std::ostringstream e;
+  e << "t_s,kinetic_J,spring_J,work_fictitious_J,dissipated_J,residual_J\n";
+  for (const auto& r : rows) {
+    if (r.step > last_step) break;
+    e << fmt(static_cast<double>(r.step) * dt_s) << ',' << fmt(r.kinetic_j) << ',' << fmt(r.spring_j) << ','
+      << fmt(r.work_fictitious_j) << ',' << fmt(r.dissipated_j) << ',' << fmt(r.residual_j) << '\n';
+  }
+  return e.str();
+}
+
+std::string histograms_csv(const std::vector<Histogram>& hs, int n) {
+  std::ostringstream o;
+  o << "t_s,x_lo_m,x_hi_m,x_center_m,count,fraction,f_per_m\n";
+  for (const auto& h : hs)
+    for (std::size_t b = 0; b < h.counts.size(); ++b) {
+      const double lo = h.x_lo_m + b * h.bin_m;
+      const double frac = n > 0 ? static_cast<double>(h.counts[b]) / n : 0.0;
+      o << fmt(h.t_s) << ',' << fmt(lo) << ',' << fmt(lo + h.bin_m) << ',' << fmt(lo + 0.5 * h.bin_m) << ','
+        << h.counts[b] << ',' << fmt(frac) << ',' << fmt(frac / h.bin_m) << '\n';
+    }
+  return o.str();
+}
+
+std::string alpha_cum_csv(const AlphaCumCurve& c) {
+  std::ostringstream a;
+  a << "t_s,alpha_cum,n_ignited\n";
+  for (std::size_t k = 0; k < c.t_s.size(); ++k) a << fmt(c.t_s[k]) << ',' << fmt(c.alpha_cum[k]) << ',' << c.n_ignited[k] << '\n';
+  return a.str();
+}
+
+std::string ignition_csv(const ReactionResult& r) {
+  std::ostringstream o;
+  o << "particle_id,t_ig_s,igniter_id,gap_at_ignition_m\n";
+  for (int id : r.order) {
+    o << id << ',' << fmt(r.t_ig[id]) << ',' << r.igniter[id] << ',';
+    if (!r.gap_m.empty()) o << fmt(r.gap_m[id]);
+    o << '\n';
+  }
+  return o.str();
+}
+
+std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& r, const std::vector<double>* alpha) {
+  const int n = static_cast<int>(r.x.size());
+  std::ostringstream o;
+  o.precision(9);
+  o << "# vtk DataFile Version 3.0\n"
+    << "millviz snapshot scene=" << scene.name << " t_s=" << fmt(r.t_s) << " step=" << r.step
+    << " (vial frame, SI units)\nASCII\nDATASET POLYDATA\n";
+  o << "POINTS " << n + 1 << " double\n";
+  for (int i = 0; i < n; ++i) o << r.x[i] << ' ' << r.y[i] << ' ' << r.z[i] << '\n';
+  const Vec3 b = r.ball_x, bv = r.ball_v;
+  o << b.x << ' ' << b.y << ' ' << b.z << '\n';
+  o << "VERTICES " << n + 1 << ' ' << 2 * (n + 1) << '\n';
+  for (int i = 0; i <= n; ++i) o << "1 " << i << '\n';
+  o << "POINT_DATA " << n + 1 << "\nSCALARS id int 1\nLOOKUP_TABLE default\n";
+  for (int i = 0; i <= n; ++i) o << i << '\n';
+  o << "SCALARS kind int 1\nLOOKUP_TABLE default\n";
+  for (int i = 0; i <= n; ++i) o << (i == n ? 1 : 0) << '\n';
+  o << "SCALARS radius double 1\nLOOKUP_TABLE default\n";
+  for (int i = 0; i < n; ++i) o << scene.particle_radius_m() << '\n';
+  o << scene.ball_radius_m() << '\n';
+  if (alpha) {
+    o << "SCALARS alpha double 1\nLOOKUP_TABLE default\n";
+    for (int i = 0; i < n; ++i) o << (*alpha)[i] << '\n';
+    o << 0 << '\n';
+  }
+  o << "VECTORS velocity double\n";
+  for (int i = 0; i < n; ++i) o << r.vx[i] << ' ' << r.vy[i] << ' ' << r.vz[i] << '\n';
+  o << bv.x << ' ' << bv.y << ' ' << bv.z << '\n';
+  return o.str();
+}
+
+SnapshotFile read_vtk_snapshot(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error(p.string() + ": missing snapshot");
+  SnapshotFile s;
+  std::string line;
+  std::getline(in, line);
+  std::getline(in, line);
+  if (auto k = line.find("t_s="); k != std::string::npos) s.t_s = std::stod(line.substr(k + 4));
+  std::string w;
+  long n = 0;
+  while (in >> w)
+    if (w == "POINTS") break;
+  in >> n >> w;
+  if (!in || n < 1) throw std::runtime_error(p.string() + ": no POINTS section");
+  std::vector<double> pts(3 * n);
+  for (auto& v : pts) in >> v;
+  for (long i = 0; i + 1 < n; ++i)
+    for (int c = 0; c < 3; ++c) s.xyz.push_back(static_cast<float>(pts[3 * i + c]));
+  for (int c = 0; c < 3; ++c) s.ball[c] = static_cast<float>(pts[3 * (n - 1) + c]);  // the ball is the last point
+  while (in >> w)
+    if (w == "alpha") break;
+  if (in) {
+    in >> w >> w >> w >> w;  // double 1 LOOKUP_TABLE default
+    for (long i = 0; i + 1 < n; ++i) {
+      double a;
+      in >> a;
+      s.alpha.push_back(static_cast<float>(a));
+    }
+  }
+  s.alpha.resize(n - 1, 0.0f);
+  return s;
+}
+
+namespace {
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error(p.string() + ": missing (the run did not write it)");
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> r;
+    std::string cell;
+    std::istringstream ls(line);
+    while (std::getline(ls, cell, ',')) r.push_back(cell);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+double num(const std::string& s) { return s.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(s); }
+
+}  // namespace
+
+SnapshotFile RunData::snapshot(long step) const { return read_vtk_snapshot(dir / run_files::snapshot(step)); }
+bool RunData::has_snapshot(long step) const { return fs::exists(dir / run_files::snapshot(step)); }
+
+RunData load_run(const std::string& name, const fs::path& dir) {
+  RunData r;
+  r.name = name;
+  r.dir = dir;
+  r.scene = load_scene(name);
+  r.t_ig.assign(r.scene.particle_count, std::numeric_limits<double>::infinity());
+  for (const auto& row : read_csv(dir / run_files::kIgnition)) r.t_ig[std::stoi(row[0])] = num(row[1]);
+  for (const auto& row : read_csv(dir / run_files::kAlphaCum)) r.ac_t.push_back(num(row[0])), r.ac.push_back(num(row[1]));
+  if (fs::exists(dir / run_files::kHistograms))
+    for (const auto& row : read_csv(dir / run_files::kHistograms)) {
+      const double t = num(row[0]);
+      if (r.hists.empty() || r.hists.back().t_s != t) r.hists.push_back({t, {}, {}});
+      r.hists.back().x_m.push_back(num(row[3]));
+      r.hists.back().f_per_m.push_back(num(row[6]));
+    }
+  if (fs::exists(dir / run_files::kImpacts))
+    for (const auto& row : read_csv(dir / run_files::kImpacts)) {
+      const int wall = row[2] == "base-" ? 0 : (row[2] == "base+" ? 1 : 2);
+      r.impacts.push_back({num(row[0]), num(row[3]), num(row[4]), num(row[5]), wall});
+    }
+  std::ifstream mf(dir / run_files::kManifest);
+  const auto m = nlohmann::json::parse(mf);
+  if (m.contains("reaction") && !m["reaction"]["t_alpha_cum_0.5_s"].is_null()) r.t05_s = m["reaction"]["t_alpha_cum_0.5_s"];
+  return r;
+}
+
+}  // namespace millviz

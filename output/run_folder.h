@@ -1,0 +1,93 @@
+// The run folder (README "Output files"): every file name a run writes, the writers of its CSV and VTK
+// files with their headers, and the readers that figures/ and the tests use to read a run back. Nothing
+// else in millviz spells a run file's name or layout.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "alpha_cum.h"
+#include "observers.h"
+#include "reaction.h"
+#include "scene.h"
+#include "trajectory.h"
+
+namespace millviz {
+
+// File names inside a run folder.
+namespace run_files {
+inline constexpr const char* kManifest = "manifest.json";
+inline constexpr const char* kImpacts = "impacts.csv";
+inline constexpr const char* kEnergy = "energy.csv";
+inline constexpr const char* kHistograms = "x_histograms.csv";
+inline constexpr const char* kAlphaCum = "alpha_cum.csv";
+inline constexpr const char* kIgnition = "ignition.csv";
+inline constexpr const char* kSnapshotDir = "snapshots";
+inline constexpr const char* kCheckpoint = "checkpoint.traj";           // --no-cache: the resumable state
+inline constexpr const char* kNonFiniteCheckpoint = "nonfinite-checkpoint.traj";  // state at a non-finite step
+std::string snapshot(long step);          // "snapshots/snap_<step, 9 digits>.vtk"
+std::string still(double t_s);            // "still_t<t, 6 decimals>.png"
+std::string video(const std::string& scene_name);  // "<scene>.mp4"
+}  // namespace run_files
+
+// A run folder being written: every file goes in atomically and is listed, in writing order, for the
+// manifest's "outputs".
+class RunFolder {
+ public:
+  explicit RunFolder(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  const std::filesystem::path& dir() const { return dir_; }
+  std::filesystem::path path(const std::string& name) const { return dir_ / name; }
+  void write(const std::string& name, std::string_view content);  // atomic; records `name`
+  void record(const std::string& name) { written_.push_back(name); }  // a file written by its own writer
+  const std::vector<std::string>& written() const { return written_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::vector<std::string> written_;
+};
+
+// Writers: each returns the file's text; the header names every column and its unit.
+std::string impacts_csv(const std::vector<Impact>& impacts, double t_last_s);  // impacts closed by t_last_s
+std::string energy_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s);
+std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
+std::string alpha_cum_csv(const AlphaCumCurve& c);
+std::string ignition_csv(const ReactionResult& r);
+// Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, kind (0 particle,
+// 1 ball), radius [m], optional alpha, velocity [m/s].
+std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
+
+// Reader of a snapshot written by vtk_snapshot: particle positions by id, alpha (0 when absent), ball.
+struct SnapshotFile {
+  double t_s = 0;
+  std::vector<float> xyz, alpha;  // 3 per particle [m]; 1 per particle [-]
+  std::array<float, 3> ball{};    // [m]
+};
+SnapshotFile read_vtk_snapshot(const std::filesystem::path& p);
+
+// What figures/ reads of a finished run folder.
+struct RunData {
+  std::string name;
+  Scene scene;
+  std::filesystem::path dir;
+  std::vector<double> t_ig;                 // [s] per particle id, +inf: never (ignition.csv)
+  std::vector<double> ac_t, ac;             // alpha_cum.csv
+  struct Hist {
+    double t_s = 0;
+    std::vector<double> x_m, f_per_m;
+  };
+  std::vector<Hist> hists;                  // x_histograms.csv
+  struct Imp {
+    double t_s, speed_m_s, ke_before_j, ke_after_j;
+    int wall;
+  };
+  std::vector<Imp> impacts;                 // impacts.csv
+  double t05_s = -1;                        // manifest: t at alpha_cum = 0.5
+  SnapshotFile snapshot(long step) const;   // snapshots/<run_files::snapshot(step)>
+  bool has_snapshot(long step) const;
+};
+RunData load_run(const std::string& name, const std::filesystem::path& dir);
+
+}  // namespace millviz
