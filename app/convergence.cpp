@@ -61,111 +61,106 @@ double order(const std::vector<std::pair<double, double>>& pts) {
   return sxx > 0 ? sxy / sxx : std::nan("");
 }
 
-}  // namespace
-
-int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
-                        double h_long, double h_short, int threads, const std::string& out_dir) {
-  const Scene base = load_scene(scene_arg);
-  if (dts.empty())
-    for (double d = 20e-6; d > 0.3e-6; d *= 0.5) dts.push_back(d);  // 20 us ... 0.3125 us
-  std::sort(dts.rbegin(), dts.rend());
-  if (schemes.empty()) schemes = {"explicit", "exact"};
-  for (const auto& s : schemes)
-    if (s != "explicit" && s != "exact") throw SceneError("--schemes: '" + s + "' is unknown; accepted: explicit, exact");
-  if (h_short > h_long) throw SceneError("--t-short must not exceed --t-end");
-  const fs::path out = out_dir.empty() ? fs::path("out") / "convergence" / base.name : fs::path(out_dir);
-  ensure_writable_dir(out);
-  // Branch point: the relaxed state after two swings, on the coarsest dt's grid so every dt reaches it exactly.
-  const double t0 = std::round(2.0 * base.period_s() / dts.front()) * dts.front();
-  std::fprintf(stderr, "convergence: relaxing %s to t0 = %g s at its own dt (%g s, %s walls)\n", base.name.c_str(), t0,
-               base.dt_s, wall_scheme_name(base.wall_scheme));
+// The study's common ground: every run branches from one relaxed state at t0 (README "Accuracy and stability").
+struct Study {
+  Scene base;
+  double t0 = 0;              // [s] branch point
+  std::vector<double> state0;  // engine state at t0
   SimOptions opt;
-  opt.threads = threads;
-  opt.energy_balance = true;
-  opt.track_ball_contacts = true;
-  std::vector<double> state0;
+  ReactionParams rp;
+  double grid = 1e-3;         // [s] alpha_cum grid
+  int ng = 0;                 // grid points over the long horizon
+};
+
+Study relaxed_study(const Scene& base, double dt_coarse, double h_long, int threads) {
+  Study st;
+  st.base = base;
+  st.t0 = std::round(2.0 * base.period_s() / dt_coarse) * dt_coarse;
+  std::fprintf(stderr, "convergence: relaxing %s to t0 = %g s at its own dt (%g s, %s walls)\n", base.name.c_str(), st.t0,
+               base.dt_s, wall_scheme_name(base.wall_scheme));
+  st.opt.threads = threads;
+  st.opt.energy_balance = true;
+  st.opt.track_ball_contacts = true;
   {
-    Simulation sim(base, opt);
-    const long n0 = std::lround(t0 / base.dt_s);
-    StepLoop().advance(sim, n0);
-    state0 = sim.save_state();
+    Simulation sim(base, st.opt);
+    StepLoop().advance(sim, std::lround(st.t0 / base.dt_s));
+    st.state0 = sim.save_state();
   }
-  ReactionParams rp = ReactionParams::from(base);
-  rp.t_relax_s = t0;  // ignition at the first compressing impact after the branch point
-  const double grid = 1e-3;
-  const int ng = static_cast<int>(std::floor(h_long / grid + 1e-9)) + 1;
+  st.rp = ReactionParams::from(base);
+  st.rp.t_relax_s = st.t0;  // ignition at the first compressing impact after the branch point
+  st.ng = static_cast<int>(std::floor(h_long / st.grid + 1e-9)) + 1;
+  return st;
+}
 
-  auto run = [&](const std::string& scheme, double dt, double horizon) {
-    Sample smp;
-    smp.scheme = scheme;
-    smp.dt = dt;
-    Scene s = base;
-    s.dt_s = dt;
-    s.wall_scheme = scheme == "exact" ? WallScheme::Exact : WallScheme::Explicit;
-    for (const auto& r : stability_report(s, false)) {
-      smp.omega0_dt = std::max(smp.omega0_dt, r.analysis.omega0_dt);
-      if (!r.stable) {
-        char b[160];
-        std::snprintf(b, sizeof b, "refused: %s unstable (largest stable dt %.3g s)", pair_class_name(r.cls), r.analysis.explicit_dt_max);
-        smp.status = b;
-      }
+// One run of the study with `scheme` walls at `dt` over `horizon` after the branch point.
+Sample run_sample(const Study& st, const std::string& scheme, double dt, double horizon, double h_short) {
+  const Scene& base = st.base;
+  const double t0 = st.t0, grid = st.grid;
+  const int ng = st.ng;
+  const SimOptions& opt = st.opt;
+  const ReactionParams& rp = st.rp;
+  const std::vector<double>& state0 = st.state0;
+  Sample smp;
+  smp.scheme = scheme;
+  smp.dt = dt;
+  Scene s = base;
+  s.dt_s = dt;
+  s.wall_scheme = scheme == "exact" ? WallScheme::Exact : WallScheme::Explicit;
+  for (const auto& r : stability_report(s, false)) {
+    smp.omega0_dt = std::max(smp.omega0_dt, r.analysis.omega0_dt);
+    if (!r.stable) {
+      char b[160];
+      std::snprintf(b, sizeof b, "refused: %s unstable (largest stable dt %.3g s)", pair_class_name(r.cls), r.analysis.explicit_dt_max);
+      smp.status = b;
     }
-    if (smp.status != "ok") return smp;
-    const auto w0 = Clock::now();
-    Simulation sim(s, opt);
-    sim.load_state(std::lround(t0 / dt), state0);
-    ImpactLog impacts(s.impact_gap_m);
-    OnlineReaction reaction(rp, s.particle_count, s.particle_radius_m(), s.seed);
-    const long n_short = std::lround((t0 + h_short) / dt), n_end = std::lround((t0 + horizon) / dt);
-    StepLoop loop;
-    loop.add(Trigger::always(), [&](const Simulation& sm) { impacts.after_step(sm); });
-    loop.add(Trigger::always(), [&](const Simulation& sm) { reaction.after_step(sm, &impacts); });
-    loop.add(Trigger::at({n_short}), [&](const Simulation& sm) { smp.ball = sm.ball_position(), smp.com = com_of(sm); });
-    try {
-      loop.advance(sim, n_end);
-    } catch (const NonFiniteError& e) {
-      smp.status = std::string("non-finite: ") + e.what();
+  }
+  if (smp.status != "ok") return smp;
+  const auto w0 = Clock::now();
+  Simulation sim(s, opt);
+  sim.load_state(std::lround(t0 / dt), state0);
+  ImpactLog impacts(s.impact_gap_m);
+  OnlineReaction reaction(rp, s.particle_count, s.particle_radius_m(), s.seed);
+  const long n_short = std::lround((t0 + h_short) / dt), n_end = std::lround((t0 + horizon) / dt);
+  StepLoop loop;
+  loop.add(Trigger::always(), [&](const Simulation& sm) { impacts.after_step(sm); });
+  loop.add(Trigger::always(), [&](const Simulation& sm) { reaction.after_step(sm, &impacts); });
+  loop.add(Trigger::at({n_short}), [&](const Simulation& sm) { smp.ball = sm.ball_position(), smp.com = com_of(sm); });
+  try {
+    loop.advance(sim, n_end);
+  } catch (const NonFiniteError& e) {
+    smp.status = std::string("non-finite: ") + e.what();
+  }
+  // alpha_cum(t) depends only on the ignitions up to t, so the grid is taken from the final result
+  const ReactionResult res = reaction.result();
+  for (int k = 0; k < ng && t0 + k * grid <= sim.time_s() + 0.5 * dt; ++k) smp.ac.push_back(res.alpha_cum(t0 + k * grid));
+  smp.wall_s = std::chrono::duration<double>(Clock::now() - w0).count();
+  int n = 0;
+  double sp = 0;
+  for (const auto& im : impacts.impacts())
+    if (im.wall < 2 && im.normal_speed_m_s > 0.5) ++n, sp += im.normal_speed_m_s;
+  smp.impact_hz = n / horizon;
+  smp.mean_speed = n ? sp / n : 0;
+  for (int q = 0; q < static_cast<int>(smp.ac.size()); ++q)
+    if (smp.ac[q] >= 0.5) {
+      smp.t05 = q * grid;
+      break;
     }
-    // alpha_cum(t) depends only on the ignitions up to t, so the grid is taken from the final result
-    const ReactionResult res = reaction.result();
-    for (int k = 0; k < ng && t0 + k * grid <= sim.time_s() + 0.5 * dt; ++k) smp.ac.push_back(res.alpha_cum(t0 + k * grid));
-    smp.wall_s = std::chrono::duration<double>(Clock::now() - w0).count();
-    int n = 0;
-    double sp = 0;
-    for (const auto& im : impacts.impacts())
-      if (im.wall < 2 && im.normal_speed_m_s > 0.5) ++n, sp += im.normal_speed_m_s;
-    smp.impact_hz = n / horizon;
-    smp.mean_speed = n ? sp / n : 0;
-    for (int q = 0; q < static_cast<int>(smp.ac.size()); ++q)
-      if (smp.ac[q] >= 0.5) {
-        smp.t05 = q * grid;
-        break;
-      }
-    const auto& e = sim.energy();
-    smp.residual_rel = e.dissipated_j > 0 ? e.max_abs_residual_j / e.dissipated_j : 0;
-    for (double o : sim.max_overlap_ratio()) smp.max_overlap = std::max(smp.max_overlap, o);
-    return smp;
-  };
+  const auto& e = sim.energy();
+  smp.residual_rel = e.dissipated_j > 0 ? e.max_abs_residual_j / e.dissipated_j : 0;
+  for (double o : sim.max_overlap_ratio()) smp.max_overlap = std::max(smp.max_overlap, o);
+  return smp;
+}
 
-  const double dt_ref = dts.back() / 4;
-  std::fprintf(stderr, "convergence: reference, exact walls at dt = %g s over %g s\n", dt_ref, h_short);
-  const Sample ref_short = run("exact", dt_ref, h_short);
-  std::vector<Sample> rows;
-  for (const auto& sc : schemes)
-    for (double dt : dts) {
-      std::fprintf(stderr, "convergence: %s walls, dt = %g s over %g s\n", sc.c_str(), dt, h_long);
-      rows.push_back(run(sc, dt, h_long));
-    }
-  // long-horizon reference: the exact scheme at the finest dt of the list
-  const Sample* ref_long = nullptr;
-  for (const auto& r : rows)
-    if (r.scheme == "exact" && r.dt == dts.back() && r.status == "ok") ref_long = &r;
+using Points = std::map<std::string, std::map<std::string, std::vector<std::pair<double, double>>>>;
+
+// convergence.csv: errors against the short (a, b) and long (c) references; fills the order and
+// work-precision points.
+std::string convergence_csv(const std::vector<Sample>& rows, const Sample& ref_short, const Sample* ref_long, Points& pts,
+                            Points& wp) {
   std::ostringstream csv;
   csv << "scheme,dt_s,status,wall_time_s,ball_position_error_m,powder_com_error_m,impact_frequency_hz,"
          "impact_frequency_rel_error,mean_impact_speed_m_s,mean_impact_speed_rel_error,t_alpha_cum_0.5_s,"
          "t_alpha_cum_0.5_error_s,alpha_cum_max_error,alpha_cum_l2_error,energy_residual_rel,max_overlap_ratio,max_omega0_dt\n";
-  std::map<std::string, std::map<std::string, std::vector<std::pair<double, double>>>> pts;
-  std::map<std::string, std::map<std::string, std::vector<std::pair<double, double>>>> wp;
   for (const auto& r : rows) {
     csv << r.scheme << ',' << fmt(r.dt) << ",\"" << r.status << "\"";
     if (r.status != "ok") {
@@ -201,7 +196,10 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
     wp[r.scheme]["com"].emplace_back(r.wall_s, ec);
     if (std::isfinite(al2) && al2 > 0) wp[r.scheme]["alpha_l2"].emplace_back(r.wall_s, al2);
   }
-  write_file_atomic(out / "convergence.csv", csv.str());
+  return csv.str();
+}
+
+void write_orders(const Points& pts, const fs::path& out) {
   std::ostringstream oc;
   oc << "scheme,measure,observed_order\n";
   std::printf("observed convergence orders (slope of log error against log dt):\n");
@@ -212,6 +210,12 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
       std::printf("  %-8s %-12s %6.2f\n", sc.c_str(), meas.c_str(), o);
     }
   write_file_atomic(out / "orders.csv", oc.str());
+}
+
+void write_work_precision(const Points& wp, const Study& st, const std::vector<double>& dts, double dt_ref, double h_short,
+                          double h_long, const fs::path& out) {
+  const Scene& base = st.base;
+  const double t0 = st.t0;
   Figure f;
   f.cols = 3, f.width_px = 2100, f.height_px = 700;
   const char* titles[3] = {"(a) ball position error at t0 + h_short", "(b) powder centre-of-mass error at t0 + h_short",
@@ -244,6 +248,40 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
                 dts.back(), dt_ref, dts.back());
   f.caption = cap;
   write_figure(f, out / "work_precision");
+}
+
+}  // namespace
+
+int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
+                        double h_long, double h_short, int threads, const std::string& out_dir) {
+  const Scene base = load_scene(scene_arg);
+  if (dts.empty())
+    for (double d = 20e-6; d > 0.3e-6; d *= 0.5) dts.push_back(d);  // 20 us ... 0.3125 us
+  std::sort(dts.rbegin(), dts.rend());
+  if (schemes.empty()) schemes = {"explicit", "exact"};
+  for (const auto& s : schemes)
+    if (s != "explicit" && s != "exact") throw SceneError("--schemes: '" + s + "' is unknown; accepted: explicit, exact");
+  if (h_short > h_long) throw SceneError("--t-short must not exceed --t-end");
+  const fs::path out = out_dir.empty() ? fs::path("out") / "convergence" / base.name : fs::path(out_dir);
+  ensure_writable_dir(out);
+  const Study st = relaxed_study(base, dts.front(), h_long, threads);
+  const double dt_ref = dts.back() / 4;
+  std::fprintf(stderr, "convergence: reference, exact walls at dt = %g s over %g s\n", dt_ref, h_short);
+  const Sample ref_short = run_sample(st, "exact", dt_ref, h_short, h_short);
+  std::vector<Sample> rows;
+  for (const auto& sc : schemes)
+    for (double dt : dts) {
+      std::fprintf(stderr, "convergence: %s walls, dt = %g s over %g s\n", sc.c_str(), dt, h_long);
+      rows.push_back(run_sample(st, sc, dt, h_long, h_short));
+    }
+  // long-horizon reference: the exact scheme at the finest dt of the list
+  const Sample* ref_long = nullptr;
+  for (const auto& r : rows)
+    if (r.scheme == "exact" && r.dt == dts.back() && r.status == "ok") ref_long = &r;
+  Points pts, wp;
+  write_file_atomic(out / "convergence.csv", convergence_csv(rows, ref_short, ref_long, pts, wp));
+  write_orders(pts, out);
+  write_work_precision(wp, st, dts, dt_ref, h_short, h_long, out);
   std::printf("wrote %s/ (convergence.csv, orders.csv, work_precision.png, work_precision.svg)\n", out.string().c_str());
   return kOk;
 }

@@ -52,303 +52,356 @@ double horizon(const RunData& r) { return r.ac_t.empty() ? 0 : r.ac_t.back(); }
 
 }  // namespace
 
+// A figure being drawn: the plot, the CSV of exactly its data, and what make_figure returns.
+struct FigureDraft {
+  fs::path out;
+  std::string stem;
+  Figure figure;
+  std::ostringstream csv;
+  FigureOutput output;
+};
+
+namespace {
+
+using Runs = std::map<std::string, RunData>;
+
+// Figure 2: (a) initial and (b) relaxed configuration, rendered with the OSMesa renderer.
+void draw_figure2(const Runs& runs, FigureDraft& d) {
+  auto& o = d.output;
+  auto& f = d.figure;
+  auto& csv = d.csv;
+  const fs::path& out = d.out;
+  const std::string& stem = d.stem;
+  const RunData& r = need(runs, "run01");
+  const Scene& s = r.scene;
+  // (a) the first snapshot, (b) the one nearest 0.2 s (reaction spreading in run01)
+  const auto& ts = s.snapshot_times_s;
+  if (ts.size() < 2) throw std::runtime_error("figure 2 needs two snapshot times in " + r.name);
+  double tb = ts[1];
+  for (double t : ts)
+    if (std::abs(t - 0.2) < std::abs(tb - 0.2) && t > ts.front()) tb = t;
+  const long s0 = std::lround(ts.front() / s.dt_s), s1 = std::lround(tb / s.dt_s);
+  const SnapshotFile a = r.snapshot(s0), b = r.snapshot(s1);
+  auto ctx = create_osmesa_context();
+  RenderSettings rs;
+  rs.width_px = 960, rs.height_px = 540;
+  Renderer ren(*ctx, rs);
+  csv << "panel,t_s,particle_id,x_m,y_m,z_m,alpha\n";
+  int k = 0;
+  for (const SnapshotFile* sn : {&a, &b}) {
+    FrameData fd;
+    fd.centres = sn->xyz;
+    fd.scalar = sn->alpha;
+    fd.ball_centre = sn->ball;
+    fd.particle_radius_m = static_cast<float>(s.particle_radius_m());
+    fd.ball_radius_m = static_cast<float>(s.ball_radius_m());
+    fd.vial_radius_m = static_cast<float>(s.vial_radius_m);
+    fd.vial_length_m = static_cast<float>(s.vial_length_m);
+    fd.t_s = sn->t_s;
+    fd.period_s = s.period_s();
+    const std::string img = stem + (k == 0 ? "a_render.png" : "b_render.png");
+    write_png(out / img, Image{rs.width_px, rs.height_px, ren.render(fd)});
+    o.files.push_back(img);
+    Panel p;
+    char ttl[96];
+    std::snprintf(ttl, sizeof ttl, k == 0 ? "(a) initial ordered configuration, t = %.4g s" : "(b) relaxed, reaction spreading, t = %.4g s", sn->t_s);
+    p.title = ttl;
+    p.image_png = (out / img).string();
+    f.panels.push_back(p);
+    for (std::size_t i = 0; i < sn->alpha.size(); ++i)
+      csv << (k == 0 ? "a" : "b") << ',' << fmt(sn->t_s) << ',' << i << ',' << fmt(sn->xyz[3 * i]) << ','
+          << fmt(sn->xyz[3 * i + 1]) << ',' << fmt(sn->xyz[3 * i + 2]) << ',' << fmt(sn->alpha[i]) << '\n';
+    ++k;
+  }
+  f.cols = 2, f.width_px = 1800, f.height_px = 560;
+  o.caption = "Figure 2: (a) initial and (b) relaxed configurations of ball and powder, 14.6 Hz (run01, seed " +
+              std::to_string(s.seed) + "); colour: conversion degree alpha (blue low, red high), side view in the vial frame.";
+}
+
+// Figure 3: f(x) of the powder's x coordinate at three times of one swing.
+void draw_figure3(const Runs& runs, FigureDraft& d) {
+  auto& o = d.output;
+  auto& f = d.figure;
+  auto& csv = d.csv;
+  const RunData& r = need(runs, "run01");
+  if (r.hists.size() < 3) throw std::runtime_error("figure 3 needs three x histograms in run01");
+  Panel p;
+  p.xlabel = "x [m]";
+  p.ylabel = "f(x) [1/m]";
+  const char* names[] = {"just after maximum vial velocity", "between maximum velocity and inversion", "just after inversion"};
+  csv << "t_s,phase_t_over_T,x_center_m,f_per_m\n";
+  for (int k = 0; k < 3; ++k) {
+    const auto& h = r.hists[k];
+    char lab[128];
+    std::snprintf(lab, sizeof lab, "t = %.4f s (t/T = %.3f), %s", h.t_s, h.t_s / r.scene.period_s(), names[k]);
+    Series s = curve(lab, h.x_m, h.f_per_m, k);
+    s.style = Series::LinePoints;
+    p.series.push_back(s);
+    for (std::size_t b = 0; b < h.x_m.size(); ++b)
+      csv << fmt(h.t_s) << ',' << fmt(h.t_s / r.scene.period_s()) << ',' << fmt(h.x_m[b]) << ',' << fmt(h.f_per_m[b]) << '\n';
+  }
+  p.xmin = -0.5 * r.scene.vial_length_m, p.xmax = 0.5 * r.scene.vial_length_m;
+  f.panels.push_back(p);
+  f.width_px = 1200, f.height_px = 700;
+  o.caption = "Figure 3: distributions f(x) of the powder's x coordinate (bins " + fmt(r.scene.histogram_bin_m) +
+              " m), three times of swing 3 at 14.6 Hz (run01). Vial bases at x = +-" + fmt(0.5 * r.scene.vial_length_m) + " m.";
+}
+
+// Figure 4: (a) alpha(t) of three initial nearest neighbours (Eq. 2), (b) alpha_cum(t) (Eq. 3).
+void draw_figure4(const Runs& runs, FigureDraft& d) {
+  auto& o = d.output;
+  auto& f = d.figure;
+  auto& csv = d.csv;
+  const RunData& r = need(runs, "run01");
+  const Scene& s = r.scene;
+  // three nearest neighbours in the initial lattice: the particle nearest the block centre and its two
+  // nearest neighbours (the initial lattice is reconstructed exactly as the engine builds it)
+  SimOptions so;
+  Simulation sim(s, so);
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  double cx = 0, cy = 0, cz = 0;
+  for (int i = 0; i < s.particle_count; ++i) cx += X[i], cy += Y[i], cz += Z[i];
+  cx /= s.particle_count, cy /= s.particle_count, cz /= s.particle_count;
+  auto d2 = [&](int i, double x, double y, double z) {
+    return (X[i] - x) * (X[i] - x) + (Y[i] - y) * (Y[i] - y) + (Z[i] - z) * (Z[i] - z);
+  };
+  int c = 0;
+  for (int i = 1; i < s.particle_count; ++i)
+    if (d2(i, cx, cy, cz) < d2(c, cx, cy, cz)) c = i;
+  std::vector<int> ids(s.particle_count);
+  for (int i = 0; i < s.particle_count; ++i) ids[i] = i;
+  std::sort(ids.begin(), ids.end(), [&](int a, int b) { return d2(a, X[c], Y[c], Z[c]) < d2(b, X[c], Y[c], Z[c]); });
+  Panel a, b;
+  a.title = "(a)";
+  a.xlabel = b.xlabel = "t [s]";
+  a.ylabel = "alpha [-]";
+  b.title = "(b)";
+  b.ylabel = "alpha_cum [-]";
+  csv << "panel,series,t_s,value\n";
+  const double tmax = horizon(r);
+  for (int k = 0; k < 3; ++k) {
+    const int id = ids[k];
+    std::vector<double> t, al;
+    for (int q = 0; q <= 600; ++q) {
+      const double tt = tmax * q / 600;
+      t.push_back(tt);
+      al.push_back(jmak_alpha(s.rate_constant_per_s, s.avrami_exponent, tt - r.t_ig[id]));  // Eq. (2)
+      csv << "a,particle " << id << ',' << fmt(tt) << ',' << fmt(al.back()) << '\n';
+    }
+    char lab[96];
+    std::snprintf(lab, sizeof lab, "particle %d, t_ig = %.5f s", id, r.t_ig[id]);
+    a.series.push_back(curve(lab, t, al, k));
+  }
+  a.ymin = -0.02, a.ymax = 1.02;
+  b.series.push_back(curve("alpha_cum, run01", r.ac_t, r.ac, 0));
+  b.legend_bottom_right = true;
+  b.ymin = -0.02, b.ymax = 1.02;
+  for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << "b,alpha_cum," << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
+  f.cols = 2, f.width_px = 1600, f.height_px = 650;
+  f.panels = {a, b};
+  o.caption = "Figure 4: (a) alpha(t) of three particles that are nearest neighbours in the initial lattice, (b) alpha_cum(t); run01 (" +
+              label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ").";
+}
+
+// Figure 5: cumulative distribution of ignition times and its derivative, with the inversion points.
+void draw_figure5(const Runs& runs, FigureDraft& d) {
+  auto& o = d.output;
+  auto& f = d.figure;
+  auto& csv = d.csv;
+  const std::vector<std::pair<std::string, double>> sel = {{"run04", 3.5e-4}, {"run06", 7e-4}, {"run10", 1.4e-3}, {"run13", 1.4e-3}};
+  csv << "run,panel,t_s,value\n";
+  const char* letters[] = {"(a)", "(b)", "(c)", "(d)"};
+  std::vector<Panel> up, down;
+  int k = 0;
+  for (const auto& [name, bin] : sel) {
+    const RunData& r = need(runs, name);
+    std::vector<double> t;
+    for (double v : r.t_ig)
+      if (std::isfinite(v)) t.push_back(v);
+    std::sort(t.begin(), t.end());
+    Panel u, d;
+    u.title = std::string(letters[k]) + " " + name + ", " + label_k(r.scene.rate_constant_per_s);
+    if (t.size() < 2) u.title += " (died out after the first ignition)";
+    u.xlabel = d.xlabel = "t [s]";
+    u.ylabel = "F(t_ig) [-]";
+    d.ylabel = "dF/dt [1/s]";
+    const double t0 = t.empty() ? 0 : t.front(), t1 = t.empty() ? 1 : std::max(t.back(), t0 + bin);
+    std::vector<double> cx, cy, hx, hy;
+    for (std::size_t q = 0; q < t.size(); ++q) {
+      cx.push_back(t[q]);
+      cy.push_back(static_cast<double>(q + 1) / r.scene.particle_count);
+    }
+    const int nb = std::max(1, static_cast<int>(std::ceil((t1 - t0) / bin)));
+    std::vector<long> cnt(nb, 0);
+    for (double v : t) cnt[std::min(nb - 1, static_cast<int>((v - t0) / bin))]++;
+    for (int q = 0; q < nb; ++q) {
+      hx.push_back(t0 + (q + 0.5) * bin);
+      hy.push_back(static_cast<double>(cnt[q]) / (r.scene.particle_count * bin));  // derivative of F [1/s]
+    }
+    Series sc = curve("", cx, cy, k);
+    sc.style = Series::Step;
+    Series sh = curve("bin " + fmt(bin) + " s", hx, hy, k);
+    sh.style = Series::Step;
+    u.series = {sc};
+    d.series = {sh};
+    u.vlines = d.vlines = inversion_points(r.scene.period_s(), t1);
+    u.xmin = d.xmin = t0 - bin, u.xmax = d.xmax = t1 + bin;
+    u.legend = false;
+    for (std::size_t q = 0; q < cx.size(); ++q) csv << name << ",cumulative," << fmt(cx[q]) << ',' << fmt(cy[q]) << '\n';
+    for (std::size_t q = 0; q < hx.size(); ++q) csv << name << ",derivative," << fmt(hx[q]) << ',' << fmt(hy[q]) << '\n';
+    up.push_back(u);
+    down.push_back(d);
+    ++k;
+  }
+  f.rows = 2, f.cols = 4, f.width_px = 2400, f.height_px = 900;
+  f.panels = up;
+  f.panels.insert(f.panels.end(), down.begin(), down.end());
+  o.caption = "Figure 5: cumulative distribution of ignition times F (upper) and dF/dt (lower, bins 3.5e-4 to 1.4e-3 s), runs 4, 6, 10, 13; dashed: inversion points t = jT/2.";
+}
+
+// Figure 6: alpha_cum(t) against k, nu and d_ig.
+void draw_figure6(const Runs& runs, FigureDraft& d) {
+  auto& o = d.output;
+  auto& f = d.figure;
+  auto& csv = d.csv;
+  struct G {
+    std::string title;
+    std::vector<std::string> runs;
+  };
+  const std::vector<G> groups = {{"(a) k (14.6 Hz, d_ig = 7e-4 m)", {"run01", "run05", "run09"}},
+                                 {"(b) nu (k = 684.5 1/s, d_ig = 7e-4 m)", {"run16", "run01", "run02"}},
+                                 {"(c) d_ig (14.6 Hz, k = 684.5 1/s)", {"run01", "run04"}}};
+  csv << "panel,run,t_s,alpha_cum\n";
+  const char* pl[] = {"a", "b", "c"};
+  int g = 0;
+  for (const auto& gr : groups) {
+    Panel p;
+    p.title = gr.title;
+    p.xlabel = "t [s]";
+    p.ylabel = "alpha_cum [-]";
+    int c = 0;
+    double tmax = 0;
+    for (const auto& n : gr.runs) {
+      const RunData& r = need(runs, n);
+      char lab[128];
+      if (g == 0) std::snprintf(lab, sizeof lab, "%s: k = %g 1/s", n.c_str(), r.scene.rate_constant_per_s);
+      else if (g == 1) std::snprintf(lab, sizeof lab, "%s: nu = %g Hz", n.c_str(), r.scene.frequency_hz);
+      else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
+      p.series.push_back(curve(lab, r.ac_t, r.ac, c++));
+      for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
+      if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));
+    }
+    p.ymin = -0.02, p.ymax = 1.02;
+    p.legend_bottom_right = true;
+    if (g > 0 && tmax > 0) p.xmin = 0, p.xmax = tmax;
+    f.panels.push_back(p);
+    ++g;
+  }
+  f.cols = 3, f.width_px = 2100, f.height_px = 650;
+  o.caption = "Figure 6: alpha_cum(t) for different (a) k, (b) nu, (c) d_ig (Table 1 runs; alpha_min = 0.3).";
+}
+
+}  // namespace
+
 const std::vector<FigureRecipe>& figure_recipes() {
   static const std::vector<FigureRecipe> r = {
-      {2, "initial and relaxed configurations, 14.6 Hz, coloured by conversion degree", {"run01"}},
-      {3, "distributions f(x) of the particles' x coordinate at three times of one swing, 14.6 Hz", {"run01"}},
-      {4, "alpha(t) of three initial nearest neighbours and alpha_cum(t), run 1", {"run01"}},
-      {5, "cumulative distributions of ignition times and their derivative, runs 4, 6, 10, 13", {"run04", "run06", "run10", "run13"}},
-      {6, "alpha_cum(t) for different k, nu and d_ig", {"run01", "run05", "run09", "run16", "run02", "run04"}},
+      {2, "initial and relaxed configurations, 14.6 Hz, coloured by conversion degree", {"run01"}, draw_figure2},
+      {3, "distributions f(x) of the particles' x coordinate at three times of one swing, 14.6 Hz", {"run01"}, draw_figure3},
+      {4, "alpha(t) of three initial nearest neighbours and alpha_cum(t), run 1", {"run01"}, draw_figure4},
+      {5, "cumulative distributions of ignition times and their derivative, runs 4, 6, 10, 13", {"run04", "run06", "run10", "run13"}, draw_figure5},
+      {6, "alpha_cum(t) for different k, nu and d_ig", {"run01", "run05", "run09", "run16", "run02", "run04"}, draw_figure6},
   };
   return r;
 }
 
 FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs, const fs::path& out) {
-  FigureOutput o;
-  o.number = number;
-  const std::string stem = "fig" + std::to_string(number);
-  std::ostringstream csv;
-  Figure f;
-  if (number == 2) {
-    const RunData& r = need(runs, "run01");
-    const Scene& s = r.scene;
-    // (a) the first snapshot, (b) the one nearest 0.2 s (reaction spreading in run01)
-    const auto& ts = s.snapshot_times_s;
-    if (ts.size() < 2) throw std::runtime_error("figure 2 needs two snapshot times in " + r.name);
-    double tb = ts[1];
-    for (double t : ts)
-      if (std::abs(t - 0.2) < std::abs(tb - 0.2) && t > ts.front()) tb = t;
-    const long s0 = std::lround(ts.front() / s.dt_s), s1 = std::lround(tb / s.dt_s);
-    const SnapshotFile a = r.snapshot(s0), b = r.snapshot(s1);
-    auto ctx = create_osmesa_context();
-    RenderSettings rs;
-    rs.width_px = 960, rs.height_px = 540;
-    Renderer ren(*ctx, rs);
-    csv << "panel,t_s,particle_id,x_m,y_m,z_m,alpha\n";
-    int k = 0;
-    for (const SnapshotFile* sn : {&a, &b}) {
-      FrameData fd;
-      fd.centres = sn->xyz;
-      fd.scalar = sn->alpha;
-      fd.ball_centre = sn->ball;
-      fd.particle_radius_m = static_cast<float>(s.particle_radius_m());
-      fd.ball_radius_m = static_cast<float>(s.ball_radius_m());
-      fd.vial_radius_m = static_cast<float>(s.vial_radius_m);
-      fd.vial_length_m = static_cast<float>(s.vial_length_m);
-      fd.t_s = sn->t_s;
-      fd.period_s = s.period_s();
-      const std::string img = stem + (k == 0 ? "a_render.png" : "b_render.png");
-      write_png(out / img, Image{rs.width_px, rs.height_px, ren.render(fd)});
-      o.files.push_back(img);
-      Panel p;
-      char ttl[96];
-      std::snprintf(ttl, sizeof ttl, k == 0 ? "(a) initial ordered configuration, t = %.4g s" : "(b) relaxed, reaction spreading, t = %.4g s", sn->t_s);
-      p.title = ttl;
-      p.image_png = (out / img).string();
-      f.panels.push_back(p);
-      for (std::size_t i = 0; i < sn->alpha.size(); ++i)
-        csv << (k == 0 ? "a" : "b") << ',' << fmt(sn->t_s) << ',' << i << ',' << fmt(sn->xyz[3 * i]) << ','
-            << fmt(sn->xyz[3 * i + 1]) << ',' << fmt(sn->xyz[3 * i + 2]) << ',' << fmt(sn->alpha[i]) << '\n';
-      ++k;
-    }
-    f.cols = 2, f.width_px = 1800, f.height_px = 560;
-    o.caption = "Figure 2: (a) initial and (b) relaxed configurations of ball and powder, 14.6 Hz (run01, seed " +
-                std::to_string(s.seed) + "); colour: conversion degree alpha (blue low, red high), side view in the vial frame.";
-  } else if (number == 3) {
-    const RunData& r = need(runs, "run01");
-    if (r.hists.size() < 3) throw std::runtime_error("figure 3 needs three x histograms in run01");
-    Panel p;
-    p.xlabel = "x [m]";
-    p.ylabel = "f(x) [1/m]";
-    const char* names[] = {"just after maximum vial velocity", "between maximum velocity and inversion", "just after inversion"};
-    csv << "t_s,phase_t_over_T,x_center_m,f_per_m\n";
-    for (int k = 0; k < 3; ++k) {
-      const auto& h = r.hists[k];
-      char lab[128];
-      std::snprintf(lab, sizeof lab, "t = %.4f s (t/T = %.3f), %s", h.t_s, h.t_s / r.scene.period_s(), names[k]);
-      Series s = curve(lab, h.x_m, h.f_per_m, k);
-      s.style = Series::LinePoints;
-      p.series.push_back(s);
-      for (std::size_t b = 0; b < h.x_m.size(); ++b)
-        csv << fmt(h.t_s) << ',' << fmt(h.t_s / r.scene.period_s()) << ',' << fmt(h.x_m[b]) << ',' << fmt(h.f_per_m[b]) << '\n';
-    }
-    p.xmin = -0.5 * r.scene.vial_length_m, p.xmax = 0.5 * r.scene.vial_length_m;
-    f.panels.push_back(p);
-    f.width_px = 1200, f.height_px = 700;
-    o.caption = "Figure 3: distributions f(x) of the powder's x coordinate (bins " + fmt(r.scene.histogram_bin_m) +
-                " m), three times of swing 3 at 14.6 Hz (run01). Vial bases at x = +-" + fmt(0.5 * r.scene.vial_length_m) + " m.";
-  } else if (number == 4) {
-    const RunData& r = need(runs, "run01");
-    const Scene& s = r.scene;
-    // three nearest neighbours in the initial lattice: the particle nearest the block centre and its two
-    // nearest neighbours (the initial lattice is reconstructed exactly as the engine builds it)
-    SimOptions so;
-    Simulation sim(s, so);
-    const auto X = sim.x(), Y = sim.y(), Z = sim.z();
-    double cx = 0, cy = 0, cz = 0;
-    for (int i = 0; i < s.particle_count; ++i) cx += X[i], cy += Y[i], cz += Z[i];
-    cx /= s.particle_count, cy /= s.particle_count, cz /= s.particle_count;
-    auto d2 = [&](int i, double x, double y, double z) {
-      return (X[i] - x) * (X[i] - x) + (Y[i] - y) * (Y[i] - y) + (Z[i] - z) * (Z[i] - z);
-    };
-    int c = 0;
-    for (int i = 1; i < s.particle_count; ++i)
-      if (d2(i, cx, cy, cz) < d2(c, cx, cy, cz)) c = i;
-    std::vector<int> ids(s.particle_count);
-    for (int i = 0; i < s.particle_count; ++i) ids[i] = i;
-    std::sort(ids.begin(), ids.end(), [&](int a, int b) { return d2(a, X[c], Y[c], Z[c]) < d2(b, X[c], Y[c], Z[c]); });
-    Panel a, b;
-    a.title = "(a)";
-    a.xlabel = b.xlabel = "t [s]";
-    a.ylabel = "alpha [-]";
-    b.title = "(b)";
-    b.ylabel = "alpha_cum [-]";
-    csv << "panel,series,t_s,value\n";
-    const double tmax = horizon(r);
-    for (int k = 0; k < 3; ++k) {
-      const int id = ids[k];
-      std::vector<double> t, al;
-      for (int q = 0; q <= 600; ++q) {
-        const double tt = tmax * q / 600;
-        t.push_back(tt);
-        al.push_back(jmak_alpha(s.rate_constant_per_s, s.avrami_exponent, tt - r.t_ig[id]));  // Eq. (2)
-        csv << "a,particle " << id << ',' << fmt(tt) << ',' << fmt(al.back()) << '\n';
-      }
-      char lab[96];
-      std::snprintf(lab, sizeof lab, "particle %d, t_ig = %.5f s", id, r.t_ig[id]);
-      a.series.push_back(curve(lab, t, al, k));
-    }
-    a.ymin = -0.02, a.ymax = 1.02;
-    b.series.push_back(curve("alpha_cum, run01", r.ac_t, r.ac, 0));
-    b.legend_bottom_right = true;
-    b.ymin = -0.02, b.ymax = 1.02;
-    for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << "b,alpha_cum," << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
-    f.cols = 2, f.width_px = 1600, f.height_px = 650;
-    f.panels = {a, b};
-    o.caption = "Figure 4: (a) alpha(t) of three particles that are nearest neighbours in the initial lattice, (b) alpha_cum(t); run01 (" +
-                label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ").";
-  } else if (number == 5) {
-    const std::vector<std::pair<std::string, double>> sel = {{"run04", 3.5e-4}, {"run06", 7e-4}, {"run10", 1.4e-3}, {"run13", 1.4e-3}};
-    csv << "run,panel,t_s,value\n";
-    const char* letters[] = {"(a)", "(b)", "(c)", "(d)"};
-    std::vector<Panel> up, down;
-    int k = 0;
-    for (const auto& [name, bin] : sel) {
-      const RunData& r = need(runs, name);
-      std::vector<double> t;
-      for (double v : r.t_ig)
-        if (std::isfinite(v)) t.push_back(v);
-      std::sort(t.begin(), t.end());
-      Panel u, d;
-      u.title = std::string(letters[k]) + " " + name + ", " + label_k(r.scene.rate_constant_per_s);
-      if (t.size() < 2) u.title += " (died out after the first ignition)";
-      u.xlabel = d.xlabel = "t [s]";
-      u.ylabel = "F(t_ig) [-]";
-      d.ylabel = "dF/dt [1/s]";
-      const double t0 = t.empty() ? 0 : t.front(), t1 = t.empty() ? 1 : std::max(t.back(), t0 + bin);
-      std::vector<double> cx, cy, hx, hy;
-      for (std::size_t q = 0; q < t.size(); ++q) {
-        cx.push_back(t[q]);
-        cy.push_back(static_cast<double>(q + 1) / r.scene.particle_count);
-      }
-      const int nb = std::max(1, static_cast<int>(std::ceil((t1 - t0) / bin)));
-      std::vector<long> cnt(nb, 0);
-      for (double v : t) cnt[std::min(nb - 1, static_cast<int>((v - t0) / bin))]++;
-      for (int q = 0; q < nb; ++q) {
-        hx.push_back(t0 + (q + 0.5) * bin);
-        hy.push_back(static_cast<double>(cnt[q]) / (r.scene.particle_count * bin));  // derivative of F [1/s]
-      }
-      Series sc = curve("", cx, cy, k);
-      sc.style = Series::Step;
-      Series sh = curve("bin " + fmt(bin) + " s", hx, hy, k);
-      sh.style = Series::Step;
-      u.series = {sc};
-      d.series = {sh};
-      u.vlines = d.vlines = inversion_points(r.scene.period_s(), t1);
-      u.xmin = d.xmin = t0 - bin, u.xmax = d.xmax = t1 + bin;
-      u.legend = false;
-      for (std::size_t q = 0; q < cx.size(); ++q) csv << name << ",cumulative," << fmt(cx[q]) << ',' << fmt(cy[q]) << '\n';
-      for (std::size_t q = 0; q < hx.size(); ++q) csv << name << ",derivative," << fmt(hx[q]) << ',' << fmt(hy[q]) << '\n';
-      up.push_back(u);
-      down.push_back(d);
-      ++k;
-    }
-    f.rows = 2, f.cols = 4, f.width_px = 2400, f.height_px = 900;
-    f.panels = up;
-    f.panels.insert(f.panels.end(), down.begin(), down.end());
-    o.caption = "Figure 5: cumulative distribution of ignition times F (upper) and dF/dt (lower, bins 3.5e-4 to 1.4e-3 s), runs 4, 6, 10, 13; dashed: inversion points t = jT/2.";
-  } else if (number == 6) {
-    struct G {
-      std::string title;
-      std::vector<std::string> runs;
-    };
-    const std::vector<G> groups = {{"(a) k (14.6 Hz, d_ig = 7e-4 m)", {"run01", "run05", "run09"}},
-                                   {"(b) nu (k = 684.5 1/s, d_ig = 7e-4 m)", {"run16", "run01", "run02"}},
-                                   {"(c) d_ig (14.6 Hz, k = 684.5 1/s)", {"run01", "run04"}}};
-    csv << "panel,run,t_s,alpha_cum\n";
-    const char* pl[] = {"a", "b", "c"};
-    int g = 0;
-    for (const auto& gr : groups) {
-      Panel p;
-      p.title = gr.title;
-      p.xlabel = "t [s]";
-      p.ylabel = "alpha_cum [-]";
-      int c = 0;
-      double tmax = 0;
-      for (const auto& n : gr.runs) {
-        const RunData& r = need(runs, n);
-        char lab[128];
-        if (g == 0) std::snprintf(lab, sizeof lab, "%s: k = %g 1/s", n.c_str(), r.scene.rate_constant_per_s);
-        else if (g == 1) std::snprintf(lab, sizeof lab, "%s: nu = %g Hz", n.c_str(), r.scene.frequency_hz);
-        else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
-        p.series.push_back(curve(lab, r.ac_t, r.ac, c++));
-        for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
-        if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));
-      }
-      p.ymin = -0.02, p.ymax = 1.02;
-      p.legend_bottom_right = true;
-      if (g > 0 && tmax > 0) p.xmin = 0, p.xmax = tmax;
-      f.panels.push_back(p);
-      ++g;
-    }
-    f.cols = 3, f.width_px = 2100, f.height_px = 650;
-    o.caption = "Figure 6: alpha_cum(t) for different (a) k, (b) nu, (c) d_ig (Table 1 runs; alpha_min = 0.3).";
-  } else {
+  const auto& recipes = figure_recipes();
+  const auto it = std::find_if(recipes.begin(), recipes.end(), [&](const FigureRecipe& r) { return r.number == number; });
+  if (it == recipes.end())
     throw std::runtime_error("figure " + std::to_string(number) + " does not exist; accepted: 2, 3, 4, 5, 6");
-  }
-  f.caption = o.caption;
-  write_figure(f, out / stem);
-  write_file_atomic(out / (stem + ".csv"), csv.str());
-  o.files.insert(o.files.begin(), {stem + ".png", stem + ".svg", stem + ".csv"});
-  return o;
+  FigureDraft d;
+  d.out = out;
+  d.stem = "fig" + std::to_string(number);
+  d.output.number = number;
+  it->draw(runs, d);
+  d.figure.caption = d.output.caption;
+  write_figure(d.figure, out / d.stem);
+  write_file_atomic(out / (d.stem + ".csv"), d.csv.str());
+  d.output.files.insert(d.output.files.begin(), {d.stem + ".png", d.stem + ".svg", d.stem + ".csv"});
+  return d.output;
 }
 
-std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
-  std::vector<Claim> c;
-  auto has = [&](const std::string& n) { return runs.count(n) > 0; };
-  if (has("run01")) {
-    const RunData& r = runs.at("run01");
-    const double T = r.scene.period_s();
-    // main ball-base impacts: normal speed above 0.5 m/s, after two swings
-    int n = 0;
-    std::vector<double> e;
-    double t_first = -1, t_last = 0;
-    for (const auto& im : r.impacts) {
-      if (im.wall == 2 || im.t_s < 2 * T || im.speed_m_s < 0.5) continue;
-      ++n;
-      if (t_first < 0) t_first = im.t_s;
-      t_last = im.t_s;
+namespace {
+
+using Claims = std::vector<Claim>;
+
+// Ball-base impacts per swing, the ball's effective restitution and the single-particle reaction time (run01).
+void impact_claims(const RunData& r, Claims& c) {
+  const double T = r.scene.period_s();
+  // main ball-base impacts: normal speed above 0.5 m/s, after two swings
+  int n = 0;
+  std::vector<double> e;
+  double t_first = -1;
+  for (const auto& im : r.impacts) {
+    if (im.wall == 2 || im.t_s < 2 * T || im.speed_m_s < 0.5) continue;
+    ++n;
+    if (t_first < 0) t_first = im.t_s;
       if (im.ke_before_j > 0) e.push_back(std::sqrt(std::max(0.0, im.ke_after_j / im.ke_before_j)));
-    }
-    const double swings = t_first >= 0 ? (horizon(r) - 2 * T) / T : 0;
-    char b[256];
-    std::snprintf(b, sizeof b, "%.2f main impacts per swing (%d impacts above 0.5 m/s in %.2f swings after relaxation)",
-                  swings > 0 ? n / swings : 0.0, n, swings);
-    c.push_back({"ball impacts with the bases", "about two main impacts per swing (impact frequency 2 nu)", b,
-                 swings > 0 && std::abs(n / swings - 2) < 0.75 ? "agrees" : "differs"});
-    std::sort(e.begin(), e.end());
-    const double med = e.empty() ? 0 : e[e.size() / 2];
-    std::snprintf(b, sizeof b, "median sqrt(KE_after / KE_before) = %.3f over %zu main impacts (ball kinetic energy in the vial frame)", med, e.size());
-    c.push_back({"effective restitution of the ball with powder", "about 0.5", b, std::abs(med - 0.5) <= 0.1 ? "agrees" : "differs"});
-    const double t99 = jmak_time(r.scene.rate_constant_per_s, r.scene.avrami_exponent, 0.99);
-    std::snprintf(b, sizeof b, "alpha = 0.99 reached %.4f s after ignition (Eq. 2, k = %g 1/s, n = %g)", t99,
-                  r.scene.rate_constant_per_s, r.scene.avrami_exponent);
-    c.push_back({"single-particle reaction time", "complete in about 6e-2 s at k = 684.5 1/s", b,
-                 t99 > 0.03 && t99 < 0.09 ? "agrees (0.99 taken as complete)" : "differs"});
   }
-  if (has("run01")) {
-    // relaxation: share of the initial nearest-neighbour pairs (centre distance <= 1.05 lattice spacings)
-    // that are still that close, at the default snapshot times
-    const RunData& r = runs.at("run01");
-    const double a = 1.05 * r.scene.lattice_spacing_m, a2 = a * a;
-    std::ostringstream m;
-    double last = 1;
-    const SnapshotFile s0 = r.snapshot(0);
-    const std::size_t n = s0.alpha.size();
-    std::vector<std::pair<int, int>> pairs;
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = i + 1; j < n; ++j) {
-        const double dx = s0.xyz[3 * i] - s0.xyz[3 * j], dy = s0.xyz[3 * i + 1] - s0.xyz[3 * j + 1], dz = s0.xyz[3 * i + 2] - s0.xyz[3 * j + 2];
-        if (dx * dx + dy * dy + dz * dz <= a2) pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
-      }
-    for (double t : r.scene.snapshot_times_s) {
-      if (t <= 0) continue;
-      const long st = std::lround(t / r.scene.dt_s);
-      if (!r.has_snapshot(st)) continue;
-      const SnapshotFile s1 = r.snapshot(st);
-      long kept = 0;
-      for (auto [i, j] : pairs) {
-        const double dx = s1.xyz[3 * i] - s1.xyz[3 * j], dy = s1.xyz[3 * i + 1] - s1.xyz[3 * j + 1], dz = s1.xyz[3 * i + 2] - s1.xyz[3 * j + 2];
-        kept += dx * dx + dy * dy + dz * dz <= a2;
-      }
-      last = pairs.empty() ? 0 : static_cast<double>(kept) / pairs.size();
-      char b[128];
-      std::snprintf(b, sizeof b, "%s%.1f %% at t = %g s (%.2f swings)", m.tellp() > 0 ? ", " : "", 100 * last, t, t / r.scene.period_s());
-      m << b;
+  const double swings = t_first >= 0 ? (horizon(r) - 2 * T) / T : 0;
+  char b[256];
+  std::snprintf(b, sizeof b, "%.2f main impacts per swing (%d impacts above 0.5 m/s in %.2f swings after relaxation)",
+                swings > 0 ? n / swings : 0.0, n, swings);
+  c.push_back({"ball impacts with the bases", "about two main impacts per swing (impact frequency 2 nu)", b,
+               swings > 0 && std::abs(n / swings - 2) < 0.75 ? "agrees" : "differs"});
+  std::sort(e.begin(), e.end());
+  const double med = e.empty() ? 0 : e[e.size() / 2];
+  std::snprintf(b, sizeof b, "median sqrt(KE_after / KE_before) = %.3f over %zu main impacts (ball kinetic energy in the vial frame)", med, e.size());
+  c.push_back({"effective restitution of the ball with powder", "about 0.5", b, std::abs(med - 0.5) <= 0.1 ? "agrees" : "differs"});
+  const double t99 = jmak_time(r.scene.rate_constant_per_s, r.scene.avrami_exponent, 0.99);
+  std::snprintf(b, sizeof b, "alpha = 0.99 reached %.4f s after ignition (Eq. 2, k = %g 1/s, n = %g)", t99,
+                r.scene.rate_constant_per_s, r.scene.avrami_exponent);
+  c.push_back({"single-particle reaction time", "complete in about 6e-2 s at k = 684.5 1/s", b,
+               t99 > 0.03 && t99 < 0.09 ? "agrees (0.99 taken as complete)" : "differs"});
+}
+
+// Relaxation: share of the initial nearest-neighbour pairs still neighbours at the snapshot times (run01).
+Claim relaxation_claim(const RunData& r) {
+  // relaxation: share of the initial nearest-neighbour pairs (centre distance <= 1.05 lattice spacings)
+  // that are still that close, at the default snapshot times
+  const double a = 1.05 * r.scene.lattice_spacing_m, a2 = a * a;
+  std::ostringstream m;
+  double last = 1;
+  const SnapshotFile s0 = r.snapshot(0);
+  const std::size_t n = s0.alpha.size();
+  std::vector<std::pair<int, int>> pairs;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double dx = s0.xyz[3 * i] - s0.xyz[3 * j], dy = s0.xyz[3 * i + 1] - s0.xyz[3 * j + 1], dz = s0.xyz[3 * i + 2] - s0.xyz[3 * j + 2];
+      if (dx * dx + dy * dy + dz * dz <= a2) pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
     }
-    c.insert(c.begin(), {"relaxation", "information about the starting conditions lost within two swings",
-                         "initial nearest-neighbour pairs still neighbours: " + m.str(), last < 0.2 ? "agrees" : "differs"});
+  for (double t : r.scene.snapshot_times_s) {
+    if (t <= 0) continue;
+    const long st = std::lround(t / r.scene.dt_s);
+    if (!r.has_snapshot(st)) continue;
+    const SnapshotFile s1 = r.snapshot(st);
+    long kept = 0;
+    for (auto [i, j] : pairs) {
+      const double dx = s1.xyz[3 * i] - s1.xyz[3 * j], dy = s1.xyz[3 * i + 1] - s1.xyz[3 * j + 1], dz = s1.xyz[3 * i + 2] - s1.xyz[3 * j + 2];
+      kept += dx * dx + dy * dy + dz * dz <= a2;
+    }
+    last = pairs.empty() ? 0 : static_cast<double>(kept) / pairs.size();
+    char b[128];
+    std::snprintf(b, sizeof b, "%s%.1f %% at t = %g s (%.2f swings)", m.tellp() > 0 ? ", " : "", 100 * last, t, t / r.scene.period_s());
+    m << b;
   }
+  return {"relaxation", "information about the starting conditions lost within two swings",
+                       "initial nearest-neighbour pairs still neighbours: " + m.str(), last < 0.2 ? "agrees" : "differs"};
+}
+
+// Ignition bursts near the inversion points (runs 4, 6, 10, 13).
+void burst_claims(const Runs& runs, Claims& c) {
+  auto has = [&](const std::string& n) { return runs.count(n) > 0; };
   // bursts near inversion points
   for (const std::string n : {"run04", "run06", "run10", "run13"}) {
     if (!has(n)) continue;
@@ -376,6 +429,11 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
     c.push_back({"ignition bursts at or near the inversion points", "a significant number of ignitions at or near the inversion points", b,
                  near ? "agrees" : (burst ? "bursts agree; their phase differs (see the densest tenth)" : "differs")});
   }
+}
+
+// Propagation against k, nu and d_ig: t(alpha_cum = 0.5).
+void propagation_claims(const Runs& runs, Claims& c) {
+  auto has = [&](const std::string& n) { return runs.count(n) > 0; };
   // propagation against k, nu, d_ig: t(alpha_cum = 0.5)
   std::ostringstream k, nu, d;
   auto t05 = [&](const std::string& n) {
@@ -390,6 +448,18 @@ std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
   c.push_back({"propagation against k", "accelerates strongly as k increases", k.str(), "see numbers"});
   c.push_back({"propagation against nu", "accelerates only slightly as nu increases", nu.str(), "see numbers"});
   c.push_back({"propagation against d_ig", "accelerates only slightly as d_ig increases", d.str(), "see numbers"});
+}
+
+}  // namespace
+
+std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
+  Claims c;
+  if (runs.count("run01")) {
+    impact_claims(runs.at("run01"), c);
+    c.insert(c.begin(), relaxation_claim(runs.at("run01")));
+  }
+  burst_claims(runs, c);
+  propagation_claims(runs, c);
   return c;
 }
 

@@ -13,10 +13,13 @@
 
 namespace millviz {
 
+struct FigureDraft;
+// One paper figure: its number, title, the runs it needs and the function that draws it.
 struct FigureRecipe {
   int number;
   std::string title;
   std::vector<std::string> runs;  // embedded scenes it needs
+  void (*draw)(const std::map<std::string, RunData>& runs, FigureDraft& d);
 };
 const std::vector<FigureRecipe>& figure_recipes();
 
