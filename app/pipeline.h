@@ -16,6 +16,7 @@
 #include "replay.h"
 #include "run.h"
 #include "run_folder.h"
+#include "run_writers.h"
 #include "scene.h"
 #include "trajectory.h"
 #include "trajectory_store.h"

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "io.h"
+#include "run_writers.h"
 
 namespace millviz {
 

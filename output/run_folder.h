@@ -1,6 +1,6 @@
-// The run folder (README "Output files"): every file name a run writes, the writers of its CSV and VTK
-// files with their headers, and the readers that figures/ and the tests use to read a run back. Nothing
-// else in millviz spells a run file's name or layout.
+// The run folder (README "Output files"): every file name a run writes, the folder being written, and
+// the readers that figures/ and the tests use to read a run back (the writers are in run_writers.h).
+// Nothing else in millviz spells a run file's name or layout. Include-light: scenes/ and util/ only.
 #pragma once
 
 #include <array>
@@ -9,11 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "alpha_cum.h"
-#include "observers.h"
-#include "reaction.h"
 #include "scene.h"
-#include "trajectory.h"
 
 namespace millviz {
 
@@ -49,17 +45,7 @@ class RunFolder {
   std::vector<std::string> written_;
 };
 
-// Writers: each returns the file's text; the header names every column and its unit.
-std::string impacts_csv(const std::vector<Impact>& impacts, double t_last_s);  // impacts closed by t_last_s
-std::string energy_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s);
-std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
-std::string alpha_cum_csv(const AlphaCumCurve& c);
-std::string ignition_csv(const ReactionResult& r);
-// Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, kind (0 particle,
-// 1 ball), radius [m], optional alpha, velocity [m/s].
-std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
-
-// Reader of a snapshot written by vtk_snapshot: particle positions by id, alpha (0 when absent), ball.
+// Reader of a snapshot written by vtk_snapshot (run_writers.h): particle positions by id, alpha (0 when absent), ball.
 struct SnapshotFile {
   double t_s = 0;
   std::vector<float> xyz, alpha;  // 3 per particle [m]; 1 per particle [-]

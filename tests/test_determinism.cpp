@@ -8,6 +8,7 @@
 
 #include "observers.h"
 #include "run_folder.h"
+#include "run_writers.h"
 #include "simulation.h"
 #include "step_loop.h"
 #include "test_util.h"

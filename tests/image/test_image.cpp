@@ -25,6 +25,7 @@
 #include "reaction.h"
 #include "renderer.h"
 #include "run_folder.h"
+#include "run_writers.h"
 #include "scene.h"
 #include "simulation.h"
 #include "video.h"
