@@ -30,3 +30,7 @@ set_tests_properties(cli_bad_input cli_determinism PROPERTIES ENVIRONMENT MILLVI
 
 add_test(NAME stiff_suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stiff_suite.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/stiff_scratch)
 set_tests_properties(stiff_suite PROPERTIES LABELS stiff)
+
+# The dependency direction of ARCHITECTURE.md: each folder includes only what it may
+add_test(NAME architecture_includes COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(architecture_includes PROPERTIES LABELS unit)
