@@ -87,6 +87,92 @@ DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, co
   return times;
 }
 
+struct VideoPipe::Job {
+  FrameData frame;
+};
+
+VideoPipe::VideoPipe(const Scene& s, const std::filesystem::path& path, std::size_t queue_frames)
+    : scene_(s), capacity_(std::max<std::size_t>(1, queue_frames)) {
+  VideoSettings vs;
+  vs.width_px = s.width_px;
+  vs.height_px = s.height_px;
+  vs.frame_rate_hz = s.frame_rate_hz;
+  vs.encoder_threads = s.encoder_threads;
+  vs.crf = s.crf;
+  writer_ = open_video(path, vs);
+  thread_ = std::thread([this] { work(); });
+}
+
+VideoPipe::~VideoPipe() {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    closing_ = true;
+    queue_.clear();
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void VideoPipe::push(const FrameRecord& f, const ReactionResult* reaction) {
+  auto job = std::make_unique<Job>();
+  job->frame = frame_data(scene_, f, reaction);  // alpha at the frame's time, on the engine's thread
+  std::unique_lock<std::mutex> lk(mu_);
+  cv_.wait(lk, [&] { return queue_.size() < capacity_ || failure_; });
+  if (failure_) std::rethrow_exception(failure_);
+  queue_.push_back(std::move(job));
+  cv_.notify_all();
+}
+
+void VideoPipe::work() {
+  try {
+    auto ctx = create_osmesa_context();  // the GL context belongs to this thread
+    Renderer r(*ctx, render_settings(scene_));
+    std::vector<std::uint8_t> px;
+    for (;;) {
+      std::unique_ptr<Job> job;
+      {
+        std::unique_lock<std::mutex> lk(mu_);
+        cv_.wait(lk, [&] { return !queue_.empty() || closing_; });
+        if (queue_.empty()) return;
+        job = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      cv_.notify_all();
+      auto t0 = Clock::now();
+      r.render_into(job->frame, px);
+      render_ms_ += ms_since(t0);
+      t0 = Clock::now();
+      writer_->add_frame(px);
+      encode_ms_ += ms_since(t0);
+      ++frames_;
+    }
+  } catch (...) {
+    std::lock_guard<std::mutex> lk(mu_);
+    failure_ = std::current_exception();
+    cv_.notify_all();
+  }
+}
+
+DrawTimes VideoPipe::finish() {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    closing_ = true;  // the thread drains the queue, then ends
+  }
+  cv_.notify_all();
+  thread_.join();
+  if (failure_) std::rethrow_exception(failure_);
+  const auto t0 = Clock::now();
+  writer_->finish();
+  encode_ms_ += ms_since(t0);
+  DrawTimes t;
+  t.frames = frames_;
+  if (frames_ > 0) {
+    t.render_ms_per_frame = render_ms_ / frames_;
+    t.encode_ms_per_frame = encode_ms_ / frames_;
+  }
+  return t;
+}
+
 std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRecord>& frames,
                                       const ReactionResult* reaction, const std::filesystem::path& dir,
                                       DrawTimes* times) {

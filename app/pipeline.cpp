@@ -131,8 +131,17 @@ RunPlan plan_run(const RunRequest& req) {
   return p;
 }
 
-Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajectory& traj, const fs::path& store_file) {
+Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajectory& traj, const fs::path& store_file,
+                              VideoPipe* video) {
   Advance a;
+  long video_done = -1;  // last step whose frame went to the video
+  auto feed_video = [&](long upto) {  // ignitions up to `upto` are final: the replay is causal
+    if (!video) return;
+    const ReactionResult* rr = p.with_reaction ? &a.replay.result : nullptr;
+    for (auto it = traj.frames().upper_bound(video_done); it != traj.frames().end() && it->first <= upto; ++it)
+      if (it->first % p.frame_every == 0) video->push(it->second, rr);
+    video_done = std::max(video_done, upto);
+  };
   Progress progress(req.progress, p.total_steps, p.scene.dt_s);
   const auto t0 = Clock::now();
   auto last_save = Clock::now();
@@ -149,8 +158,10 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
     const long e = decide_end(req, p, traj, a);
     if (e >= 0 && e <= traj.steps()) {
       a.end = e;
+      feed_video(e);
       break;
     }
+    feed_video(traj.steps());  // undecided: the end lies beyond what is recorded
     // chunks of 0.02 s, growing with the trajectory (an eighth of it), so that replays stay few
     const long target = std::min(p.total_steps, std::max(traj.steps() + std::max(chunk, traj.steps() / 8), e));
     try {
@@ -243,7 +254,7 @@ ReactionOutputs write_reaction_outputs(const RunPlan& p, const Advance& a, const
 }
 
 nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, const Trajectory& traj, const Advance& a,
-                                    const ReactionResult* rr, long cached_steps, RunFolder& folder) {
+                                    const ReactionResult* rr, long cached_steps, VideoPipe* video, RunFolder& folder) {
   nlohmann::ordered_json vj;
   if (!p.still_steps.empty()) {
     std::vector<FrameRecord> stills;
@@ -254,13 +265,10 @@ nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, con
     vj["stills"] = {{"frames", d.frames}, {"render_ms_per_frame", d.render_ms_per_frame},
                     {"png_ms_per_frame", d.png_ms_per_frame}};
   }
-  if (req.video) {
-    std::vector<FrameRecord> frames;
-    for (const auto& [st, f] : traj.frames())
-      if (st <= a.end && st % p.frame_every == 0) frames.push_back(f);
+  if (req.video && video) {
     const std::string name = run_files::video(p.scene.name);
     const auto t0v = Clock::now();
-    DrawTimes d = write_video(p.scene, frames, rr, folder.path(name), req.progress);
+    DrawTimes d = video->finish();  // the frames were drawn beside the simulation
     folder.record(name);
     const char* src = cached_steps >= a.end ? "cached trajectory (not re-simulated)"
                                             : (cached_steps > 0 ? "cached trajectory, extended by this run" : "recorded by this run");

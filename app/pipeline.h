@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "alpha_cum.h"
+#include "frames.h"
 #include "reaction.h"
 #include "replay.h"
 #include "run.h"
@@ -57,8 +58,10 @@ struct Advance {
 };
 // Extends `traj` in chunks, replaying the reaction after each, until the end is decided; saves a
 // checkpoint to `store_file` every req.checkpoint_every_s wall seconds.
+// Frames whose colour is final (every ignition up to their time is known) go to `video` as they are
+// recorded, so that the video is drawn beside the simulation.
 Advance advance_until_decided(const RunRequest& req, const RunPlan& plan, Trajectory& traj,
-                              const std::filesystem::path& store_file);
+                              const std::filesystem::path& store_file, VideoPipe* video);
 
 // The reaction's outputs and their summary (alpha_cum.csv, ignition.csv, the manifest's "reaction").
 struct ReactionOutputs {
@@ -73,7 +76,8 @@ void write_mechanics_outputs(const RunPlan& plan, const Trajectory& traj, const 
 ReactionOutputs write_reaction_outputs(const RunPlan& plan, const Advance& adv, const ReactionResult& rr,
                                        RunFolder& folder);
 nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& plan, const Trajectory& traj,
-                                    const Advance& adv, const ReactionResult* rr, long cached_steps, RunFolder& folder);
+                                    const Advance& adv, const ReactionResult* rr, long cached_steps, VideoPipe* video,
+                                    RunFolder& folder);
 
 // The manifest (README "Output files"): version, parameters, hashes, wall time, trajectory provenance,
 // error indicators, reaction, images, outputs.

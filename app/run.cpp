@@ -47,7 +47,9 @@ RunSummary run_scene(const RunRequest& req) {
   if (req.inject_nonfinite_s >= 0)
     traj.inject_nonfinite(std::lround(req.inject_nonfinite_s / scene.dt_s), scene.particle_count / 2);
 
-  const Advance adv = advance_until_decided(req, plan, traj, found.file);
+  std::unique_ptr<VideoPipe> video;
+  if (req.video) video = std::make_unique<VideoPipe>(scene, plan.out / run_files::video(scene.name));
+  const Advance adv = advance_until_decided(req, plan, traj, found.file, video.get());
   if (adv.status == kOk && adv.extended && store.enabled()) traj.save(found.file);
   if (adv.status == kOk && !store.enabled() && fs::exists(found.file)) fs::remove(found.file);
   const fs::path inspect = plan.out / run_files::kNonFiniteCheckpoint;
@@ -65,7 +67,7 @@ RunSummary run_scene(const RunRequest& req) {
   }
   nlohmann::ordered_json images;
   if (adv.status == kOk && (req.video || !plan.still_steps.empty()))
-    images = write_images(req, plan, traj, adv, rr, cached_steps, folder);
+    images = write_images(req, plan, traj, adv, rr, cached_steps, video.get(), folder);
 
   std::vector<std::string> outputs = folder.written();
   outputs.push_back(run_files::kManifest);
