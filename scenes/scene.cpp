@@ -297,16 +297,7 @@ std::vector<Layer> load_chain(SceneText first, const std::filesystem::path& dir)
 }
 
 
-Scene build(std::vector<Layer>& layers, const std::string& name) {
-  Reader r(layers);
-  Scene s;
-  s.name = name;
-  s.source = layers.front().text.path;
-  {
-    std::string file;
-    r.find("", "base", &file);
-    s.description = r.string("", "description", {}, false, "");
-  }
+void read_vial_and_kinematics(Reader& r, Scene& s) {
   // [vial]
   s.vial_radius_m = r.real("vial", "radius_m", 1e-3, 1.0, "m", true);
   s.vial_length_m = r.real("vial", "length_m", 1e-3, 1.0, "m", true);
@@ -319,6 +310,9 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.k_alpha = r.real("kinematics", "k_alpha", 0.0, 4.0, "-");
   auto g = r.reals("kinematics", "gravity_m_s2", 3, 3, -1e3, 1e3, "m/s^2");
   s.gravity_m_s2 = {g[0], g[1], g[2]};
+}
+
+void read_charge_and_initial(Reader& r, Scene& s) {
   // [charge]
   s.particle_count = static_cast<int>(r.integer("charge", "particle_count", 0, 200000, "-"));
   s.particle_diameter_m = r.real("charge", "particle_diameter_m", 1e-6, 1e-2, "m");
@@ -331,6 +325,9 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.block_radius_m = r.real("initial", "block_radius_m", 0.0, 0.5, "m");
   auto bp = r.reals("initial", "ball_position_m", 3, 3, -0.5, 0.5, "m");
   s.ball_position_m = {bp[0], bp[1], bp[2]};
+}
+
+void read_contacts(Reader& r, Scene& s) {
   // [contacts]
   s.reading = r.string("contacts", "reading", {"design", "literal"});
   auto ce = r.string("contacts", "contact_end", {"zero_overlap", "no_attraction"});
@@ -349,6 +346,9 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
       }
     }
   }
+}
+
+void read_integration_and_reaction(Reader& r, Scene& s) {
   // [integration]
   s.dt_s = r.real("integration", "dt_s", 0.0, 1e-3, "s", true);
   s.t_end_s = r.real("integration", "t_end_s", 0.0, 1e4, "s");
@@ -374,6 +374,9 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.relaxation_periods = r.real("reaction", "relaxation_periods", 0.0, 1000.0, "swing periods");
   s.check_interval_steps = static_cast<int>(r.integer("reaction", "check_interval_steps", 1, 1000000, "steps"));
   s.max_time_s = r.real("reaction", "max_time_s", 0.0, 1e4, "s", true);
+}
+
+void read_output_render_video(Reader& r, Scene& s) {
   // [output]
   s.snapshot_times_s = r.reals("output", "snapshot_times_s", 0, 100000, 0.0, 1e4, "s");
   s.histogram_times_s = r.reals("output", "histogram_times_s", 0, 100000, 0.0, 1e4, "s");
@@ -392,8 +395,9 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   s.frame_rate_hz = static_cast<int>(r.integer("video", "frame_rate_hz", 1, 240, "frames/s"));
   s.encoder_threads = static_cast<int>(r.integer("video", "encoder_threads", 1, 64, "threads"));
   s.crf = static_cast<int>(r.integer("video", "crf", 0, 51, "-"));
-  r.reject_unknown();
+}
 
+void check_geometry(const Scene& s) {
   // Cross-key checks (geometry must hold the charge).
   auto fail_geom = [&](const std::string& msg) { throw SceneError(s.source + ": " + msg); };
   if (s.ball_diameter_m >= 2 * s.vial_radius_m || s.ball_diameter_m >= s.vial_length_m)
@@ -405,6 +409,25 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
   for (double t : s.snapshot_times_s)
     if (t > s.max_time_s && t > s.t_end_s)
       fail_geom("[output] snapshot_times_s contains " + format_double(t) + " s, beyond both [integration] t_end_s and [reaction] max_time_s");
+}
+
+Scene build(std::vector<Layer>& layers, const std::string& name) {
+  Reader r(layers);
+  Scene s;
+  s.name = name;
+  s.source = layers.front().text.path;
+  {
+    std::string file;
+    r.find("", "base", &file);
+    s.description = r.string("", "description", {}, false, "");
+  }
+  read_vial_and_kinematics(r, s);
+  read_charge_and_initial(r, s);
+  read_contacts(r, s);
+  read_integration_and_reaction(r, s);
+  read_output_render_video(r, s);
+  r.reject_unknown();
+  check_geometry(s);
   return s;
 }
 
