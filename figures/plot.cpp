@@ -122,137 +122,168 @@ void auto_range(const Panel& p, bool x_axis, double& lo, double& hi) {
   }
 }
 
+// Dash pattern of vertical marker lines and dashed series [px on, px off].
+const double kDash[] = {5, 4};
+
+// An embedded image, scaled to fit under the title and centred horizontally.
+void draw_image(cairo_t* cr, const std::string& png, double X, double Y, double W, double H, double fs) {
+  cairo_surface_t* img = cairo_image_surface_create_from_png(png.c_str());
+  if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS) throw std::runtime_error("cannot read " + png);
+  const double iw = cairo_image_surface_get_width(img), ih = cairo_image_surface_get_height(img);
+  const double top = Y + fs * 2, s = std::min(W / iw, (H - fs * 2.5) / ih);
+  cairo_save(cr);
+  cairo_translate(cr, X + 0.5 * (W - s * iw), top);
+  cairo_scale(cr, s, s);
+  cairo_set_source_surface(cr, img, 0, 0);
+  cairo_paint(cr);
+  cairo_restore(cr);
+  cairo_surface_destroy(img);
+}
+
+// One panel's axes: the data ranges x0..x1, y0..y1 and the plot box L..R, T..B [px] they map onto.
+struct Axes {
+  const Panel& p;
+  double x0, x1, y0, y1;
+  double L, R, T, B;
+  double tx(double v) const {
+    return p.logx ? L + (std::log10(v) - std::log10(x0)) / (std::log10(x1) - std::log10(x0)) * (R - L)
+                  : L + (v - x0) / (x1 - x0) * (R - L);
+  }
+  double ty(double v) const {
+    return p.logy ? B - (std::log10(v) - std::log10(y0)) / (std::log10(y1) - std::log10(y0)) * (B - T)
+                  : B - (v - y0) / (y1 - y0) * (B - T);
+  }
+};
+
+std::vector<double> axis_ticks(bool log, double lo, double hi) {
+  if (!log) return nice_ticks(lo, hi, 6);
+  std::vector<double> t;
+  for (double e = std::ceil(std::log10(lo) - 1e-9); e <= std::log10(hi) + 1e-9 && t.size() < 40; e += 1) t.push_back(std::pow(10.0, e));
+  return t;
+}
+
+void draw_ticks_and_grid(cairo_t* cr, const Axes& a) {
+  const Panel& p = a.p;
+  for (double v : axis_ticks(p.logx, a.x0, a.x1)) {
+    const double x = a.tx(v);
+    cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
+    cairo_move_to(cr, x, a.T), cairo_line_to(cr, x, a.B), cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_move_to(cr, x, a.B), cairo_line_to(cr, x, a.B + 5), cairo_stroke(cr);
+    text(cr, x, a.B + 8, tick_label(v, p.logx), 0.5, 0);
+  }
+  for (double v : axis_ticks(p.logy, a.y0, a.y1)) {
+    const double y = a.ty(v);
+    cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
+    cairo_move_to(cr, a.L, y), cairo_line_to(cr, a.R, y), cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_move_to(cr, a.L - 5, y), cairo_line_to(cr, a.L, y), cairo_stroke(cr);
+    text(cr, a.L - 8, y, tick_label(v, p.logy), 1, 0.5);
+  }
+}
+
+void draw_vlines(cairo_t* cr, const Axes& a) {
+  cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
+  for (double v : a.p.vlines) {
+    if (v < a.x0 || v > a.x1) continue;
+    cairo_set_dash(cr, kDash, 2, 0);
+    cairo_move_to(cr, a.tx(v), a.T), cairo_line_to(cr, a.tx(v), a.B), cairo_stroke(cr);
+  }
+  cairo_set_dash(cr, nullptr, 0, 0);
+}
+
+void draw_series(cairo_t* cr, const Axes& a, const Series& s) {
+  const Panel& p = a.p;
+  const auto& c = kPalette[s.colour % 8];
+  cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+  cairo_set_line_width(cr, 1.8);
+  if (s.dashed) cairo_set_dash(cr, kDash, 2, 0);
+  bool pen = false;
+  double prev_y = 0;
+  for (std::size_t k = 0; k < s.x.size(); ++k) {
+    if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k]) || (p.logx && s.x[k] <= 0) || (p.logy && s.y[k] <= 0)) {
+      pen = false;
+      continue;
+    }
+    const double x = a.tx(s.x[k]), y = a.ty(s.y[k]);
+    if (s.style == Series::Points) continue;
+    if (!pen) cairo_move_to(cr, x, y);
+    else if (s.style == Series::Step) cairo_line_to(cr, x, prev_y), cairo_line_to(cr, x, y);
+    else cairo_line_to(cr, x, y);
+    pen = true;
+    prev_y = y;
+  }
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0);
+  if (s.style == Series::Points || s.style == Series::LinePoints)
+    for (std::size_t k = 0; k < s.x.size(); ++k) {
+      if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k]) || (p.logx && s.x[k] <= 0) || (p.logy && s.y[k] <= 0)) continue;
+      cairo_arc(cr, a.tx(s.x[k]), a.ty(s.y[k]), 3.2, 0, 2 * kPi);
+      cairo_fill(cr);
+    }
+}
+
+void draw_legend(cairo_t* cr, const Axes& a, double fs) {
+  const Panel& p = a.p;
+  set_font(cr, fs * 0.85);
+  int n = 0;
+  double wmax = 0;
+  for (const auto& s : p.series) {
+    if (s.label.empty()) continue;
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, s.label.c_str(), &e);
+    wmax = std::max(wmax, e.width);
+    ++n;
+  }
+  double ly = p.legend_bottom_right ? a.B - fs * 0.9 - (n - 1) * fs * 1.25 : a.T + fs * 0.9;
+  const double lx = p.legend_bottom_right ? a.R - wmax - 50 : a.L + 10;
+  for (const auto& s : p.series) {
+    if (s.label.empty()) continue;
+    const auto& c = kPalette[s.colour % 8];
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+    cairo_set_line_width(cr, 2.0);
+    if (s.dashed) cairo_set_dash(cr, kDash, 2, 0);
+    cairo_move_to(cr, lx, ly), cairo_line_to(cr, lx + 24, ly), cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    text(cr, lx + 30, ly, s.label, 0, 0.5);
+    ly += fs * 1.25;
+  }
+}
+
 void draw_panel(cairo_t* cr, const Panel& p, double X, double Y, double W, double H) {
   const double fs = std::max(11.0, H / 26);
   set_font(cr, fs * 1.05);
   cairo_set_source_rgb(cr, 0, 0, 0);
   if (!p.title.empty()) text(cr, X + 8, Y + 6, p.title, 0, 0);
   if (!p.image_png.empty()) {
-    cairo_surface_t* img = cairo_image_surface_create_from_png(p.image_png.c_str());
-    if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS) throw std::runtime_error("cannot read " + p.image_png);
-    const double iw = cairo_image_surface_get_width(img), ih = cairo_image_surface_get_height(img);
-    const double top = Y + fs * 2, s = std::min(W / iw, (H - fs * 2.5) / ih);
-    cairo_save(cr);
-    cairo_translate(cr, X + 0.5 * (W - s * iw), top);
-    cairo_scale(cr, s, s);
-    cairo_set_source_surface(cr, img, 0, 0);
-    cairo_paint(cr);
-    cairo_restore(cr);
-    cairo_surface_destroy(img);
+    draw_image(cr, p.image_png, X, Y, W, H, fs);
     return;
   }
   double x0 = p.xmin, x1 = p.xmax, y0 = p.ymin, y1 = p.ymax;
   if (x0 == x1) auto_range(p, true, x0, x1);
   if (y0 == y1) auto_range(p, false, y0, y1);
-  const double L = X + fs * 5.2, R = X + W - fs * 1.0, T = Y + fs * 2.4, B = Y + H - fs * 3.6;
-  auto tx = [&](double v) {
-    return p.logx ? L + (std::log10(v) - std::log10(x0)) / (std::log10(x1) - std::log10(x0)) * (R - L)
-                  : L + (v - x0) / (x1 - x0) * (R - L);
-  };
-  auto ty = [&](double v) {
-    return p.logy ? B - (std::log10(v) - std::log10(y0)) / (std::log10(y1) - std::log10(y0)) * (B - T)
-                  : B - (v - y0) / (y1 - y0) * (B - T);
-  };
+  const Axes a{p, x0, x1, y0, y1, X + fs * 5.2, X + W - fs * 1.0, Y + fs * 2.4, Y + H - fs * 3.6};
+  const double L = a.L, R = a.R, T = a.T, B = a.B;
   set_font(cr, fs * 0.9);
   cairo_set_line_width(cr, 1.0);
   // ticks and grid
-  auto ticks = [&](bool log, double lo, double hi) {
-    if (!log) return nice_ticks(lo, hi, 6);
-    std::vector<double> t;
-    for (double e = std::ceil(std::log10(lo) - 1e-9); e <= std::log10(hi) + 1e-9 && t.size() < 40; e += 1) t.push_back(std::pow(10.0, e));
-    return t;
-  };
-  for (double v : ticks(p.logx, x0, x1)) {
-    const double x = tx(v);
-    cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
-    cairo_move_to(cr, x, T), cairo_line_to(cr, x, B), cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_move_to(cr, x, B), cairo_line_to(cr, x, B + 5), cairo_stroke(cr);
-    text(cr, x, B + 8, tick_label(v, p.logx), 0.5, 0);
-  }
-  for (double v : ticks(p.logy, y0, y1)) {
-    const double y = ty(v);
-    cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
-    cairo_move_to(cr, L, y), cairo_line_to(cr, R, y), cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_move_to(cr, L - 5, y), cairo_line_to(cr, L, y), cairo_stroke(cr);
-    text(cr, L - 8, y, tick_label(v, p.logy), 1, 0.5);
-  }
+  draw_ticks_and_grid(cr, a);
   set_font(cr, fs);
   text(cr, 0.5 * (L + R), B + fs * 2.2, p.xlabel, 0.5, 0);
   text(cr, X + fs * 0.6, 0.5 * (T + B), p.ylabel, 0.5, 0, -kPi / 2);
   cairo_save(cr);
   cairo_rectangle(cr, L, T, R - L, B - T);
   cairo_clip(cr);
-  cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
-  const double dash[] = {5, 4};
-  for (double v : p.vlines) {
-    if (v < x0 || v > x1) continue;
-    cairo_set_dash(cr, dash, 2, 0);
-    cairo_move_to(cr, tx(v), T), cairo_line_to(cr, tx(v), B), cairo_stroke(cr);
-  }
-  cairo_set_dash(cr, nullptr, 0, 0);
-  for (const auto& s : p.series) {
-    const auto& c = kPalette[s.colour % 8];
-    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-    cairo_set_line_width(cr, 1.8);
-    if (s.dashed) cairo_set_dash(cr, dash, 2, 0);
-    bool pen = false;
-    double prev_y = 0;
-    for (std::size_t k = 0; k < s.x.size(); ++k) {
-      if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k]) || (p.logx && s.x[k] <= 0) || (p.logy && s.y[k] <= 0)) {
-        pen = false;
-        continue;
-      }
-      const double x = tx(s.x[k]), y = ty(s.y[k]);
-      if (s.style == Series::Points) continue;
-      if (!pen) cairo_move_to(cr, x, y);
-      else if (s.style == Series::Step) cairo_line_to(cr, x, prev_y), cairo_line_to(cr, x, y);
-      else cairo_line_to(cr, x, y);
-      pen = true;
-      prev_y = y;
-    }
-    cairo_stroke(cr);
-    cairo_set_dash(cr, nullptr, 0, 0);
-    if (s.style == Series::Points || s.style == Series::LinePoints)
-      for (std::size_t k = 0; k < s.x.size(); ++k) {
-        if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k]) || (p.logx && s.x[k] <= 0) || (p.logy && s.y[k] <= 0)) continue;
-        cairo_arc(cr, tx(s.x[k]), ty(s.y[k]), 3.2, 0, 2 * kPi);
-        cairo_fill(cr);
-      }
-  }
+  draw_vlines(cr, a);
+  for (const auto& s : p.series) draw_series(cr, a, s);
   cairo_restore(cr);
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_set_line_width(cr, 1.2);
   cairo_rectangle(cr, L, T, R - L, B - T);
   cairo_stroke(cr);
   // legend, top left inside the axes
-  if (p.legend) {
-    set_font(cr, fs * 0.85);
-    int n = 0;
-    double wmax = 0;
-    for (const auto& s : p.series) {
-      if (s.label.empty()) continue;
-      cairo_text_extents_t e;
-      cairo_text_extents(cr, s.label.c_str(), &e);
-      wmax = std::max(wmax, e.width);
-      ++n;
-    }
-    double ly = p.legend_bottom_right ? B - fs * 0.9 - (n - 1) * fs * 1.25 : T + fs * 0.9;
-    const double lx = p.legend_bottom_right ? R - wmax - 50 : L + 10;
-    for (const auto& s : p.series) {
-      if (s.label.empty()) continue;
-      const auto& c = kPalette[s.colour % 8];
-      cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-      cairo_set_line_width(cr, 2.0);
-      if (s.dashed) cairo_set_dash(cr, dash, 2, 0);
-      cairo_move_to(cr, lx, ly), cairo_line_to(cr, lx + 24, ly), cairo_stroke(cr);
-      cairo_set_dash(cr, nullptr, 0, 0);
-      cairo_set_source_rgb(cr, 0, 0, 0);
-      text(cr, lx + 30, ly, s.label, 0, 0.5);
-      ly += fs * 1.25;
-    }
-  }
+  if (p.legend) draw_legend(cr, a, fs);
 }
 
 void draw(cairo_t* cr, const Figure& f) {
