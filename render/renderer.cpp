@@ -212,6 +212,21 @@ Mesh upload(const std::vector<float>& pn, GLenum mode) {
   return m;
 }
 
+// A framebuffer with a colour and a depth renderbuffer, `samples` per pixel (0: single-sample).
+void create_target(int samples, int w, int h, GLuint& fbo, GLuint& colour_rb, GLuint& depth_rb) {
+  glGenFramebuffers(1, &fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glGenRenderbuffers(1, &colour_rb);
+  glBindRenderbuffer(GL_RENDERBUFFER, colour_rb);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_rb);
+  glGenRenderbuffers(1, &depth_rb);
+  glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("framebuffer incomplete");
+}
+
 void push(std::vector<float>& v, glm::vec3 p, glm::vec3 n) {
   v.insert(v.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
 }
@@ -300,6 +315,34 @@ float text_width(const std::string& s, float scale) {
   return scale * static_cast<float>(stb_easy_font_width(t.data()));
 }
 
+// The overlay's triangles in pixels: the colour bar with its frame, ticks, labels and title, and the line
+// with time and swing phase.
+std::vector<OverlayVertex> overlay_vertices(const FrameData& f, int W, int H) {
+  std::vector<OverlayVertex> v;
+  const float scale = std::max(1.0f, std::round(H / 360.0f));
+  const std::array<float, 4> white{0.92f, 0.93f, 0.95f, 1.0f};
+  const float bar_w = 6 * scale, bar_h = 0.45f * H;
+  const float bx = W - 40 * scale - bar_w, by = 0.5f * (H - bar_h);
+  quad(v, bx - 1, by - 1, bx + bar_w + 1, by + bar_h + 1, white);
+  quad(v, bx, by, bx + bar_w, by + bar_h, white, 0.0f, 1.0f, true);
+  for (int k = 0; k <= 4; ++k) {
+    const float y = by + bar_h * (1.0f - k / 4.0f);
+    quad(v, bx + bar_w, y - 0.5f * scale, bx + bar_w + 3 * scale, y + 0.5f * scale, white);
+    char lab[16];
+    std::snprintf(lab, sizeof lab, "%.2f", k / 4.0);
+    text(v, bx + bar_w + 4 * scale, y - 3 * scale, scale, lab, white);
+  }
+  const std::string title = "alpha";
+  text(v, bx + 0.5f * bar_w - 0.5f * text_width(title, scale), by - 12 * scale, scale, title, white);
+  char info[128];
+  if (f.period_s > 0)
+    std::snprintf(info, sizeof info, "t = %.4f s    swing phase t/T = %.3f", f.t_s, f.t_s / f.period_s);
+  else
+    std::snprintf(info, sizeof info, "t = %.4f s", f.t_s);
+  text(v, 8 * scale, 6 * scale, H >= 360 ? scale * 1.5f : scale, info, white);
+  return v;
+}
+
 }  // namespace
 
 void camera_matrices(const RenderSettings& s_, float R, float vial_length_m, float view_out[16], float proj_out[16]) {
@@ -341,7 +384,85 @@ struct Renderer::Gl {
   Mesh ball, vial, rings;
   float vial_r = -1, vial_h = -1;
   std::vector<std::uint8_t> rows;  // read-back buffer, bottom row first
+
+  // Set-up, in the order the constructor calls them.
+  void create_targets(const RenderSettings& s);
+  void create_colour_map();
+  void create_sphere_vao();
+  void create_overlay_vao();
+  // Per frame, in the order render_into() calls them.
+  void rebuild_vial(float R, float Hh);
+  void mesh_uniforms(const glm::mat4& model, const glm::mat4& view, const glm::mat4& proj, glm::vec4 base, float spec,
+                     float flip);
+  void draw_background(const RenderSettings& s, const glm::mat4& view, const glm::mat4& proj);
+  void draw_ball(const FrameData& f, const glm::mat4& view, const glm::mat4& proj);
+  void draw_powder(const FrameData& f, std::size_t n, const glm::mat4& view, const glm::mat4& proj);
+  void draw_outlines(const RenderSettings& s, const glm::mat4& view, const glm::mat4& proj);
+  void draw_overlay(const std::vector<OverlayVertex>& v, int W, int H);
+  void read_back(const RenderSettings& s, std::vector<std::uint8_t>& out);
 };
+
+void Renderer::Gl::create_targets(const RenderSettings& s) {
+  create_target(s.msaa_samples, s.width_px, s.height_px, fbo, colour_rb, depth_rb);
+  create_target(s.msaa_samples, s.width_px, s.height_px, bg_fbo, bg_colour_rb, bg_depth_rb);
+  if (s.msaa_samples > 0) {
+    glGenFramebuffers(1, &resolve_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
+    glGenRenderbuffers(1, &resolve_rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, resolve_rb);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, s.width_px, s.height_px);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolve_rb);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("resolve framebuffer incomplete");
+  }
+}
+
+void Renderer::Gl::create_colour_map() {
+  std::vector<std::uint8_t> texels;
+  for (auto c : conversion_colour_stops()) texels.insert(texels.end(), {c.r, c.g, c.b, 255});
+  glGenTextures(1, &cmap_tex);
+  glBindTexture(GL_TEXTURE_2D, cmap_tex);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 11, 1, 0, GL_RGBA, GL_UNSIGNED_BYTE, texels.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
+
+void Renderer::Gl::create_sphere_vao() {
+  const float corners[] = {-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1};
+  glGenVertexArrays(1, &sphere_vao);
+  glBindVertexArray(sphere_vao);
+  glGenBuffers(1, &quad_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, quad_vbo);
+  glBufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glGenBuffers(1, &inst_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, inst_vbo);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glVertexAttribDivisor(1, 1);
+  glGenBuffers(1, &scalar_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, scalar_vbo);
+  glEnableVertexAttribArray(2);
+  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glVertexAttribDivisor(2, 1);
+  glBindVertexArray(0);
+}
+
+void Renderer::Gl::create_overlay_vao() {
+  glGenVertexArrays(1, &overlay_vao);
+  glBindVertexArray(overlay_vao);
+  glGenBuffers(1, &overlay_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, overlay_vbo);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), nullptr);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), reinterpret_cast<void*>(2 * sizeof(float)));
+  glEnableVertexAttribArray(2);
+  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), reinterpret_cast<void*>(6 * sizeof(float)));
+  glBindVertexArray(0);
+}
 
 Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), gl_(std::make_unique<Gl>()) {
   if (s.width_px < 16 || s.height_px < 16 || s.width_px > 8192 || s.height_px > 8192)
@@ -354,87 +475,21 @@ Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), 
   if (s.msaa_samples < 0 || s.msaa_samples > max_samples)
     throw RenderError("msaa_samples " + std::to_string(s.msaa_samples) + " is out of range; accepted: 0.." +
                       std::to_string(max_samples) + " on this renderer");
-  glGenFramebuffers(1, &g.fbo);
-  glBindFramebuffer(GL_FRAMEBUFFER, g.fbo);
-  glGenRenderbuffers(1, &g.colour_rb);
-  glBindRenderbuffer(GL_RENDERBUFFER, g.colour_rb);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_RGBA8, s.width_px, s.height_px);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g.colour_rb);
-  glGenRenderbuffers(1, &g.depth_rb);
-  glBindRenderbuffer(GL_RENDERBUFFER, g.depth_rb);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_DEPTH_COMPONENT24, s.width_px, s.height_px);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g.depth_rb);
-  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("framebuffer incomplete");
-  glGenFramebuffers(1, &g.bg_fbo);
-  glBindFramebuffer(GL_FRAMEBUFFER, g.bg_fbo);
-  glGenRenderbuffers(1, &g.bg_colour_rb);
-  glBindRenderbuffer(GL_RENDERBUFFER, g.bg_colour_rb);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_RGBA8, s.width_px, s.height_px);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g.bg_colour_rb);
-  glGenRenderbuffers(1, &g.bg_depth_rb);
-  glBindRenderbuffer(GL_RENDERBUFFER, g.bg_depth_rb);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, s.msaa_samples, GL_DEPTH_COMPONENT24, s.width_px, s.height_px);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g.bg_depth_rb);
-  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("framebuffer incomplete");
-  if (s.msaa_samples > 0) {
-    glGenFramebuffers(1, &g.resolve_fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, g.resolve_fbo);
-    glGenRenderbuffers(1, &g.resolve_rb);
-    glBindRenderbuffer(GL_RENDERBUFFER, g.resolve_rb);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, s.width_px, s.height_px);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g.resolve_rb);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw RenderError("resolve framebuffer incomplete");
-  }
+  g.create_targets(s);
 
   g.sphere_prog = program(kSphereVs, kSphereFs, true);
   g.mesh_prog = program(kMeshVs, kMeshFs, true);
   g.overlay_prog = program(kOverlayVs, kOverlayFs, false);
 
   // colour map: 11 texels, linear filtering reproduces the linear interpolation of conversion_colour()
-  std::vector<std::uint8_t> texels;
-  for (auto c : conversion_colour_stops()) texels.insert(texels.end(), {c.r, c.g, c.b, 255});
-  glGenTextures(1, &g.cmap_tex);
-  glBindTexture(GL_TEXTURE_2D, g.cmap_tex);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 11, 1, 0, GL_RGBA, GL_UNSIGNED_BYTE, texels.data());
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  g.create_colour_map();
 
   // sphere impostors: one quad, instanced centres and scalars
-  const float corners[] = {-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1};
-  glGenVertexArrays(1, &g.sphere_vao);
-  glBindVertexArray(g.sphere_vao);
-  glGenBuffers(1, &g.quad_vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, g.quad_vbo);
-  glBufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
-  glGenBuffers(1, &g.inst_vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, g.inst_vbo);
-  glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
-  glVertexAttribDivisor(1, 1);
-  glGenBuffers(1, &g.scalar_vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, g.scalar_vbo);
-  glEnableVertexAttribArray(2);
-  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, 0, nullptr);
-  glVertexAttribDivisor(2, 1);
-  glBindVertexArray(0);
+  g.create_sphere_vao();
 
   g.ball = upload(sphere_mesh(48, 24), GL_TRIANGLES);
 
-  glGenVertexArrays(1, &g.overlay_vao);
-  glBindVertexArray(g.overlay_vao);
-  glGenBuffers(1, &g.overlay_vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, g.overlay_vbo);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), nullptr);
-  glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), reinterpret_cast<void*>(2 * sizeof(float)));
-  glEnableVertexAttribArray(2);
-  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), reinterpret_cast<void*>(6 * sizeof(float)));
-  glBindVertexArray(0);
+  g.create_overlay_vao();
   if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while creating the renderer");
 }
 
@@ -462,6 +517,112 @@ std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
   return out;
 }
 
+void Renderer::Gl::rebuild_vial(float R, float Hh) {
+  if (vial.vao) {
+    glDeleteBuffers(1, &vial.vbo), glDeleteVertexArrays(1, &vial.vao);
+    glDeleteBuffers(1, &rings.vbo), glDeleteVertexArrays(1, &rings.vao);
+  }
+  vial = upload(cylinder_mesh(R, Hh, 128), GL_TRIANGLES);
+  rings = upload(rings_mesh(R, Hh, 128), GL_LINES);
+  vial_r = R, vial_h = Hh;
+  bg_valid = false;
+}
+
+void Renderer::Gl::mesh_uniforms(const glm::mat4& model, const glm::mat4& view, const glm::mat4& proj, glm::vec4 base,
+                                 float spec, float flip) {
+  glUniformMatrix4fv(glGetUniformLocation(mesh_prog, "model"), 1, GL_FALSE, glm::value_ptr(model));
+  glUniformMatrix4fv(glGetUniformLocation(mesh_prog, "view"), 1, GL_FALSE, glm::value_ptr(view));
+  glUniformMatrix4fv(glGetUniformLocation(mesh_prog, "proj"), 1, GL_FALSE, glm::value_ptr(proj));
+  glUniform4fv(glGetUniformLocation(mesh_prog, "base"), 1, glm::value_ptr(base));
+  glUniform1f(glGetUniformLocation(mesh_prog, "spec"), spec);
+  glUniform1f(glGetUniformLocation(mesh_prog, "flip"), flip);
+}
+
+void Renderer::Gl::draw_background(const RenderSettings& s, const glm::mat4& view, const glm::mat4& proj) {
+  const int W = s.width_px, H = s.height_px;
+  if (!bg_valid) {
+    glBindFramebuffer(GL_FRAMEBUFFER, bg_fbo);
+    glClearColor(0.11f, 0.12f, 0.14f, 1.0f);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glUseProgram(mesh_prog);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_FRONT);
+    mesh_uniforms(glm::mat4(1), view, proj, {0.42f, 0.44f, 0.48f, 1.0f}, 0.0f, -1.0f);
+    glBindVertexArray(vial.vao);
+    if (s.draw_vial) glDrawArrays(GL_TRIANGLES, 0, vial.count);
+    glDisable(GL_CULL_FACE);
+    bg_valid = true;
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, bg_fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+  glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glUseProgram(mesh_prog);
+}
+
+void Renderer::Gl::draw_ball(const FrameData& f, const glm::mat4& view, const glm::mat4& proj) {
+  glm::mat4 model = glm::translate(glm::mat4(1), glm::vec3(f.ball_centre[0], f.ball_centre[1], f.ball_centre[2]));
+  model = glm::scale(model, glm::vec3(f.ball_radius_m));
+  mesh_uniforms(model, view, proj, {0.72f, 0.74f, 0.78f, 1.0f}, 0.6f, 1.0f);
+  glBindVertexArray(ball.vao);
+  if (f.ball_radius_m > 0) glDrawArrays(GL_TRIANGLES, 0, ball.count);
+}
+
+void Renderer::Gl::draw_powder(const FrameData& f, std::size_t n, const glm::mat4& view, const glm::mat4& proj) {
+  glBindBuffer(GL_ARRAY_BUFFER, inst_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.centres.size() * sizeof(float)), f.centres.data(), GL_STREAM_DRAW);
+  glBindBuffer(GL_ARRAY_BUFFER, scalar_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(float)), f.scalar.data(), GL_STREAM_DRAW);
+  glUseProgram(sphere_prog);
+  glUniformMatrix4fv(glGetUniformLocation(sphere_prog, "view"), 1, GL_FALSE, glm::value_ptr(view));
+  glUniformMatrix4fv(glGetUniformLocation(sphere_prog, "proj"), 1, GL_FALSE, glm::value_ptr(proj));
+  glUniform1f(glGetUniformLocation(sphere_prog, "radius"), f.particle_radius_m);
+  glUniform1i(glGetUniformLocation(sphere_prog, "cmap"), 0);
+  glBindVertexArray(sphere_vao);
+  glDrawArraysInstanced(GL_TRIANGLES, 0, 6, static_cast<GLsizei>(n));
+}
+
+void Renderer::Gl::draw_outlines(const RenderSettings& s, const glm::mat4& view, const glm::mat4& proj) {
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glDepthMask(GL_FALSE);
+  glUseProgram(mesh_prog);
+  glDisable(GL_DEPTH_TEST);
+  mesh_uniforms(glm::mat4(1), view, proj, {0.85f, 0.88f, 0.92f, 0.55f}, 0.0f, 0.0f);
+  glBindVertexArray(rings.vao);
+  if (s.draw_vial) glDrawArrays(GL_LINES, 0, rings.count);
+}
+
+void Renderer::Gl::draw_overlay(const std::vector<OverlayVertex>& v, int W, int H) {
+  glUseProgram(overlay_prog);
+  glUniform2f(glGetUniformLocation(overlay_prog, "size"), static_cast<float>(W), static_cast<float>(H));
+  glUniform1i(glGetUniformLocation(overlay_prog, "cmap"), 0);
+  glBindVertexArray(overlay_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, overlay_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(OverlayVertex)), v.data(), GL_STREAM_DRAW);
+  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(v.size()));
+}
+
+void Renderer::Gl::read_back(const RenderSettings& s, std::vector<std::uint8_t>& out) {
+  const int W = s.width_px, H = s.height_px;
+  GLuint read_fbo = fbo;
+  if (s.msaa_samples > 0) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
+    glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    read_fbo = resolve_fbo;
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, read_fbo);
+  rows.resize(static_cast<std::size_t>(W) * H * 4);
+  out.resize(rows.size());
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
+  if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while rendering a frame");
+  const std::size_t stride = static_cast<std::size_t>(W) * 4;
+  for (int y = 0; y < H; ++y) std::memcpy(&out[y * stride], &rows[(H - 1 - y) * stride], stride);
+}
+
 void Renderer::render_into(const FrameData& f, std::vector<std::uint8_t>& out) {
   ctx_.make_current();
   auto& g = *gl_;
@@ -469,16 +630,7 @@ void Renderer::render_into(const FrameData& f, std::vector<std::uint8_t>& out) {
   const std::size_t n = f.scalar.size();
   if (f.centres.size() != 3 * n) throw RenderError("frame data: centres and scalar sizes disagree");
   const float R = f.vial_radius_m, Hh = 0.5f * f.vial_length_m;
-  if (g.vial_r != R || g.vial_h != Hh) {
-    if (g.vial.vao) {
-      glDeleteBuffers(1, &g.vial.vbo), glDeleteVertexArrays(1, &g.vial.vao);
-      glDeleteBuffers(1, &g.rings.vbo), glDeleteVertexArrays(1, &g.rings.vao);
-    }
-    g.vial = upload(cylinder_mesh(R, Hh, 128), GL_TRIANGLES);
-    g.rings = upload(rings_mesh(R, Hh, 128), GL_LINES);
-    g.vial_r = R, g.vial_h = Hh;
-    g.bg_valid = false;
-  }
+  if (g.vial_r != R || g.vial_h != Hh) g.rebuild_vial(R, Hh);
 
   float view_m[16], proj_m[16];
   camera_matrices(s_, R, f.vial_length_m, view_m, proj_m);
@@ -490,122 +642,27 @@ void Renderer::render_into(const FrameData& f, std::vector<std::uint8_t>& out) {
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, g.cmap_tex);
 
-  auto mesh_uniforms = [&](const glm::mat4& model, glm::vec4 base, float spec, float flip) {
-    glUniformMatrix4fv(glGetUniformLocation(g.mesh_prog, "model"), 1, GL_FALSE, glm::value_ptr(model));
-    glUniformMatrix4fv(glGetUniformLocation(g.mesh_prog, "view"), 1, GL_FALSE, glm::value_ptr(view));
-    glUniformMatrix4fv(glGetUniformLocation(g.mesh_prog, "proj"), 1, GL_FALSE, glm::value_ptr(proj));
-    glUniform4fv(glGetUniformLocation(g.mesh_prog, "base"), 1, glm::value_ptr(base));
-    glUniform1f(glGetUniformLocation(g.mesh_prog, "spec"), spec);
-    glUniform1f(glGetUniformLocation(g.mesh_prog, "flip"), flip);
-  };
-
   // 1. background: the back half of the vial (its inside, opaque), static in the vial frame, so it is
   // drawn once and copied (colour and depth) into every frame; the front half is cut away.
-  if (!g.bg_valid) {
-    glBindFramebuffer(GL_FRAMEBUFFER, g.bg_fbo);
-    glClearColor(0.11f, 0.12f, 0.14f, 1.0f);
-    glClearDepth(1.0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glUseProgram(g.mesh_prog);
-    glEnable(GL_CULL_FACE);
-    glCullFace(GL_FRONT);
-    mesh_uniforms(glm::mat4(1), {0.42f, 0.44f, 0.48f, 1.0f}, 0.0f, -1.0f);
-    glBindVertexArray(g.vial.vao);
-    if (s_.draw_vial) glDrawArrays(GL_TRIANGLES, 0, g.vial.count);
-    glDisable(GL_CULL_FACE);
-    g.bg_valid = true;
-  }
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, g.bg_fbo);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g.fbo);
-  glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
-  glBindFramebuffer(GL_FRAMEBUFFER, g.fbo);
-  glUseProgram(g.mesh_prog);
+  g.draw_background(s_, view, proj);
 
   // 2. ball (none when its radius is 0)
-  glm::mat4 model = glm::translate(glm::mat4(1), glm::vec3(f.ball_centre[0], f.ball_centre[1], f.ball_centre[2]));
-  model = glm::scale(model, glm::vec3(f.ball_radius_m));
-  mesh_uniforms(model, {0.72f, 0.74f, 0.78f, 1.0f}, 0.6f, 1.0f);
-  glBindVertexArray(g.ball.vao);
-  if (f.ball_radius_m > 0) glDrawArrays(GL_TRIANGLES, 0, g.ball.count);
+  g.draw_ball(f, view, proj);
 
   // 3. powder
-  if (n > 0) {
-    glBindBuffer(GL_ARRAY_BUFFER, g.inst_vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.centres.size() * sizeof(float)), f.centres.data(), GL_STREAM_DRAW);
-    glBindBuffer(GL_ARRAY_BUFFER, g.scalar_vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(float)), f.scalar.data(), GL_STREAM_DRAW);
-    glUseProgram(g.sphere_prog);
-    glUniformMatrix4fv(glGetUniformLocation(g.sphere_prog, "view"), 1, GL_FALSE, glm::value_ptr(view));
-    glUniformMatrix4fv(glGetUniformLocation(g.sphere_prog, "proj"), 1, GL_FALSE, glm::value_ptr(proj));
-    glUniform1f(glGetUniformLocation(g.sphere_prog, "radius"), f.particle_radius_m);
-    glUniform1i(glGetUniformLocation(g.sphere_prog, "cmap"), 0);
-    glBindVertexArray(g.sphere_vao);
-    glDrawArraysInstanced(GL_TRIANGLES, 0, 6, static_cast<GLsizei>(n));
-  }
+  if (n > 0) g.draw_powder(f, n, view, proj);
 
   // 4. outlines of both bases on top
-  glEnable(GL_BLEND);
-  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-  glDepthMask(GL_FALSE);
-  glUseProgram(g.mesh_prog);
-  glDisable(GL_DEPTH_TEST);
-  mesh_uniforms(glm::mat4(1), {0.85f, 0.88f, 0.92f, 0.55f}, 0.0f, 0.0f);
-  glBindVertexArray(g.rings.vao);
-  if (s_.draw_vial) glDrawArrays(GL_LINES, 0, g.rings.count);
+  g.draw_outlines(s_, view, proj);
 
   // 5. overlay: colour bar with ticks, time and swing phase
-  if (s_.overlay) {
-    std::vector<OverlayVertex> v;
-    const float scale = std::max(1.0f, std::round(H / 360.0f));
-    const std::array<float, 4> white{0.92f, 0.93f, 0.95f, 1.0f};
-    const float bar_w = 6 * scale, bar_h = 0.45f * H;
-    const float bx = W - 40 * scale - bar_w, by = 0.5f * (H - bar_h);
-    quad(v, bx - 1, by - 1, bx + bar_w + 1, by + bar_h + 1, white);
-    quad(v, bx, by, bx + bar_w, by + bar_h, white, 0.0f, 1.0f, true);
-    for (int k = 0; k <= 4; ++k) {
-      const float y = by + bar_h * (1.0f - k / 4.0f);
-      quad(v, bx + bar_w, y - 0.5f * scale, bx + bar_w + 3 * scale, y + 0.5f * scale, white);
-      char lab[16];
-      std::snprintf(lab, sizeof lab, "%.2f", k / 4.0);
-      text(v, bx + bar_w + 4 * scale, y - 3 * scale, scale, lab, white);
-    }
-    const std::string title = "alpha";
-    text(v, bx + 0.5f * bar_w - 0.5f * text_width(title, scale), by - 12 * scale, scale, title, white);
-    char info[128];
-    if (f.period_s > 0)
-      std::snprintf(info, sizeof info, "t = %.4f s    swing phase t/T = %.3f", f.t_s, f.t_s / f.period_s);
-    else
-      std::snprintf(info, sizeof info, "t = %.4f s", f.t_s);
-    text(v, 8 * scale, 6 * scale, H >= 360 ? scale * 1.5f : scale, info, white);
-    glUseProgram(g.overlay_prog);
-    glUniform2f(glGetUniformLocation(g.overlay_prog, "size"), static_cast<float>(W), static_cast<float>(H));
-    glUniform1i(glGetUniformLocation(g.overlay_prog, "cmap"), 0);
-    glBindVertexArray(g.overlay_vao);
-    glBindBuffer(GL_ARRAY_BUFFER, g.overlay_vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(OverlayVertex)), v.data(), GL_STREAM_DRAW);
-    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(v.size()));
-  }
+  if (s_.overlay) g.draw_overlay(overlay_vertices(f, W, H), W, H);
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
   glEnable(GL_DEPTH_TEST);
   glBindVertexArray(0);
 
-  GLuint read_fbo = g.fbo;
-  if (s_.msaa_samples > 0) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, g.fbo);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g.resolve_fbo);
-    glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    read_fbo = g.resolve_fbo;
-  }
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, read_fbo);
-  auto& rows = g.rows;
-  rows.resize(static_cast<std::size_t>(W) * H * 4);
-  out.resize(rows.size());
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
-  if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while rendering a frame");
-  const std::size_t stride = static_cast<std::size_t>(W) * 4;
-  for (int y = 0; y < H; ++y) std::memcpy(&out[y * stride], &rows[(H - 1 - y) * stride], stride);
+  g.read_back(s_, out);
 }
 
 }  // namespace millviz
