@@ -13,54 +13,29 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
   if (d_.empty() || d_.size() > 16) throw std::invalid_argument("proximity log needs 1..16 thresholds");
   closed_.resize(d_.size());
   px_.resize(n_), py_.resize(n_), pz_.resize(n_);
+  const double reach = 2 * r_ + d_.back() + skin_;  // [m] candidate centre distance
+  grid_ = CellGrid::covering({-hx_ - reach, -hr_ - reach, -hr_ - reach}, {hx_ + reach, hr_ + reach, hr_ + reach}, reach,
+                             std::max(4096L, 8L * n_));
 }
 
 void ProximityRecorder::rebuild() {
-  // Candidate pairs: centre distance <= 2 r + d_max + skin, from a dense grid of cells at least that
-  // size over the vial's bounding box (counting sort by cell, ids ascending within a cell).
+  // Candidate pairs: centre distance <= 2 r + d_max + skin [m], from cells at least that size over the
+  // vial's bounding box (particles outside fall in its edge cells), each row sorted by j.
   const double reach = 2 * r_ + d_.back() + skin_;
   const double reach2 = reach * reach;
-  const double lo[3] = {-hx_ - reach, -hr_ - reach, -hr_ - reach};
-  int nc[3];
-  double inv[3];
-  for (int a = 0; a < 3; ++a) {
-    const double len = -2 * lo[a];
-    nc[a] = std::max(1, static_cast<int>(std::floor(len / reach)));
-    inv[a] = nc[a] / len;
-  }
-  auto cidx = [&](double v, int a) { return std::clamp(static_cast<int>((v - lo[a]) * inv[a]), 0, nc[a] - 1); };
-  const std::size_t cells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
-  cell_start_.assign(cells + 1, 0);
   cell_of_.resize(n_);
-  for (int id = 0; id < n_; ++id) {
-    const int c = (cidx(pz_[id], 2) * nc[1] + cidx(py_[id], 1)) * nc[0] + cidx(px_[id], 0);
-    cell_of_[id] = c;
-    ++cell_start_[c + 1];
-  }
-  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_ids_.resize(n_);
-  {
-    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (int id = 0; id < n_; ++id) cell_ids_[fill[cell_of_[id]]++] = id;
-  }
+  for (int id = 0; id < n_; ++id) cell_of_[id] = grid_.cell_at(px_[id], py_[id], pz_[id]);
+  grid_.sort(cell_of_);
   std::vector<std::int32_t> ni, nj;
   ni.reserve(ci_.size() + 1024), nj.reserve(ci_.size() + 1024);
   std::vector<std::int32_t> row;
   for (int i = 0; i < n_; ++i) {
     row.clear();
-    const int c = cell_of_[i];
-    const int cx = c % nc[0], cy = (c / nc[0]) % nc[1], cz = c / (nc[0] * nc[1]);
-    for (int z = std::max(0, cz - 1); z <= std::min(nc[2] - 1, cz + 1); ++z)
-      for (int y = std::max(0, cy - 1); y <= std::min(nc[1] - 1, cy + 1); ++y)
-        for (int x = std::max(0, cx - 1); x <= std::min(nc[0] - 1, cx + 1); ++x) {
-          const int cc = (z * nc[1] + y) * nc[0] + x;
-          for (int k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
-            const int j = cell_ids_[k];
-            if (j <= i) continue;
-            const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-            if (ex * ex + ey * ey + ez * ez <= reach2) row.push_back(j);
-          }
-        }
+    grid_.for_each_near(cell_of_[i], [&](int j) {
+      if (j <= i) return;
+      const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
+      if (ex * ex + ey * ey + ez * ez <= reach2) row.push_back(j);
+    });
     std::sort(row.begin(), row.end());
     for (int j : row) ni.push_back(i), nj.push_back(j);
   }
@@ -89,15 +64,12 @@ void ProximityRecorder::after_step(const Simulation& sim) {
   if (!built_) {
     rebuild();
   } else {
-    // two largest displacements since the candidate build: their sum bounds any pair's approach
-    double a = 0, b = 0;
+    SkinMonitor skin;  // displacements since the candidate build
     for (int id = 0; id < n_; ++id) {
       const double ex = px_[id] - bx_[id], ey = py_[id] - by_[id], ez = pz_[id] - bz_[id];
-      const double s = ex * ex + ey * ey + ez * ez;
-      if (s > a) b = a, a = s;
-      else if (s > b) b = s;
+      skin.add(ex * ex + ey * ey + ez * ez);
     }
-    if (std::sqrt(a) + std::sqrt(b) > skin_) rebuild();
+    if (skin.exceeded(skin_)) rebuild();
   }
   const std::size_t K = d_.size();
   const double two_r = 2 * r_;

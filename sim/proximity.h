@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "cell_grid.h"
 #include "serial.h"
 #include "simulation.h"
 
@@ -61,7 +62,8 @@ class ProximityRecorder {
   std::vector<std::int64_t> start_;    // per pair and threshold: first step of the open interval
   std::vector<std::vector<ProximityInterval>> closed_;
   double hx_, hr_;
-  std::vector<int> cell_start_, cell_ids_, cell_of_;
+  CellGrid grid_;             // cells of the candidate reach over the vial
+  std::vector<int> cell_of_;  // per id at the candidate build
 };
 
 }  // namespace millviz

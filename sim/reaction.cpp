@@ -1,6 +1,7 @@
 #include "reaction.h"
 
 #include <algorithm>
+#include <array>
 #include <sstream>
 
 #include "io.h"
@@ -30,10 +31,7 @@ OnlineReaction::OnlineReaction(const ReactionParams& p, int n, double r, std::ui
   t_ig_.assign(n_, kNever);
   igniter_.assign(n_, -1);
   gap_.assign(n_, 0.0);
-  std::size_t buckets = 1024;
-  while (buckets < 2 * static_cast<std::size_t>(n_)) buckets *= 2;
-  cell_head_.assign(buckets, -1);
-  cell_next_.assign(n_, -1);
+  cell_of_.assign(n_, -1);
 }
 
 void OnlineReaction::after_step(const Simulation& sim, const ImpactLog* impacts) {
@@ -83,51 +81,39 @@ void OnlineReaction::propagate(const Simulation& sim) {
   }
   if (active.empty()) return;
   std::sort(active.begin(), active.end());  // lowest igniter id wins a tie
-  // Grid of the not-yet-reacting particles: cells of the largest centre distance in range.
-  const double reach = 2 * r_ + p_.d_ig_m;  // surface gap <= d_ig  <=>  centre distance <= 2 r + d_ig
-  const double inv = 1.0 / reach;
-  const std::uint32_t mask = static_cast<std::uint32_t>(cell_head_.size() - 1);
-  auto cell = [&](double v) { return static_cast<int>(std::floor(v * inv)); };
-  auto hash = [&](int cx, int cy, int cz) {
-    return ((static_cast<std::uint32_t>(cx) * 73856093u) ^ (static_cast<std::uint32_t>(cy) * 19349663u) ^
-            (static_cast<std::uint32_t>(cz) * 83492791u)) &
-           mask;
-  };
+  // Grid of the not-yet-reacting particles over their bounding box: cells of at least the largest centre
+  // distance in range, so every pair in range lies in neighbouring cells.
+  const double reach = 2 * r_ + p_.d_ig_m;  // surface gap <= d_ig  <=>  centre distance <= 2 r + d_ig [m]
   const auto X = sim.x(), Y = sim.y(), Z = sim.z();
   px_.resize(n_);
   py_.resize(n_);
   pz_.resize(n_);
-  std::vector<std::uint32_t> used;
-  for (int id = n_ - 1; id >= 0; --id) {
+  std::array<double, 3> lo{kNever, kNever, kNever}, hi{-kNever, -kNever, -kNever};
+  for (int id = 0; id < n_; ++id) {
     px_[id] = X[id];
     py_[id] = Y[id];
     pz_[id] = Z[id];
-    if (t_ig_[id] != kNever) continue;
-    const std::uint32_t h = hash(cell(px_[id]), cell(py_[id]), cell(pz_[id]));
-    if (cell_head_[h] < 0) used.push_back(h);
-    cell_next_[id] = cell_head_[h];
-    cell_head_[h] = id;
+    const double p[3] = {px_[id], py_[id], pz_[id]};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
   }
+  grid_ = CellGrid::covering(lo, hi, reach, std::max(4096L, 8L * n_));
+  for (int id = 0; id < n_; ++id) cell_of_[id] = t_ig_[id] != kNever ? -1 : grid_.cell_at(px_[id], py_[id], pz_[id]);
+  grid_.sort(cell_of_);
   std::vector<std::pair<int, int>> fresh;  // (ignited, igniter) of this check
   std::vector<double> fresh_gap;
   std::vector<char> taken(n_, 0);
   for (int i : active) {
-    const int cx = cell(px_[i]), cy = cell(py_[i]), cz = cell(pz_[i]);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
-          for (int j = cell_head_[hash(cx + dx, cy + dy, cz + dz)]; j >= 0; j = cell_next_[j]) {
-            if (taken[j]) continue;
-            const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-            const double gap = std::sqrt(ex * ex + ey * ey + ez * ez) - 2 * r_;  // surface gap [m]
-            if (gap <= p_.d_ig_m) {  // rule 1 (overlap counts as within range); rule 2 holds for i
-              taken[j] = 1;
-              fresh.emplace_back(j, i);
-              fresh_gap.push_back(gap);
-            }
-          }
+    grid_.for_each_near(grid_.cell_at(px_[i], py_[i], pz_[i]), [&](int j) {
+      if (taken[j]) return;
+      const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
+      const double gap = std::sqrt(ex * ex + ey * ey + ez * ez) - 2 * r_;  // surface gap [m]
+      if (gap <= p_.d_ig_m) {  // rule 1 (overlap counts as within range); rule 2 holds for i
+        taken[j] = 1;
+        fresh.emplace_back(j, i);
+        fresh_gap.push_back(gap);
+      }
+    });
   }
-  for (auto h : used) cell_head_[h] = -1;
   // Ignitions take effect after the check: a particle ignited now ignites others from the next check on.
   std::vector<std::size_t> idx(fresh.size());
   for (std::size_t k = 0; k < idx.size(); ++k) idx[k] = k;

@@ -5,24 +5,17 @@
 #pragma once
 
 #include <cmath>
-#include <limits>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "cell_grid.h"
+#include "jmak.h"  // Eq. (2): jmak_alpha, jmak_time
 #include "observers.h"
 #include "simulation.h"
 
 namespace millviz {
-
-// Eq. (2): alpha = 1 - exp(-k tau^n), tau = t - t_ig [s] (alpha = 0 before ignition).
-inline double jmak_alpha(double k_per_s, double n, double tau_s) {
-  return tau_s > 0.0 ? 1.0 - std::exp(-k_per_s * std::pow(tau_s, n)) : 0.0;
-}
-// Inverse of Eq. (2): the time after ignition at which alpha reaches a, tau(a) = (-ln(1 - a) / k)^(1/n).
-inline double jmak_time(double k_per_s, double n, double a) {
-  return a <= 0.0 ? 0.0 : std::pow(-std::log1p(-a) / k_per_s, 1.0 / n);
-}
 
 struct ReactionParams {
   double k_per_s = 684.5, n = 1.649;
@@ -88,8 +81,9 @@ class OnlineReaction {
   std::vector<int> order_;       // ignited ids in ignition order
   int n_ignited_ = 0;
   IgnitionEvent first_;
-  // grid of the propagation check
-  std::vector<int> cell_head_, cell_next_;
+  // grid of the propagation check: the not-yet-reacting particles
+  CellGrid grid_;
+  std::vector<int> cell_of_;  // per id, -1: reacting (not in the grid)
   std::vector<double> px_, py_, pz_;
 };
 

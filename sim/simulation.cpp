@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
+#include "initial_state.h"
 #include "io.h"
 
 namespace millviz {
@@ -92,6 +94,15 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
   n_ = scene_.particle_count;
   dt_ = scene_.dt_s;
   motion_ = vial_motion_params(scene_);
+  init_contacts();
+  init_state();
+  init_neighbour_grid();
+  if (opt_.threads > 0) omp_set_num_threads(opt_.threads);
+  build_neighbours();
+  refresh();
+}
+
+void Simulation::init_contacts() {
   H_ = scene_.half_length_m();
   R_ = scene_.vial_radius_m;
   r_ = scene_.particle_radius_m();
@@ -106,57 +117,16 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
   exact_pw_ = exact_bw_ = scene_.wall_scheme == WallScheme::Exact;
   pw_law_.init(pw_.kappa_kg_s2, pw_.gamma_kg_s, m_, dt_, no_attraction_);
   bw_law_.init(bw_.kappa_kg_s2, bw_.gamma_kg_s, M_, dt_, no_attraction_);
+}
 
-  // Initial ordered array (README "Model", initial state): layers along x, each filling a disc.
-  const double a = scene_.lattice_spacing_m;
-  std::vector<std::pair<double, double>> layer;
-  const int K = static_cast<int>(std::floor(scene_.block_radius_m / a + 1e-9));
-  for (int j = -K; j <= K; ++j)
-    for (int k = -K; k <= K; ++k) {
-      const double yy = j * a, zz = k * a;
-      if (yy * yy + zz * zz <= scene_.block_radius_m * scene_.block_radius_m * (1 + 1e-12)) layer.emplace_back(yy, zz);
-    }
-  if (n_ > 0 && layer.empty())
-    throw SceneError(scene_.source + ": [initial] block_radius_m = " + fmt(scene_.block_radius_m) +
-                     " holds no lattice point at lattice_spacing_m = " + fmt(a));
-  x_.resize(n_);
-  y_.resize(n_);
-  z_.resize(n_);
-  for (int i = 0; i < n_; ++i) {
-    const int l = i / static_cast<int>(layer.size());
-    const auto& p = layer[i % layer.size()];
-    x_[i] = scene_.block_x_min_m + l * a;
-    y_[i] = p.first;
-    z_[i] = p.second;
-  }
-  if (n_ > 0) {
-    const double xmax = x_[n_ - 1];
-    if (scene_.block_x_min_m < -H_ + r_ - 1e-12 || xmax > H_ - r_ + 1e-12 ||
-        scene_.block_radius_m > R_ - r_ + 1e-12)
-      notes_.push_back("initial array touches or crosses a wall (x from " + fmt(scene_.block_x_min_m) + " to " +
-                       fmt(xmax) + " m, disc radius " + fmt(scene_.block_radius_m) + " m)");
-    if (a < scene_.particle_diameter_m)
-      notes_.push_back("initial array overlaps: lattice_spacing_m = " + fmt(a) + " < particle diameter");
-    if (xmax > H_ + r_ || scene_.block_radius_m > R_ + r_)
-      throw SceneError(scene_.source + ": the initial array of " + std::to_string(n_) +
-                       " particles does not fit the vial (last layer at x = " + fmt(xmax) + " m; bases at +-" +
-                       fmt(H_) + " m); lower [charge] particle_count or [initial] lattice_spacing_m");
-  }
-  for (int c = 0; c < 3; ++c) bx_[c] = scene_.ball_position_m[c];
-  {
-    const double rho = std::hypot(bx_[1], bx_[2]);
-    if (std::abs(bx_[0]) > H_ - Rb_ || rho > R_ - Rb_)
-      throw SceneError(scene_.source + ": [initial] ball_position_m puts the ball outside the vial");
-  }
-  int ball_overlaps = 0;
-  for (int i = 0; i < n_; ++i) {
-    const double d = std::sqrt((x_[i] - bx_[0]) * (x_[i] - bx_[0]) + (y_[i] - bx_[1]) * (y_[i] - bx_[1]) +
-                               (z_[i] - bx_[2]) * (z_[i] - bx_[2]));
-    ball_overlaps += d < r_ + Rb_;
-  }
-  if (ball_overlaps > 0)
-    notes_.push_back(std::to_string(ball_overlaps) + " particles start overlapping the ball");
-
+void Simulation::init_state() {
+  // Initial ordered array and ball (README "Model", initial state); ids equal internal indices at first.
+  InitialState st = initial_state(scene_);
+  x_ = std::move(st.x);
+  y_ = std::move(st.y);
+  z_ = std::move(st.z);
+  bx_[0] = st.ball.x, bx_[1] = st.ball.y, bx_[2] = st.ball.z;
+  for (auto& note : st.notes) notes_.push_back(std::move(note));
   vx_.assign(n_, 0.0);
   vy_.assign(n_, 0.0);
   vz_.assign(n_, 0.0);
@@ -173,36 +143,36 @@ Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene
   wall_flags_.assign(n_, 0);
   flow_f_.assign(2 * static_cast<std::size_t>(n_), 0.0);
   parallel_ = n_ >= 1024 && opt_.threads > 1;  // the same arithmetic either way; threads only split the loops
-  const int nblocks = (n_ + kBlock - 1) / kBlock;
-  block_sums_.assign(std::max(nblocks, 1), {});
-  block_max_.assign(std::max(nblocks, 1), {});
+  blocks_ = std::max((n_ + kBlock - 1) / kBlock, 1);
+  drift_blocks_.assign(blocks_, {});
+  force_blocks_.assign(blocks_, {});
+  overlap_blocks_.assign(blocks_, {});
+  kinetic_blocks_.assign(blocks_, 0.0);
   if (opt_.energy_balance) {
     for (auto* v : {&efx_, &efy_, &efz_, &edx_, &edy_, &edz_, &dxs_, &dys_, &dzs_}) v->assign(n_, 0.0);
   }
+}
 
-  // Neighbour search: cells of the list cutoff on a spatial hash (see build_neighbours).
-  skin_ = scene_.neighbour_skin_m;
-  cutoff_ = 2.0 * r_ + skin_;
-  cell_size_ = 2.0 * cutoff_;
+void Simulation::init_neighbour_grid() {
+  // Cells of twice the list cutoff over the vial and one cell beyond it (see build_neighbours).
+  skin_ = scene_.neighbour_skin_m;  // [m]
+  cutoff_ = 2.0 * r_ + skin_;       // [m] list cutoff: contact distance plus skin
+  const double cell = 2.0 * cutoff_;
+  std::array<double, 3> lo{};
+  std::array<int, 3> cells{};
   for (int d = 0; d < 3; ++d) {
     const double half = d == 0 ? H_ : R_;
-    grid_lo_[d] = -half - cell_size_;
-    grid_n_[d] = static_cast<int>(std::ceil(2 * (half + cell_size_) / cell_size_)) + 1;
+    lo[d] = -half - cell;
+    cells[d] = static_cast<int>(std::ceil(2 * (half + cell) / cell)) + 1;
   }
-  const long ncells = static_cast<long>(grid_n_[0]) * grid_n_[1] * grid_n_[2];
+  const long ncells = static_cast<long>(cells[0]) * cells[1] * cells[2];
   if (ncells > 50000000L)
     throw SceneError(scene_.source + ": neighbour grid of " + std::to_string(ncells) +
                      " cells is too large; raise [integration] neighbour_skin_m");
-  cell_start_.assign(ncells + 2, 0);
-  cell_fill_.assign(n_, 0);
-  sorted_.assign(n_, 0);
+  grid_ = CellGrid(lo, cell, cells);
   cell_of_.assign(n_, 0);
   octant_.assign(n_, 0);
   nbr_count_.assign(n_, 0);
-
-  if (opt_.threads > 0) omp_set_num_threads(opt_.threads);
-  build_neighbours();
-  refresh();
 }
 
 Simulation::~Simulation() = default;
@@ -262,139 +232,138 @@ std::size_t Simulation::neighbour_pairs() const {
 
 namespace {
 
+// One body's state, by reference into the engine's arrays (a particle's entries or the ball's).
+struct BodyRef {
+  double &x, &y, &z;           // [m] position, vial frame
+  double &vx, &vy, &vz;        // [m/s] velocity
+  const double &ax, &ay, &az;  // [m/s^2] acceleration of the last force evaluation
+};
+
+// The walls as one body sees them.
+struct WallGeometry {
+  double H, R;      // [m] vial half length and radius
+  double radius;    // [m] body radius
+  const WallLaw& law;  // its exact spring-dashpot flow (Eq. 1)
+  bool exact;       // exact wall scheme (else velocity Verlet)
+};
+
 // Kick and drift of one body over a step (velocity Verlet's first half kick, then the drift).
 // Away from the walls: v += dt/2 a, x += dt v. With the exact wall scheme, a body that is in or may
 // reach contact with a base or the lateral surface during the step has that wall's normal coordinate
-// advanced by the exact forced spring-dashpot flow (wall_flow) under the normal component of its other
-// forces at the start of the step, f(n); the other directions are kicked and drift as usual. The
+// advanced by the exact forced spring-dashpot flow (wall_flow, Eq. 1) under the normal component of its
+// other forces at the start of the step, f(n); the other directions are kicked and drift as usual. The
 // closing half kick along that normal is then h (f(n+1) - f(n)), which makes the impulse of the other
 // forces the trapezoid dt (f(n) + f(n+1)) / 2, as velocity Verlet has it (second order).
-// Returns bit 0 / bit 1 when the base / lateral flow was used, stores f(n) in f_base / f_lat
-// (x and outward radial components), and adds the energy dissipated.
-inline int kick_drift_body(double& x, double& y, double& z, double& vx, double& vy, double& vz, double ax, double ay,
-                           double az, bool exact, const WallLaw& law, double H, double R, double rad, double dt,
-                           double& dissipated, double& f_base, double& f_lat) {
+// Returns bit 0 / bit 1 when the base / lateral flow was used, stores f(n) in f_normal[0] / f_normal[1]
+// (x and outward radial components [m/s^2]), and adds the energy dissipated [J] to `dissipated`.
+inline int kick_drift_body(const BodyRef& b, const WallGeometry& w, double dt, double& dissipated, double* f_normal) {
   const double h = 0.5 * dt;
-  const double kx = vx + h * ax, ky = vy + h * ay, kz = vz + h * az;
-  const double xn = x + dt * kx, yn = y + dt * ky, zn = z + dt * kz;
-  const double lim = H - rad, lr = R - rad;
-  const bool in_base = exact && (std::abs(xn) > lim || std::abs(x) > lim);
-  const bool in_lat = exact && (yn * yn + zn * zn > lr * lr || y * y + z * z > lr * lr);
+  const double kx = b.vx + h * b.ax, ky = b.vy + h * b.ay, kz = b.vz + h * b.az;  // v(n+1/2) [m/s]
+  const double xn = b.x + dt * kx, yn = b.y + dt * ky, zn = b.z + dt * kz;        // x(n+1) [m]
+  const double lim = w.H - w.radius, lr = w.R - w.radius;
+  const bool in_base = w.exact && (std::abs(xn) > lim || std::abs(b.x) > lim);
+  const bool in_lat = w.exact && (yn * yn + zn * zn > lr * lr || b.y * b.y + b.z * b.z > lr * lr);
   int flags = 0;
   if (in_base) {
-    const double sg = x >= 0.0 ? 1.0 : -1.0;  // nearer base
-    double s = (H - sg * x) - rad, w = -sg * vx;  // surface gap [m] and its rate [m/s]
-    dissipated += wall_flow(law, dt, s, w, -sg * ax);
-    x = sg * (H - rad - s);
-    vx = -sg * w;
-    f_base = ax;
+    const double sg = b.x >= 0.0 ? 1.0 : -1.0;  // nearer base
+    double s = (w.H - sg * b.x) - w.radius, v = -sg * b.vx;  // surface gap [m] and its rate [m/s]
+    dissipated += wall_flow(w.law, dt, s, v, -sg * b.ax);
+    b.x = sg * (w.H - w.radius - s);
+    b.vx = -sg * v;
+    f_normal[0] = b.ax;
     flags |= 1;
   } else {
-    x = xn;
-    vx = kx;
+    b.x = xn;
+    b.vx = kx;
   }
   if (in_lat) {
-    const double rho = std::sqrt(y * y + z * z);
-    const double ny = y / rho, nz = z / rho;  // outward radial unit vector
-    const double vr = vy * ny + vz * nz, ar = ay * ny + az * nz;
-    const double vty = vy - vr * ny + h * (ay - ar * ny), vtz = vz - vr * nz + h * (az - ar * nz);
-    double s = (R - rho) - rad, w = -vr;
-    dissipated += wall_flow(law, dt, s, w, -ar);
-    const double py = y + dt * vty, pz = z + dt * vtz;  // tangential motion
-    const double rho_t = std::sqrt(py * py + pz * pz), rho_new = R - rad - s;
-    y = py / rho_t * rho_new;
-    z = pz / rho_t * rho_new;
-    vy = vty - w * ny;
-    vz = vtz - w * nz;
-    f_lat = ar;
+    const double rho = std::sqrt(b.y * b.y + b.z * b.z);
+    const double ny = b.y / rho, nz = b.z / rho;  // outward radial unit vector
+    const double vr = b.vy * ny + b.vz * nz, ar = b.ay * ny + b.az * nz;
+    const double vty = b.vy - vr * ny + h * (b.ay - ar * ny), vtz = b.vz - vr * nz + h * (b.az - ar * nz);
+    double s = (w.R - rho) - w.radius, v = -vr;
+    dissipated += wall_flow(w.law, dt, s, v, -ar);
+    const double py = b.y + dt * vty, pz = b.z + dt * vtz;  // tangential motion
+    const double rho_t = std::sqrt(py * py + pz * pz), rho_new = w.R - w.radius - s;
+    b.y = py / rho_t * rho_new;
+    b.z = pz / rho_t * rho_new;
+    b.vy = vty - v * ny;
+    b.vz = vtz - v * nz;
+    f_normal[1] = ar;
     flags |= 2;
   } else {
-    y = yn;
-    z = zn;
-    vy = ky;
-    vz = kz;
+    b.y = yn;
+    b.z = zn;
+    b.vy = ky;
+    b.vz = kz;
   }
   return flags;
 }
 
 // Closing half kick; along the normal of an exact wall flow it adds h (f(n+1) - f(n)).
-inline void kick_body(double y, double z, double& vx, double& vy, double& vz, double ax, double ay, double az,
-                      int flags, double f_base, double f_lat, double h) {
-  vx += (flags & 1) ? h * (ax - f_base) : h * ax;
+inline void kick_body(const BodyRef& b, int flags, const double* f_normal, double h) {
+  b.vx += (flags & 1) ? h * (b.ax - f_normal[0]) : h * b.ax;
   if (flags & 2) {
-    const double rho = std::sqrt(y * y + z * z);
-    const double ny = y / rho, nz = z / rho;
-    vy += h * (ay - f_lat * ny);  // = tangential h a + normal h (a_r(n+1) - f(n))
-    vz += h * (az - f_lat * nz);
+    const double rho = std::sqrt(b.y * b.y + b.z * b.z);
+    const double ny = b.y / rho, nz = b.z / rho;
+    b.vy += h * (b.ay - f_normal[1] * ny);  // = tangential h a + normal h (a_r(n+1) - f(n))
+    b.vz += h * (b.az - f_normal[1] * nz);
   } else {
-    vy += h * ay;
-    vz += h * az;
+    b.vy += h * b.ay;
+    b.vz += h * b.az;
   }
 }
 
 }  // namespace
 
-void Simulation::kick_drift() {
-  const int nblocks = static_cast<int>(block_sums_.size());
+Simulation::DriftBlock Simulation::kick_drift_block(int b) {
   const bool energy = opt_.energy_balance;
-  const bool exact = exact_pw_;
-  const double H = H_, R = R_, rad = r_, dt = dt_;
-  for_each_index(nblocks, parallel_, [&](int b) {
-    const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
-    double diss = 0, w_old = 0, d_old = 0, max_d2 = 0, second_d2 = 0;
-    bool bad = false;
-    for (int i = i0; i < i1; ++i) {
-      const double xo = x_[i], yo = y_[i], zo = z_[i];
-      wall_flags_[i] = static_cast<char>(kick_drift_body(x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i], ax_[i], ay_[i],
-                                                         az_[i], exact, pw_law_, H, R, rad, dt, diss, flow_f_[2 * i],
-                                                         flow_f_[2 * i + 1]));
-      const double xn = x_[i], yn = y_[i], zn = z_[i];
-      if (energy) {
-        const double dx = xn - xo, dy = yn - yo, dz = zn - zo;
-        dxs_[i] = dx;
-        dys_[i] = dy;
-        dzs_[i] = dz;
-        w_old += efx_[i] * dx + efy_[i] * dy + efz_[i] * dz;
-        d_old -= edx_[i] * dx + edy_[i] * dy + edz_[i] * dz;
-      }
-      const double ex = xn - xb_[i], ey = yn - yb_[i], ez = zn - zb_[i];
-      const double d2 = ex * ex + ey * ey + ez * ez;
-      if (!(d2 <= 1e300)) bad = true;  // NaN or inf
-      if (d2 > max_d2) {
-        second_d2 = max_d2;
-        max_d2 = d2;
-      } else if (d2 > second_d2) {
-        second_d2 = d2;
-      }
+  const WallGeometry walls{H_, R_, r_, pw_law_, exact_pw_};
+  const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
+  double diss = 0, w_old = 0, d_old = 0;
+  DriftBlock out;
+  for (int i = i0; i < i1; ++i) {
+    const double xo = x_[i], yo = y_[i], zo = z_[i];
+    const BodyRef body{x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i], ax_[i], ay_[i], az_[i]};
+    wall_flags_[i] = static_cast<char>(kick_drift_body(body, walls, dt_, diss, &flow_f_[2 * i]));
+    const double xn = x_[i], yn = y_[i], zn = z_[i];
+    if (energy) {
+      const double dx = xn - xo, dy = yn - yo, dz = zn - zo;  // [m] this step's displacement
+      dxs_[i] = dx;
+      dys_[i] = dy;
+      dzs_[i] = dz;
+      w_old += efx_[i] * dx + efy_[i] * dy + efz_[i] * dz;
+      d_old -= edx_[i] * dx + edy_[i] * dy + edz_[i] * dz;
     }
-    block_sums_[b] = {diss, 0.5 * m_ * w_old, 0.5 * m_ * d_old, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    block_max_[b] = {max_d2, bad ? 1.0 : 0.0, second_d2, 0};
-  });
+    const double ex = xn - xb_[i], ey = yn - yb_[i], ez = zn - zb_[i];  // [m] since the last build
+    const double d2 = ex * ex + ey * ey + ez * ez;
+    if (!(d2 <= 1e300)) out.non_finite = true;  // NaN or inf
+    out.skin.add(d2);
+  }
+  out.exact_dissipated_j = diss;
+  out.work_old_j = 0.5 * m_ * w_old;
+  out.dissipated_old_j = 0.5 * m_ * d_old;
+  return out;
+}
+
+void Simulation::kick_drift() {
+  for_each_index(blocks_, parallel_, [&](int b) { drift_blocks_[b] = kick_drift_block(b); });
   // ball (one body, serial)
   const double bo[3] = {bx_[0], bx_[1], bx_[2]};
   double diss = 0;
-  ball_flags_ = kick_drift_body(bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], ba_[0], ba_[1], ba_[2], exact_bw_,
-                                bw_law_, H, R, Rb_, dt, diss, ball_flow_f_[0], ball_flow_f_[1]);
+  const BodyRef ball{bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], ba_[0], ba_[1], ba_[2]};
+  ball_flags_ = kick_drift_body(ball, WallGeometry{H_, R_, Rb_, bw_law_, exact_bw_}, dt_, diss, ball_flow_f_);
   double exact_diss = diss, w_old = 0, d_old = 0;
   bool bad = false;
-  double d1 = 0, d2 = 0;  // the two largest squared displacements since the last build
-  auto take = [&](double v) {
-    if (v > d1) {
-      d2 = d1;
-      d1 = v;
-    } else if (v > d2) {
-      d2 = v;
-    }
-  };
-  for (int b = 0; b < nblocks; ++b) {
-    exact_diss += block_sums_[b][0];
-    w_old += block_sums_[b][1];
-    d_old += block_sums_[b][2];
-    take(block_max_[b][0]);
-    take(block_max_[b][2]);
-    bad |= block_max_[b][1] != 0.0;
+  SkinMonitor skin;
+  for (const DriftBlock& blk : drift_blocks_) {  // block order
+    exact_diss += blk.exact_dissipated_j;
+    w_old += blk.work_old_j;
+    d_old += blk.dissipated_old_j;
+    skin.merge(blk.skin);
+    bad |= blk.non_finite;
   }
-  if (energy) {
+  if (opt_.energy_balance) {
     for (int c = 0; c < 3; ++c) ball_dx_[c] = bx_[c] - bo[c];
     w_old += 0.5 * M_ * (ball_ef_[0] * ball_dx_[0] + ball_ef_[1] * ball_dx_[1] + ball_ef_[2] * ball_dx_[2]);
     d_old -= 0.5 * M_ * (ball_ed_[0] * ball_dx_[0] + ball_ed_[1] * ball_dx_[1] + ball_ed_[2] * ball_dx_[2]);
@@ -405,10 +374,8 @@ void Simulation::kick_drift() {
   for (int c = 0; c < 3; ++c)
     if (!std::isfinite(bx_[c]) || !std::isfinite(bv_[c])) bad = true;
   if (bad) check_finite_at(step_ + 1);
-  // Neighbour decision: a pair missing from the list can have come within the cutoff only if the two
-  // bodies together moved more than the skin since the last build; the two largest displacements bound
-  // that for every pair.
-  if (std::sqrt(d1) + std::sqrt(d2) > skin_) rebuild_forced_ = true;
+  // Neighbour decision (the ball is not in the list: its contacts are checked against every particle).
+  if (skin.exceeded(skin_)) rebuild_forced_ = true;
 }
 
 void Simulation::check_finite_at(long step) {
@@ -432,12 +399,13 @@ void Simulation::check_finite_at(long step) {
 }
 
 void Simulation::reorder_spatially() {
-  // New order: the cell order of the last build (sorted_), so that bodies near in space are near in
-  // memory and each thread's contiguous share of the loops is a compact region of the vial.
+  // New order: the cell order of the last build, so that bodies near in space are near in memory and
+  // each thread's contiguous share of the loops is a compact region of the vial.
+  const std::vector<int>& sorted = grid_.order();
   std::vector<double> tmp(n_);
   auto permute = [&](std::vector<double>& v) {
     if (v.size() != static_cast<std::size_t>(n_)) return;
-    for (int k = 0; k < n_; ++k) tmp[k] = v[sorted_[k]];
+    for (int k = 0; k < n_; ++k) tmp[k] = v[sorted[k]];
     v.swap(tmp);
   };
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &efx_, &efy_, &efz_, &edx_, &edy_, &edz_, &dxs_,
@@ -448,7 +416,7 @@ void Simulation::reorder_spatially() {
   std::vector<char> flags(n_);
   std::vector<int> ids(n_);
   for (int k = 0; k < n_; ++k) {
-    const int o = sorted_[k];
+    const int o = sorted[k];
     f2[2 * k] = flow_f_[2 * o];
     f2[2 * k + 1] = flow_f_[2 * o + 1];
     contact[k] = ball_contact_step_[o];
@@ -467,240 +435,249 @@ void Simulation::build_neighbours() {
   if (builds_ > 0 && builds_ % kReorderEvery == 0) reorder_spatially();
   ++builds_;
   rebuild_forced_ = false;
-  // Dense cell grid over the vial, cells of twice the list cutoff, filled by a counting sort (x
-  // fastest). The neighbours of a body lie in the 2x2x2 cells of its octant, and the two cells along x
-  // are adjacent in the sorted order: four contiguous ranges per body.
-  const double inv = 1.0 / cell_size_;
-  const int nx = grid_n_[0], ny = grid_n_[1], nz = grid_n_[2];
-  auto cpos = [&](double v, double lo, int n) { return std::clamp((v - lo) * inv, 0.0, n - 1e-9); };
+  // Cells of twice the list cutoff: the neighbours of a body lie in the 2x2x2 cells of its octant.
   for_each_index(n_, parallel_, [&](int i) {
-    const double fx = cpos(x_[i], grid_lo_[0], nx), fy = cpos(y_[i], grid_lo_[1], ny), fz = cpos(z_[i], grid_lo_[2], nz);
-    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy), cz = static_cast<int>(fz);
-    cell_of_[i] = (cz * ny + cy) * nx + cx;
-    // lower neighbour cell in a direction when the body sits in the lower half of its cell
-    const int ox = std::max(cx - (fx - cx < 0.5 ? 1 : 0), 0);
-    const int oy = std::max(cy - (fy - cy < 0.5 ? 1 : 0), 0);
-    const int oz = std::max(cz - (fz - cz < 0.5 ? 1 : 0), 0);
-    octant_[i] = (oz * ny + oy) * nx + ox;
+    const CellGrid::Place p = grid_.place(x_[i], y_[i], z_[i]);
+    cell_of_[i] = p.cell;
+    octant_[i] = p.octant;
   });
-  // counting sort by cell, ascending id within a cell
-  std::fill(cell_start_.begin(), cell_start_.end(), 0);
-  for (int i = 0; i < n_; ++i) cell_fill_[i] = cell_start_[cell_of_[i] + 1]++;  // rank within the cell
-  const int ncell = nx * ny * nz;
-  for (int c = 0; c <= ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  for (int i = 0; i < n_; ++i) sorted_[cell_start_[cell_of_[i]] + cell_fill_[i]] = i;
-  const double cut2 = cutoff_ * cutoff_;
+  grid_.sort(cell_of_);  // ascending index within a cell
+  fill_neighbour_lists();
+  std::copy(x_.begin(), x_.end(), xb_.begin());  // the skin test's reference positions
+  std::copy(y_.begin(), y_.end(), yb_.begin());
+  std::copy(z_.begin(), z_.end(), zb_.begin());
+}
+
+void Simulation::fill_neighbour_lists() {
+  // Full lists (each pair from both sides): every body within the cutoff [m], in cell order.
+  const double cut2 = cutoff_ * cutoff_;  // [m^2]
   for (;;) {
     if (nbr_.size() < static_cast<std::size_t>(n_) * nbr_cap_) nbr_.resize(static_cast<std::size_t>(n_) * nbr_cap_);
     const int cap = nbr_cap_;
     for_each_index(n_, parallel_, [&](int i) {
-      const int c0 = octant_[i];
       int cnt = 0;
       int* out = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
       const double xi = x_[i], yi = y_[i], zi = z_[i];
-      for (int dz = 0; dz <= 1; ++dz)
-        for (int dy = 0; dy <= 1; ++dy) {
-          const int c = c0 + (dz * ny + dy) * nx;
-          if (c >= ncell) continue;  // a clamped body past the last row: nothing lies beyond
-          for (int k = cell_start_[c], e = cell_start_[c + 2]; k < e; ++k) {  // cells c and c + 1 (x)
-            const int j = sorted_[k];
-            const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
-            if (ex * ex + ey * ey + ez * ez < cut2 && j != i) {
-              if (cnt < nbr_cap_) out[cnt] = j;
-              ++cnt;
-            }
-          }
+      grid_.for_each_in_octant(octant_[i], [&](int j) {
+        const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
+        if (ex * ex + ey * ey + ez * ez < cut2 && j != i) {
+          if (cnt < nbr_cap_) out[cnt] = j;
+          ++cnt;
         }
+      });
       nbr_count_[i] = cnt;  // may exceed the capacity: then the list is rebuilt larger
     });
     const int overflow = n_ > 0 ? *std::max_element(nbr_count_.begin(), nbr_count_.end()) : 0;
     if (overflow <= cap) break;
     nbr_cap_ = std::max(2 * nbr_cap_, overflow + 16);  // grow and rebuild (deterministic)
   }
-  std::copy(x_.begin(), x_.end(), xb_.begin());
-  std::copy(y_.begin(), y_.end(), yb_.begin());
-  std::copy(z_.begin(), z_.end(), zb_.begin());
 }
 
 namespace {
+
+// Position [m] and velocity [m/s] of one body (values).
+struct BodyValues {
+  double x, y, z, vx, vy, vz;
+};
+
+// The walls of the explicit contact law (Eq. 1) for one body class.
+struct ExplicitWall {
+  double H, R, radius;  // [m] vial half length, vial radius, body radius
+  double kappa;         // [kg/s^2]
+  double gamma;         // [kg/s]
+  bool no_attraction;
+};
+
 // Wall contacts of one body (signed distances to the nearer base and to the lateral surface). With
-// `apply`, adds the explicit spring-dashpot force (Eq. 1) to f and its dashpot part to g (when Energy);
-// in any case adds the spring energy to u (when Energy). Returns the largest wall overlap [m].
+// `apply`, adds the explicit spring-dashpot force to f and its dashpot part to g (when Energy); in any
+// case adds the spring energy kappa delta^2 / 2 [J] to u (when Energy). Returns the largest wall overlap [m].
 template <bool Energy>
-inline double wall_contacts(double x, double y, double z, double vx, double vy, double vz, double rad, double H,
-                            double R, double kappa, double gamma, bool noatt, bool apply, double f[3], double g[3],
-                            double& u) {
+inline double wall_contacts(const BodyValues& b, const ExplicitWall& w, bool apply, double f[3], double g[3], double& u) {
   double overlap = 0;
-  const double sx = H - std::abs(x) - rad;  // gap to the nearer base
+  const double sx = w.H - std::abs(b.x) - w.radius;  // gap to the nearer base [m]
   if (sx < 0.0) {
     const double delta = -sx;
     overlap = delta;
     if (apply) {
-      const double sg = x >= 0 ? 1.0 : -1.0;
-      const double fn = normal_force(kappa, gamma, delta, sg * vx, noatt);
+      const double sg = b.x >= 0 ? 1.0 : -1.0;
+      const double fn = normal_force(w.kappa, w.gamma, delta, sg * b.vx, w.no_attraction);  // Eq. (1) [N]
       f[0] -= sg * fn;
-      if constexpr (Energy) g[0] -= sg * (fn - kappa * delta);
+      if constexpr (Energy) g[0] -= sg * (fn - w.kappa * delta);
     }
-    if constexpr (Energy) u += 0.5 * kappa * delta * delta;
+    if constexpr (Energy) u += 0.5 * w.kappa * delta * delta;
   }
-  const double rho2 = y * y + z * z, lr = R - rad;
+  const double rho2 = b.y * b.y + b.z * b.z, lr = w.R - w.radius;
   if (rho2 > lr * lr) {
     const double rho = std::sqrt(rho2);
-    const double delta = rho - lr;
+    const double delta = rho - lr;  // lateral overlap [m]
     overlap = std::max(overlap, delta);
     if (apply) {
-      const double ny = y / rho, nz = z / rho;  // outward
-      const double fn = normal_force(kappa, gamma, delta, vy * ny + vz * nz, noatt);
+      const double ny = b.y / rho, nz = b.z / rho;  // outward
+      const double fn = normal_force(w.kappa, w.gamma, delta, b.vy * ny + b.vz * nz, w.no_attraction);  // Eq. (1)
       f[1] -= fn * ny;
       f[2] -= fn * nz;
       if constexpr (Energy) {
-        g[1] -= (fn - kappa * delta) * ny;
-        g[2] -= (fn - kappa * delta) * nz;
+        g[1] -= (fn - w.kappa * delta) * ny;
+        g[2] -= (fn - w.kappa * delta) * nz;
       }
     }
-    if constexpr (Energy) u += 0.5 * kappa * delta * delta;
+    if constexpr (Energy) u += 0.5 * w.kappa * delta * delta;
   }
   return overlap;
 }
 
+// Fictitious acceleration [m/s^2] of a body at rho = (x, y, z) moving at v in the vial frame (README
+// "Model"): m dv/dt = F - m[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] (+ m g), evaluated as
+// the affine map a_f = c + A rho + B v of the step (B has a zero diagonal).
+struct Accel {
+  double x, y, z;
+};
+inline Accel fictitious_accel(const FictitiousMap& F, const BodyValues& b) {
+  return {F.c[0] + F.A[0][0] * b.x + F.A[0][1] * b.y + F.A[0][2] * b.z + F.B[0][1] * b.vy + F.B[0][2] * b.vz,
+          F.c[1] + F.A[1][0] * b.x + F.A[1][1] * b.y + F.A[1][2] * b.z + F.B[1][0] * b.vx + F.B[1][2] * b.vz,
+          F.c[2] + F.A[2][0] * b.x + F.A[2][1] * b.y + F.A[2][2] * b.z + F.B[2][0] * b.vx + F.B[2][1] * b.vy};
+}
+
 }  // namespace
 
-template <bool Energy, bool ExplicitWalls>
-void Simulation::compute_forces_impl() {
-  const double t = time_s();
-  const VialFrameState vs = vial_frame_state(motion_, t);
-  const FictitiousMap F = fictitious_map(motion_, vs);
-  const int nblocks = static_cast<int>(block_sums_.size());
-  const double d_pp = 2.0 * r_, d_pp2 = d_pp * d_pp;
-  const double d_pb = r_ + Rb_, d_pb2 = d_pb * d_pb;
-  const double inv_m = 1.0 / m_;
+// One particle's contact force [N] and its dashpot part [N] (the latter for the energy balance only).
+struct Simulation::ContactForce {
+  double fx = 0, fy = 0, fz = 0;
+  double gx = 0, gy = 0, gz = 0;
+};
+
+template <bool Energy>
+void Simulation::particle_particle_contacts(int i, ContactForce& f, double& spring_j, double& max_overlap_m) const {
+  // Eq. (1) for every listed neighbour in contact, gathered from the full list in its fixed order:
+  // N = kappa delta + gamma d(delta)/dt along the unit vector from j to i.
+  const double d_pp = 2.0 * r_, d_pp2 = d_pp * d_pp;  // contact distance [m], [m^2]
   const double kpp = pp_.kappa_kg_s2, gpp = pp_.gamma_kg_s;
-  const double kpb = pb_.kappa_kg_s2, gpb = pb_.gamma_kg_s;
-  const double kpw = pw_.kappa_kg_s2, gpw = pw_.gamma_kg_s;
-  const bool noatt = no_attraction_;
-  const double bxs = bx_[0], bys = bx_[1], bzs = bx_[2];
-  const double bvx = bv_[0], bvy = bv_[1], bvz = bv_[2];
-  const double H = H_, R = R_, rad = r_;
-  const bool track = opt_.track_ball_contacts;
-  const long step = step_;
-  for_each_index(nblocks, parallel_, [&](int b) {
-    const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
-    double fbx = 0, fby = 0, fbz = 0, w_new = 0, d_new = 0, u = 0;
-    double gbx = 0, gby = 0, gbz = 0;  // dashpot part of the reaction on the ball [N]
-    double mo_pp = 0, mo_pb = 0, mo_pw = 0;
-    for (int i = i0; i < i1; ++i) {
-      const double xi = x_[i], yi = y_[i], zi = z_[i];
-      const double vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
-      // Fictitious acceleration (README "Model"): -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] + g.
-      const double afx = F.c[0] + F.A[0][0] * xi + F.A[0][1] * yi + F.A[0][2] * zi + F.B[0][1] * vyi + F.B[0][2] * vzi;
-      const double afy = F.c[1] + F.A[1][0] * xi + F.A[1][1] * yi + F.A[1][2] * zi + F.B[1][0] * vxi + F.B[1][2] * vzi;
-      const double afz = F.c[2] + F.A[2][0] * xi + F.A[2][1] * yi + F.A[2][2] * zi + F.B[2][0] * vxi + F.B[2][1] * vyi;
-      double fx = 0, fy = 0, fz = 0;     // contact force [N]
-      double gx = 0, gy = 0, gz = 0;     // its dashpot part [N] (energy balance only)
-      // Particle-particle contacts, Eq. (1), gathered from the full neighbour list.
-      const int* nb = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
-      const int cnt = nbr_count_[i];
-      for (int k = 0; k < cnt; ++k) {
-        const int j = nb[k];
-        const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
-        const double d2 = ex * ex + ey * ey + ez * ez;
-        if (d2 >= d_pp2) continue;
-        const double d = std::sqrt(d2);
-        const double inv_d = d > 0 ? 1.0 / d : 0.0;
-        const double nx = ex * inv_d, ny = ey * inv_d, nz = ez * inv_d;
-        const double delta = d_pp - d;                                                     // overlap [m]
-        const double ddot = -((vxi - vx_[j]) * nx + (vyi - vy_[j]) * ny + (vzi - vz_[j]) * nz);  // [m/s]
-        const double f = normal_force(kpp, gpp, delta, ddot, noatt);
-        fx += f * nx;
-        fy += f * ny;
-        fz += f * nz;
-        mo_pp = std::max(mo_pp, delta);
-        if constexpr (Energy) {
-          const double fd = f - kpp * delta;  // dashpot part (after clipping)
-          gx += fd * nx;
-          gy += fd * ny;
-          gz += fd * nz;
-          u += 0.25 * kpp * delta * delta;  // each pair is visited from both sides
-        }
-      }
-      // Particle-ball contact.
-      {
-        const double ex = xi - bxs, ey = yi - bys, ez = zi - bzs;
-        const double d2 = ex * ex + ey * ey + ez * ez;
-        if (d2 < d_pb2) {
-          const double d = std::sqrt(d2);
-          const double inv_d = d > 0 ? 1.0 / d : 0.0;
-          const double nx = ex * inv_d, ny = ey * inv_d, nz = ez * inv_d;
-          const double delta = d_pb - d;
-          const double ddot = -((vxi - bvx) * nx + (vyi - bvy) * ny + (vzi - bvz) * nz);
-          const double f = normal_force(kpb, gpb, delta, ddot, noatt);
-          fx += f * nx;
-          fy += f * ny;
-          fz += f * nz;
-          fbx -= f * nx;  // reaction on the ball
-          fby -= f * ny;
-          fbz -= f * nz;
-          mo_pb = std::max(mo_pb, delta);
-          if (track) ball_contact_step_[i] = step;
-          if constexpr (Energy) {
-            const double fd = f - kpb * delta;
-            gx += fd * nx;
-            gy += fd * ny;
-            gz += fd * nz;
-            u += 0.5 * kpb * delta * delta;
-            gbx -= fd * nx;
-            gby -= fd * ny;
-            gbz -= fd * nz;
-          }
-        }
-      }
-      // Particle-wall contacts (signed distance: a body past the wall is still pushed back).
-      {
-        double f[3] = {0, 0, 0}, g[3] = {0, 0, 0};
-        mo_pw = std::max(mo_pw, wall_contacts<Energy>(xi, yi, zi, vxi, vyi, vzi, rad, H, R, kpw, gpw, noatt,
-                                                       ExplicitWalls, f, g, u));
-        fx += f[0], fy += f[1], fz += f[2];
-        if constexpr (Energy) gx += g[0], gy += g[1], gz += g[2];
-      }
-      ax_[i] = afx + fx * inv_m;
-      ay_[i] = afy + fy * inv_m;
-      az_[i] = afz + fz * inv_m;
-      if constexpr (Energy) {
-        efx_[i] = afx;
-        efy_[i] = afy;
-        efz_[i] = afz;
-        edx_[i] = gx * inv_m;
-        edy_[i] = gy * inv_m;
-        edz_[i] = gz * inv_m;
-        w_new += afx * dxs_[i] + afy * dys_[i] + afz * dzs_[i];
-        d_new -= gx * inv_m * dxs_[i] + gy * inv_m * dys_[i] + gz * inv_m * dzs_[i];
-      }
+  const double xi = x_[i], yi = y_[i], zi = z_[i];
+  const double vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
+  const int* nb = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
+  const int cnt = nbr_count_[i];
+  for (int k = 0; k < cnt; ++k) {
+    const int j = nb[k];
+    const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
+    const double d2 = ex * ex + ey * ey + ez * ez;
+    if (d2 >= d_pp2) continue;
+    const double d = std::sqrt(d2);
+    const double inv_d = d > 0 ? 1.0 / d : 0.0;
+    const double nx = ex * inv_d, ny = ey * inv_d, nz = ez * inv_d;
+    const double delta = d_pp - d;                                                          // overlap [m]
+    const double ddot = -((vxi - vx_[j]) * nx + (vyi - vy_[j]) * ny + (vzi - vz_[j]) * nz);  // [m/s]
+    const double fn = normal_force(kpp, gpp, delta, ddot, no_attraction_);                   // Eq. (1) [N]
+    f.fx += fn * nx;
+    f.fy += fn * ny;
+    f.fz += fn * nz;
+    max_overlap_m = std::max(max_overlap_m, delta);
+    if constexpr (Energy) {
+      const double fd = fn - kpp * delta;  // dashpot part (after clipping)
+      f.gx += fd * nx;
+      f.gy += fd * ny;
+      f.gz += fd * nz;
+      spring_j += 0.25 * kpp * delta * delta;  // each pair is visited from both sides
     }
-    block_sums_[b] = {fbx, fby, fbz, 0.5 * m_ * w_new, 0.5 * m_ * d_new, u, gbx, gby, gbz, 0, 0, 0};
-    block_max_[b] = {mo_pp, mo_pb, mo_pw, 0};
-  });
-  // Ball: reaction of the powder (summed in fixed block order), fictitious force, walls.
-  double fb[3] = {0, 0, 0}, w_new = 0, d_new = 0, u = 0;
-  double mo_pp = 0, mo_pb = 0, mo_pw = 0;
-  for (int b = 0; b < nblocks; ++b) {
-    fb[0] += block_sums_[b][0];
-    fb[1] += block_sums_[b][1];
-    fb[2] += block_sums_[b][2];
-    w_new += block_sums_[b][3];
-    d_new += block_sums_[b][4];
-    u += block_sums_[b][5];
-    mo_pp = std::max(mo_pp, block_max_[b][0]);
-    mo_pb = std::max(mo_pb, block_max_[b][1]);
-    mo_pw = std::max(mo_pw, block_max_[b][2]);
   }
+}
+
+template <bool Energy>
+void Simulation::particle_ball_contact(int i, ContactForce& f, ForceBlock& acc, double& max_overlap_m) {
+  // Eq. (1) between particle i and the ball; the ball takes the reaction.
+  const double d_pb = r_ + Rb_, d_pb2 = d_pb * d_pb;  // contact distance [m], [m^2]
+  const double kpb = pb_.kappa_kg_s2, gpb = pb_.gamma_kg_s;
+  const double ex = x_[i] - bx_[0], ey = y_[i] - bx_[1], ez = z_[i] - bx_[2];
+  const double d2 = ex * ex + ey * ey + ez * ez;
+  if (!(d2 < d_pb2)) return;  // no contact (as written, a NaN distance is no contact either)
+  const double d = std::sqrt(d2);
+  const double inv_d = d > 0 ? 1.0 / d : 0.0;
+  const double nx = ex * inv_d, ny = ey * inv_d, nz = ez * inv_d;
+  const double delta = d_pb - d;  // overlap [m]
+  const double ddot = -((vx_[i] - bv_[0]) * nx + (vy_[i] - bv_[1]) * ny + (vz_[i] - bv_[2]) * nz);  // [m/s]
+  const double fn = normal_force(kpb, gpb, delta, ddot, no_attraction_);  // Eq. (1) [N]
+  f.fx += fn * nx;
+  f.fy += fn * ny;
+  f.fz += fn * nz;
+  acc.ball_force_n[0] -= fn * nx;  // reaction on the ball
+  acc.ball_force_n[1] -= fn * ny;
+  acc.ball_force_n[2] -= fn * nz;
+  max_overlap_m = std::max(max_overlap_m, delta);
+  if (opt_.track_ball_contacts) ball_contact_step_[i] = step_;
+  if constexpr (Energy) {
+    const double fd = fn - kpb * delta;
+    f.gx += fd * nx;
+    f.gy += fd * ny;
+    f.gz += fd * nz;
+    acc.spring_j += 0.5 * kpb * delta * delta;
+    acc.ball_dashpot_n[0] -= fd * nx;
+    acc.ball_dashpot_n[1] -= fd * ny;
+    acc.ball_dashpot_n[2] -= fd * nz;
+  }
+}
+
+template <bool Energy, bool ExplicitWalls>
+void Simulation::powder_forces_block(int b, const FictitiousMap& F) {
+  const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
+  const double inv_m = 1.0 / m_;  // [1/kg]
+  const ExplicitWall walls{H_, R_, r_, pw_.kappa_kg_s2, pw_.gamma_kg_s, no_attraction_};
+  ForceBlock acc;
+  BlockMaxOverlap mo;
+  double w_new = 0, d_new = 0;  // [m^2/s^2] per unit particle mass, scaled below
+  for (int i = i0; i < i1; ++i) {
+    const BodyValues body{x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i]};
+    const Accel af = fictitious_accel(F, body);  // README "Model": -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v]
+    ContactForce f;
+    particle_particle_contacts<Energy>(i, f, acc.spring_j, mo.particle_particle_m);
+    particle_ball_contact<Energy>(i, f, acc, mo.particle_ball_m);
+    {  // particle-wall contacts, Eq. (1) (signed distance: a body past the wall is still pushed back)
+      double fw[3] = {0, 0, 0}, gw[3] = {0, 0, 0};
+      mo.particle_wall_m = std::max(mo.particle_wall_m, wall_contacts<Energy>(body, walls, ExplicitWalls, fw, gw, acc.spring_j));
+      f.fx += fw[0], f.fy += fw[1], f.fz += fw[2];
+      if constexpr (Energy) f.gx += gw[0], f.gy += gw[1], f.gz += gw[2];
+    }
+    ax_[i] = af.x + f.fx * inv_m;  // m dv/dt = F - m [fictitious terms]
+    ay_[i] = af.y + f.fy * inv_m;
+    az_[i] = af.z + f.fz * inv_m;
+    if constexpr (Energy) {
+      efx_[i] = af.x;
+      efy_[i] = af.y;
+      efz_[i] = af.z;
+      edx_[i] = f.gx * inv_m;
+      edy_[i] = f.gy * inv_m;
+      edz_[i] = f.gz * inv_m;
+      w_new += af.x * dxs_[i] + af.y * dys_[i] + af.z * dzs_[i];
+      d_new -= f.gx * inv_m * dxs_[i] + f.gy * inv_m * dys_[i] + f.gz * inv_m * dzs_[i];
+    }
+  }
+  acc.work_new_j = 0.5 * m_ * w_new;  // trapezoid: (F(n) + F(n+1))/2 . dx, second half
+  acc.dissipated_new_j = 0.5 * m_ * d_new;
+  force_blocks_[b] = acc;
+  overlap_blocks_[b] = mo;
+}
+
+template <bool Energy>
+void Simulation::ball_forces(const VialFrameState& vs) {
+  // Reaction of the powder and the powder's energy terms, summed in fixed block order.
+  double fb[3] = {0, 0, 0}, g[3] = {0, 0, 0}, w_new = 0, d_new = 0, u = 0;  // [N], [N], [J], [J], [J]
+  BlockMaxOverlap mo;
+  for (int b = 0; b < blocks_; ++b) {
+    const ForceBlock& blk = force_blocks_[b];
+    for (int c = 0; c < 3; ++c) fb[c] += blk.ball_force_n[c];
+    for (int c = 0; c < 3; ++c) g[c] += blk.ball_dashpot_n[c];
+    w_new += blk.work_new_j;
+    d_new += blk.dissipated_new_j;
+    u += blk.spring_j;
+    mo.particle_particle_m = std::max(mo.particle_particle_m, overlap_blocks_[b].particle_particle_m);
+    mo.particle_ball_m = std::max(mo.particle_ball_m, overlap_blocks_[b].particle_ball_m);
+    mo.particle_wall_m = std::max(mo.particle_wall_m, overlap_blocks_[b].particle_wall_m);
+  }
+  // Fictitious force on the ball (README "Model") and its wall contacts, Eq. (1).
   const Eigen::Vector3d af =
       fictitious_acceleration(motion_, vs, Eigen::Vector3d(bx_[0], bx_[1], bx_[2]), Eigen::Vector3d(bv_[0], bv_[1], bv_[2]));
-  double g[3] = {0, 0, 0};  // dashpot part of the ball's forces [N]
-  for (int b = 0; b < nblocks; ++b)
-    for (int c = 0; c < 3; ++c) g[c] += block_sums_[b][6 + c];
-  const double mo_bw = wall_contacts<Energy>(bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], Rb_, H, R,
-                                             bw_.kappa_kg_s2, bw_.gamma_kg_s, noatt, !exact_bw_, fb, g, u);
-  for (int c = 0; c < 3; ++c) ba_[c] = af(c) + fb[c] / M_;
+  const BodyValues ball{bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2]};
+  const ExplicitWall walls{H_, R_, Rb_, bw_.kappa_kg_s2, bw_.gamma_kg_s, no_attraction_};
+  const double mo_bw = wall_contacts<Energy>(ball, walls, !exact_bw_, fb, g, u);
+  for (int c = 0; c < 3; ++c) ba_[c] = af(c) + fb[c] / M_;  // m dv/dt = F - m [fictitious terms]
   if constexpr (Energy) {
     // Trapezoid line integrals along the step's displacement: (F(n) + F(n+1))/2 . dx.
     for (int c = 0; c < 3; ++c) {
@@ -714,11 +691,22 @@ void Simulation::compute_forces_impl() {
     energy_.dissipated_j += step_diss_old_ + d_new + step_exact_dissipation_;
     step_work_old_ = step_diss_old_ = step_exact_dissipation_ = 0;
   }
-  const double dmin_pp = 2 * r_, dmin_pb = 2 * r_, dmin_pw = 2 * r_, dmin_bw = 2 * Rb_;
-  max_overlap_[int(PairClass::ParticleParticle)] = std::max(max_overlap_[int(PairClass::ParticleParticle)], mo_pp / dmin_pp);
-  max_overlap_[int(PairClass::ParticleBall)] = std::max(max_overlap_[int(PairClass::ParticleBall)], mo_pb / dmin_pb);
-  max_overlap_[int(PairClass::ParticleWall)] = std::max(max_overlap_[int(PairClass::ParticleWall)], mo_pw / dmin_pw);
-  max_overlap_[int(PairClass::BallWall)] = std::max(max_overlap_[int(PairClass::BallWall)], mo_bw / dmin_bw);
+  // Overlap ratios: overlap / diameter of the smaller body.
+  auto record = [&](PairClass c, double overlap_m, double d_m) {
+    max_overlap_[int(c)] = std::max(max_overlap_[int(c)], overlap_m / d_m);
+  };
+  record(PairClass::ParticleParticle, mo.particle_particle_m, 2 * r_);
+  record(PairClass::ParticleBall, mo.particle_ball_m, 2 * r_);
+  record(PairClass::ParticleWall, mo.particle_wall_m, 2 * r_);
+  record(PairClass::BallWall, mo_bw, 2 * Rb_);
+}
+
+template <bool Energy, bool ExplicitWalls>
+void Simulation::compute_forces_impl() {
+  const VialFrameState vs = vial_frame_state(motion_, time_s());
+  const FictitiousMap F = fictitious_map(motion_, vs);
+  for_each_index(blocks_, parallel_, [&](int b) { powder_forces_block<Energy, ExplicitWalls>(b, F); });
+  ball_forces<Energy>(vs);
 }
 
 void Simulation::compute_forces() {
@@ -732,24 +720,23 @@ void Simulation::compute_forces() {
 void Simulation::kick() {
   const double h = 0.5 * dt_;
   for_each_index(n_, parallel_, [&](int i) {
-    kick_body(y_[i], z_[i], vx_[i], vy_[i], vz_[i], ax_[i], ay_[i], az_[i], wall_flags_[i], flow_f_[2 * i],
-              flow_f_[2 * i + 1], h);
+    kick_body(BodyRef{x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i], ax_[i], ay_[i], az_[i]}, wall_flags_[i],
+              &flow_f_[2 * i], h);
   });
-  kick_body(bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], ba_[0], ba_[1], ba_[2], ball_flags_, ball_flow_f_[0],
-            ball_flow_f_[1], h);
+  kick_body(BodyRef{bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2], ba_[0], ba_[1], ba_[2]}, ball_flags_, ball_flow_f_,
+            h);
 }
 
 void Simulation::update_energy_after_kick() {
-  const int nblocks = static_cast<int>(block_sums_.size());
-  for_each_index(nblocks, parallel_, [&](int b) {
+  for_each_index(blocks_, parallel_, [&](int b) {
     const int i0 = b * kBlock, i1 = std::min(n_, i0 + kBlock);
-    double ke = 0;
-    for (int i = i0; i < i1; ++i) ke += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
-    block_sums_[b][9] = ke;
+    double v2 = 0;  // [m^2/s^2]
+    for (int i = i0; i < i1; ++i) v2 += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
+    kinetic_blocks_[b] = v2;
   });
-  double ke = 0;
-  for (int b = 0; b < nblocks; ++b) ke += block_sums_[b][9];
-  energy_.kinetic_j = 0.5 * m_ * ke + ball_kinetic_energy_j();
+  double v2 = 0;
+  for (int b = 0; b < blocks_; ++b) v2 += kinetic_blocks_[b];
+  energy_.kinetic_j = 0.5 * m_ * v2 + ball_kinetic_energy_j();
   energy_.max_abs_residual_j = std::max(energy_.max_abs_residual_j, std::abs(energy_.residual_j()));
 }
 

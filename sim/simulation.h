@@ -11,9 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "cell_grid.h"
 #include "contact.h"
 #include "kinematics.h"
 #include "scene.h"
+#include "skin.h"
+#include "vec3.h"
 
 namespace millviz {
 
@@ -45,10 +48,6 @@ std::vector<ClassReport> stability_report(const Scene& s, bool numerical = true)
 void require_stable(const Scene& s);
 
 VialMotionParams vial_motion_params(const Scene& s);
-
-struct Vec3 {
-  double x = 0, y = 0, z = 0;
-};
 
 // A ball-wall impact: a period during which the ball's surface is within impact_gap of one wall.
 struct Impact {
@@ -142,13 +141,47 @@ class Simulation {
   void load_state(long step, const std::vector<double>& state);
 
  private:
+  // Per-block results of each pass over the powder (blocks of kBlock bodies, summed in block order so
+  // that the reductions do not depend on the thread count).
+  struct DriftBlock {               // kick_drift
+    double exact_dissipated_j = 0;  // [J] dissipated by the exact wall flows
+    double work_old_j = 0;          // [J] first half of the fictitious work's trapezoid, F(n) . dx
+    double dissipated_old_j = 0;    // [J] first half of the dashpot dissipation's trapezoid
+    SkinMonitor skin;               // displacements since the last neighbour build
+    bool non_finite = false;        // a position became NaN or inf
+  };
+  struct ForceBlock {                    // compute_forces
+    double ball_force_n[3] = {0, 0, 0};  // [N] reaction of the powder on the ball
+    double ball_dashpot_n[3] = {0, 0, 0};  // [N] its dashpot part
+    double work_new_j = 0;               // [J] second half of the fictitious work's trapezoid, F(n+1) . dx
+    double dissipated_new_j = 0;         // [J] second half of the dashpot dissipation's trapezoid
+    double spring_j = 0;                 // [J] spring energy of the powder's contacts
+  };
+  struct BlockMaxOverlap {  // compute_forces: largest overlaps [m] per contact class
+    double particle_particle_m = 0, particle_ball_m = 0, particle_wall_m = 0;
+  };
+  struct ContactForce;  // one particle's contact force and its dashpot part (simulation.cpp)
+
+  void init_contacts();
+  void init_state();
+  void init_neighbour_grid();
   void kick_drift();
+  DriftBlock kick_drift_block(int b);
   void kick();
   template <bool Energy, bool ExplicitWalls>
   void compute_forces_impl();
+  template <bool Energy, bool ExplicitWalls>
+  void powder_forces_block(int b, const FictitiousMap& F);
+  template <bool Energy>
+  void particle_particle_contacts(int i, ContactForce& f, double& spring_j, double& max_overlap_m) const;
+  template <bool Energy>
+  void particle_ball_contact(int i, ContactForce& f, ForceBlock& acc, double& max_overlap_m);
+  template <bool Energy>
+  void ball_forces(const VialFrameState& vs);
   void update_energy_after_kick();
   void check_finite_at(long step);
   void reorder_spatially();
+  void fill_neighbour_lists();
 
   Scene scene_;
   SimOptions opt_;
@@ -168,15 +201,12 @@ class Simulation {
   std::vector<int> id_, index_of_;    // internal index -> particle id, and back
   // ball
   double bx_[3] = {0, 0, 0}, bv_[3] = {0, 0, 0}, ba_[3] = {0, 0, 0};
-  double bxb_[3] = {0, 0, 0};
   // neighbour list (full, fixed capacity per particle)
   double skin_ = 0, cutoff_ = 0;
   int nbr_cap_ = 48;
   std::vector<int> nbr_, nbr_count_;
-  std::vector<int> cell_start_, cell_fill_, cell_of_, sorted_, octant_;
-  int grid_n_[3] = {0, 0, 0};
-  double grid_lo_[3] = {0, 0, 0};
-  double cell_size_ = 0;
+  CellGrid grid_;                     // cells of twice the list cutoff over the vial
+  std::vector<int> cell_of_, octant_;  // per body at the last build: its cell and its 2x2x2 block
   long builds_ = 0;
   bool rebuild_forced_ = true;
   // observers' data
@@ -194,11 +224,14 @@ class Simulation {
   double step_exact_dissipation_ = 0, step_work_old_ = 0, step_diss_old_ = 0;
   std::array<double, kPairClassCount> max_overlap_{};
   std::vector<std::string> notes_;
-  // block partial sums (fixed blocking keeps reductions independent of the thread count)
+  // block partial results (fixed blocking keeps reductions independent of the thread count)
   static constexpr int kBlock = 256;
   static constexpr int kReorderEvery = 8;  // neighbour builds between spatial reorders
-  std::vector<std::array<double, 12>> block_sums_;
-  std::vector<std::array<double, 4>> block_max_;
+  int blocks_ = 1;
+  std::vector<DriftBlock> drift_blocks_;
+  std::vector<ForceBlock> force_blocks_;
+  std::vector<BlockMaxOverlap> overlap_blocks_;
+  std::vector<double> kinetic_blocks_;  // sum of v^2 [m^2/s^2] per block (update_energy_after_kick)
 };
 
 }  // namespace millviz

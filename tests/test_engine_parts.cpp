@@ -1,0 +1,174 @@
+// The engine's parts on their own: the JMAK header (included first: it must need nothing else), the
+// cell grid against a brute-force O(N^2) search, the skin monitor's rebuild rule, and the initial state
+// against what a fresh simulation reports by id.
+#include "jmak.h"
+#include "initial_state.h"
+#include "cell_grid.h"
+#include "skin.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "simulation.h"
+#include "test_util.h"
+
+using namespace millviz;
+
+namespace {
+
+struct Points {
+  std::vector<double> x, y, z;
+};
+
+// Uniform points in [-h, h]^3, some of them beyond the grid's box (edge cells must take them).
+Points random_points(int n, double h, unsigned seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(-h, h);
+  Points p;
+  for (int i = 0; i < n; ++i) p.x.push_back(u(g)), p.y.push_back(u(g)), p.z.push_back(u(g));
+  return p;
+}
+
+std::vector<int> brute_force(const Points& p, int i, double cut, bool strict) {
+  std::vector<int> out;
+  for (int j = 0; j < static_cast<int>(p.x.size()); ++j) {
+    const double ex = p.x[i] - p.x[j], ey = p.y[i] - p.y[j], ez = p.z[i] - p.z[j];
+    const double d2 = ex * ex + ey * ey + ez * ez;
+    if (j != i && (strict ? d2 < cut * cut : d2 <= cut * cut)) out.push_back(j);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Jmak, Equation2AndItsInverseInClosedForm) {
+  const double k = 684.5, n = 1.649, tau = 0.01;
+  EXPECT_EQ(jmak_alpha(k, n, tau), 1.0 - std::exp(-k * std::pow(tau, n)));  // the same expression, bit for bit
+  EXPECT_EQ(jmak_time(k, n, 0.5), std::pow(-std::log1p(-0.5) / k, 1.0 / n));
+  EXPECT_EQ(jmak_alpha(k, n, 0.0), 0.0);
+}
+
+TEST(CellGrid, OctantQueryFindsEveryPairOfTheBruteForceSearch) {
+  // The engine's use: cells of twice the cutoff, the 2x2x2 cells of a body's octant.
+  const double cut = 1e-3, cell = 2 * cut, h = 0.01;
+  const int cells = static_cast<int>(std::ceil(2 * (h + cell) / cell)) + 1;  // one cell beyond, as the engine has it
+  CellGrid grid({-h - cell, -h - cell, -h - cell}, cell, {cells, cells, cells});
+  const Points p = random_points(3000, h + 1.5 * cell, 7);  // some beyond the grid's lower faces
+  std::vector<int> cell_of(p.x.size()), octant(p.x.size());
+  for (std::size_t i = 0; i < p.x.size(); ++i) {
+    const auto pl = grid.place(p.x[i], p.y[i], p.z[i]);
+    cell_of[i] = pl.cell, octant[i] = pl.octant;
+  }
+  grid.sort(cell_of);
+  long pairs = 0;
+  for (int i = 0; i < static_cast<int>(p.x.size()); ++i) {
+    std::vector<int> got;
+    grid.for_each_in_octant(octant[i], [&](int j) {
+      const double ex = p.x[i] - p.x[j], ey = p.y[i] - p.y[j], ez = p.z[i] - p.z[j];
+      if (j != i && ex * ex + ey * ey + ez * ez < cut * cut) got.push_back(j);
+    });
+    std::sort(got.begin(), got.end());
+    const std::vector<int> want = brute_force(p, i, cut, true);
+    ASSERT_EQ(got, want) << "body " << i;
+    pairs += static_cast<long>(want.size());
+  }
+  EXPECT_GT(pairs, 1000);  // the test sees many pairs, not an empty space
+}
+
+TEST(CellGrid, NearQueryOfACoveringGridFindsEveryPairOfTheBruteForceSearch) {
+  // The proximity log's and the reaction's use: cells of at least the reach, the 3x3x3 cells around.
+  const double reach = 1.1e-3, h = 0.008;
+  const CellGrid grid = CellGrid::covering({-h, -h, -h}, {h, h, h}, reach, 100000);
+  EXPECT_GE(grid.cell_m(), reach);
+  const Points p = random_points(2500, 1.3 * h, 11);
+  std::vector<int> cell_of(p.x.size());
+  for (std::size_t i = 0; i < p.x.size(); ++i) cell_of[i] = grid.cell_at(p.x[i], p.y[i], p.z[i]);
+  CellGrid g = grid;
+  g.sort(cell_of);
+  for (int i = 0; i < static_cast<int>(p.x.size()); ++i) {
+    std::vector<int> got;
+    g.for_each_near(cell_of[i], [&](int j) {
+      const double ex = p.x[i] - p.x[j], ey = p.y[i] - p.y[j], ez = p.z[i] - p.z[j];
+      if (j != i && ex * ex + ey * ey + ez * ez <= reach * reach) got.push_back(j);
+    });
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, brute_force(p, i, reach, false)) << "body " << i;
+  }
+}
+
+TEST(CellGrid, CoveringGridStaysWithinItsCellBudget) {
+  const CellGrid g = CellGrid::covering({-1, -1, -1}, {1, 1, 1}, 1e-4, 5000);  // 2e4^3 cells of the reach
+  EXPECT_LE(g.cell_count(), 5000);
+  EXPECT_GE(g.cell_m(), 1e-4);
+}
+
+TEST(CellGrid, SortKeepsAscendingIndicesWithinACellAndLeavesOutNegativeCells) {
+  CellGrid g({0, 0, 0}, 1.0, {2, 1, 1});
+  g.sort({1, 0, -1, 1, 0, -1});
+  EXPECT_EQ(g.order(), (std::vector<int>{1, 4, 0, 3}));
+  std::vector<int> seen;
+  g.for_each_near(0, [&](int j) { seen.push_back(j); });
+  EXPECT_EQ(seen, (std::vector<int>{1, 4, 0, 3}));
+}
+
+TEST(SkinMonitor, RebuildWhenTheTwoLargestDisplacementsTogetherExceedTheSkin) {
+  const double skin = 4e-4;
+  {
+    SkinMonitor m;  // one body alone may move up to the whole skin: nothing can have come closer than that
+    m.add(std::pow(0.99 * skin, 2));
+    EXPECT_FALSE(m.exceeded(skin));
+    m.add(std::pow(1.01 * skin, 2));
+    EXPECT_TRUE(m.exceeded(skin));
+  }
+  {
+    SkinMonitor m;  // two bodies moving towards each other: each may move half the skin
+    m.add(std::pow(0.499 * skin, 2));
+    m.add(std::pow(0.499 * skin, 2));
+    EXPECT_FALSE(m.exceeded(skin));
+    m.add(std::pow(0.502 * skin, 2));  // the two largest are now 0.502 and 0.499 of the skin
+    EXPECT_TRUE(m.exceeded(skin));
+  }
+  {
+    SkinMonitor a, b, all;  // merging per-block monitors equals one pass over all bodies
+    const double d[6] = {1e-9, 4e-8, 3e-8, 4e-8, 2e-9, 1e-8};
+    for (int k = 0; k < 6; ++k) (k < 3 ? a : b).add(d[k]), all.add(d[k]);
+    SkinMonitor m;
+    m.merge(a);
+    m.merge(b);
+    EXPECT_EQ(m.largest_m2, all.largest_m2);
+    EXPECT_EQ(m.second_m2, all.second_m2);
+    EXPECT_EQ(m.second_m2, 4e-8);  // a tie counts twice
+  }
+}
+
+TEST(InitialState, MatchesTheFreshSimulationByParticleId) {
+  const Scene s = test::scene_from("");  // the paper's 5000 particles
+  const InitialState st = initial_state(s);
+  ASSERT_EQ(static_cast<int>(st.x.size()), s.particle_count);
+  SimOptions o;
+  Simulation sim(s, o);
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  for (int id = 0; id < s.particle_count; ++id) {
+    ASSERT_EQ(st.x[id], X[id]) << id;
+    ASSERT_EQ(st.y[id], Y[id]) << id;
+    ASSERT_EQ(st.z[id], Z[id]) << id;
+  }
+  EXPECT_EQ(st.ball.x, sim.ball_position().x);
+  EXPECT_EQ(st.ball.y, sim.ball_position().y);
+  EXPECT_EQ(st.ball.z, sim.ball_position().z);
+  EXPECT_EQ(st.notes, sim.notes());
+  // The lattice itself: layers along x from block_x_min_m, spaced by lattice_spacing_m, ids in layer order.
+  EXPECT_EQ(st.x[0], s.block_x_min_m);
+  EXPECT_GT(st.x[s.particle_count - 1], st.x[0]);
+  for (int id = 1; id < s.particle_count; ++id) EXPECT_GE(st.x[id], st.x[id - 1]);
+}
+
+TEST(InitialState, RefusesAnArrayThatDoesNotFitTheVial) {
+  const Scene s = test::scene_from("[charge]\nparticle_count = 200000\n");
+  EXPECT_THROW(initial_state(s), SceneError);
+}
