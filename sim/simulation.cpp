@@ -492,7 +492,8 @@ struct ExplicitWall {
 // `apply`, adds the explicit spring-dashpot force to f and its dashpot part to g (when Energy); in any
 // case adds the spring energy kappa delta^2 / 2 [J] to u (when Energy). Returns the largest wall overlap [m].
 template <bool Energy>
-inline double wall_contacts(const BodyValues& b, const ExplicitWall& w, bool apply, double f[3], double g[3], double& u) {
+inline double wall_contacts(const BodyValues& b, const ExplicitWall& w, bool apply, double f[3], double g[3],
+                            double& u) {
   double overlap = 0;
   const double sx = w.H - std::abs(b.x) - w.radius;  // gap to the nearer base [m]
   if (sx < 0.0) {
@@ -625,13 +626,15 @@ void Simulation::powder_forces_block(int b, const FictitiousMap& F) {
   double w_new = 0, d_new = 0;  // [m^2/s^2] per unit particle mass, scaled below
   for (int i = i0; i < i1; ++i) {
     const BodyValues body{x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i]};
-    const Accel af = fictitious_accel(F, body);  // README "Model": -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v]
+    // README "Model": a_f = -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] [m/s^2]
+    const Accel af = fictitious_accel(F, body);
     ContactForce f;
     particle_particle_contacts<Energy>(i, f, acc.spring_j, mo.particle_particle_m);
     particle_ball_contact<Energy>(i, f, acc, mo.particle_ball_m);
     {  // particle-wall contacts, Eq. (1) (signed distance: a body past the wall is still pushed back)
       double fw[3] = {0, 0, 0}, gw[3] = {0, 0, 0};
-      mo.particle_wall_m = std::max(mo.particle_wall_m, wall_contacts<Energy>(body, walls, ExplicitWalls, fw, gw, acc.spring_j));
+      const double overlap = wall_contacts<Energy>(body, walls, ExplicitWalls, fw, gw, acc.spring_j);
+      mo.particle_wall_m = std::max(mo.particle_wall_m, overlap);
       f.fx += fw[0], f.fy += fw[1], f.fz += fw[2];
       if constexpr (Energy) f.gx += gw[0], f.gy += gw[1], f.gz += gw[2];
     }
