@@ -12,7 +12,8 @@
 #include "image.h"
 #include "io.h"
 #include "plot.h"
-#include "reaction.h"
+#include "initial_state.h"
+#include "jmak.h"
 #include "renderer.h"
 
 namespace millviz {
@@ -155,10 +156,9 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
   const RunData& r = need(runs, "run01");
   const Scene& s = r.scene;
   // three nearest neighbours in the initial lattice: the particle nearest the block centre and its two
-  // nearest neighbours (the initial lattice is reconstructed exactly as the engine builds it)
-  SimOptions so;
-  Simulation sim(s, so);
-  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  // nearest neighbours (the initial lattice as the engine starts from it)
+  const InitialState init = initial_state(s);
+  const auto &X = init.x, &Y = init.y, &Z = init.z;
   double cx = 0, cy = 0, cz = 0;
   for (int i = 0; i < s.particle_count; ++i) cx += X[i], cy += Y[i], cz += Z[i];
   cx /= s.particle_count, cy /= s.particle_count, cz /= s.particle_count;

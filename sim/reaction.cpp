@@ -161,17 +161,6 @@ double ReactionResult::last_window_close_s() const {
   return t;
 }
 
-std::string ReactionResult::ignition_csv() const {
-  std::ostringstream o;
-  o << "particle_id,t_ig_s,igniter_id,gap_at_ignition_m\n";
-  for (int id : order) {
-    o << id << ',' << fmt(t_ig[id]) << ',' << igniter[id] << ',';
-    if (!gap_m.empty()) o << fmt(gap_m[id]);
-    o << '\n';
-  }
-  return o.str();
-}
-
 ReactionResult OnlineReaction::result() const {
   ReactionResult r;
   r.p = p_;

@@ -49,7 +49,6 @@ struct ReactionResult {
   double alpha_cum(double t_s) const;  // Eq. (3)
   std::vector<double> alphas(double t_s) const;
   double last_window_close_s() const;  // after this no particle can ignite another
-  std::string ignition_csv() const;    // particle_id,t_ig_s,igniter_id,gap_at_ignition_m
 };
 
 class OnlineReaction {
