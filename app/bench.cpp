@@ -73,7 +73,10 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
     rates.push_back(rate);
     std::printf("rep %d: %ld steps in %.3f s, %.4g particle-steps/s, %ld neighbour builds, %zu pairs in list", r + 1,
                 steps, el, rate, sim.neighbour_builds() - b0, sim.neighbour_pairs());
-    if (prox) std::printf(", proximity: %ld candidate builds, %zu candidate pairs, %zu intervals", prox->builds(), prox->candidate_pairs(), prox->interval_count());
+    if (prox)
+      std::printf(", proximity: %ld candidate builds, %ld re-anchorings, %zu candidate pairs, %.4g pair checks per step, %zu intervals",
+                  prox->builds(), prox->anchors(), prox->candidate_pairs(), static_cast<double>(prox->pair_checks()) / ((r + 1) * steps),
+                  prox->interval_count());
     std::printf("\n");
     std::fflush(stdout);
   }

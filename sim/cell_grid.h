@@ -63,11 +63,17 @@ class CellGrid {
   // within one cell edge of a body in `cell`.
   template <class F>
   void for_each_near(int cell, F&& f) const {
+    for_each_within(cell, 1, f);
+  }
+  // Calls f(j) for the bodies of the (2 rings + 1)^3 cells around `cell` (clipped at the grid's faces):
+  // every body within `rings` cell edges of a body in `cell`.
+  template <class F>
+  void for_each_within(int cell, int rings, F&& f) const {
     const int nx = n_[0], ny = n_[1], nz = n_[2];
     const int cx = cell % nx, cy = (cell / nx) % ny, cz = cell / (nx * ny);
-    for (int z = std::max(0, cz - 1); z <= std::min(nz - 1, cz + 1); ++z)
-      for (int y = std::max(0, cy - 1); y <= std::min(ny - 1, cy + 1); ++y) {
-        const int x0 = std::max(0, cx - 1), x1 = std::min(nx - 1, cx + 1);
+    for (int z = std::max(0, cz - rings); z <= std::min(nz - 1, cz + rings); ++z)
+      for (int y = std::max(0, cy - rings); y <= std::min(ny - 1, cy + rings); ++y) {
+        const int x0 = std::max(0, cx - rings), x1 = std::min(nx - 1, cx + rings);
         for (int k = start_[index(x0, y, z)], e = start_[index(x1, y, z) + 1]; k < e; ++k) f(order_[k]);
       }
   }
