@@ -325,6 +325,7 @@ void read_charge_and_initial(Reader& r, Scene& s) {
   s.block_radius_m = r.real("initial", "block_radius_m", 0.0, 0.5, "m");
   auto bp = r.reals("initial", "ball_position_m", 3, 3, -0.5, 0.5, "m");
   s.ball_position_m = {bp[0], bp[1], bp[2]};
+  s.initial_jitter_m = r.real("initial", "jitter_m", 0.0, 1e-4, "m");
 }
 
 void read_contacts(Reader& r, Scene& s) {
@@ -500,6 +501,7 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
       {"initial.block_x_min_m", d(s.block_x_min_m), "m"},
       {"initial.block_radius_m", d(s.block_radius_m), "m"},
       {"initial.ball_position_m", d(s.ball_position_m[0]) + "," + d(s.ball_position_m[1]) + "," + d(s.ball_position_m[2]), "m"},
+      {"initial.jitter_m", d(s.initial_jitter_m), "m"},
       {"contacts.reading", s.reading, "-"},
       {"contacts.contact_end", s.contact_end == ContactEnd::ZeroOverlap ? "zero_overlap" : "no_attraction", "-"},
   };

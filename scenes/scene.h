@@ -66,6 +66,7 @@ struct Scene {
   double block_x_min_m = 0;                // [m] x of the first particle layer
   double block_radius_m = 0;               // [m] radius of the disc that holds each layer
   std::array<double, 3> ball_position_m{};  // [m] initial ball centre
+  double initial_jitter_m = 0;             // [m] each body's start displaced by up to this per axis, drawn with the seed
 
   // [contacts]
   ContactSet wall_set;      // the paper's "reactor wall" set

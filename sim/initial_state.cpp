@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "io.h"
+#include "rng.h"
 
 namespace millviz {
 
@@ -58,6 +59,21 @@ void check_ball(const Scene& s, const InitialState& st, std::vector<std::string>
   if (ball_overlaps > 0) notes.push_back(std::to_string(ball_overlaps) + " particles start overlapping the ball");
 }
 
+// The seed's realisation (README "Seeds"): every body (particles by id, then the ball) displaced by a
+// uniform random offset in [-jitter, jitter) per axis [m], from the counter-based stream InitialJitter.
+void jitter(const Scene& s, InitialState& st) {
+  if (s.initial_jitter_m <= 0) return;
+  auto offset = [&](int axis, int body) {
+    const std::uint64_t u = random_u64(RngStream::InitialJitter, s.seed, static_cast<std::uint64_t>(axis),
+                                       static_cast<std::uint64_t>(body));
+    const double unit = static_cast<double>(u >> 11) * 0x1.0p-53;  // uniform in [0, 1)
+    return s.initial_jitter_m * (2 * unit - 1);
+  };
+  const int n = s.particle_count;
+  for (int i = 0; i < n; ++i) st.x[i] += offset(0, i), st.y[i] += offset(1, i), st.z[i] += offset(2, i);
+  st.ball.x += offset(0, n), st.ball.y += offset(1, n), st.ball.z += offset(2, n);
+}
+
 }  // namespace
 
 InitialState initial_state(const Scene& s) {
@@ -78,6 +94,7 @@ InitialState initial_state(const Scene& s) {
   check_array(s, st, st.notes);
   st.ball = {s.ball_position_m[0], s.ball_position_m[1], s.ball_position_m[2]};
   check_ball(s, st, st.notes);
+  jitter(s, st);
   return st;
 }
 

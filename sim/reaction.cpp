@@ -1,6 +1,7 @@
 #include "reaction.h"
 
 #include <algorithm>
+#include <iterator>
 #include <array>
 #include <sstream>
 
@@ -54,21 +55,33 @@ void OnlineReaction::ignite(int id, double t_s) {
 void OnlineReaction::ignite_first(const Simulation& sim, const ImpactLog* impacts) {
   if (!impacts) return;  // the candidates come from the impact log, observed at this step before us
   const long step = sim.step_index();
-  for (int w = 0; w < 2; ++w) {  // the two bases
-    const Impact* open = impacts->open_impact(w);
-    const std::vector<int>& cand = impacts->compressed_now(w);  // overlapping ball and base now, by id
-    if (!open || cand.empty()) continue;
-    const auto pick = random_below(cand.size(), RngStream::Ignition, seed_, static_cast<std::uint64_t>(step));
-    first_.particle = cand[pick];
-    first_.t_s = sim.time_s();
-    first_.wall = w;
-    first_.candidates = static_cast<int>(cand.size());
-    first_.impact_speed_m_s = open->normal_speed_m_s;
-    t_ig_[first_.particle] = first_.t_s;
-    order_.push_back(first_.particle);
-    n_ignited_ = 1;
+  if (pending_wall_ < 0) {
+    for (int w = 0; w < 2; ++w) {  // the two bases; base- first when both start at one step
+      if (impacts->open_impact(w) && !impacts->compressed_now(w).empty()) {
+        pending_wall_ = w;
+        pending_speed_m_s_ = impacts->open_impact(w)->normal_speed_m_s;
+        break;
+      }
+    }
+    if (pending_wall_ < 0) return;
+  }
+  if (impacts->open_impact(pending_wall_)) {  // the impact goes on: add the particles compressed now
+    std::vector<int> merged;
+    const std::vector<int>& now = impacts->compressed_now(pending_wall_);
+    std::set_union(pending_ids_.begin(), pending_ids_.end(), now.begin(), now.end(), std::back_inserter(merged));
+    pending_ids_.swap(merged);
     return;
   }
+  // the impact ended at this step (the ball left the impact gap): draw among all it compressed
+  const auto pick = random_below(pending_ids_.size(), RngStream::Ignition, seed_, static_cast<std::uint64_t>(step));
+  first_.particle = pending_ids_[pick];
+  first_.t_s = sim.time_s();
+  first_.wall = pending_wall_;
+  first_.candidates = static_cast<int>(pending_ids_.size());
+  first_.impact_speed_m_s = pending_speed_m_s_;
+  t_ig_[first_.particle] = first_.t_s;
+  order_.push_back(first_.particle);
+  n_ignited_ = 1;
 }
 
 void OnlineReaction::propagate(const Simulation& sim) {

@@ -26,12 +26,15 @@ struct ReactionParams {
   static ReactionParams from(const Scene& s);
 };
 
+// The first ignition (paper, Section 1.1): one particle drawn uniformly, with the seed, from all those
+// compressed between the ball and a base (overlapping both) during the first such impact after the
+// relaxation time, counting its steps at t >= t_relax; it ignites at the step the impact ends.
 struct IgnitionEvent {
   int particle = -1;           // particle id
-  double t_s = 0;              // [s]
+  double t_s = 0;              // [s] the impact's last step
   int wall = -1;               // base of the impact (0: base-, 1: base+)
   double impact_speed_m_s = 0;  // [m/s] ball speed towards that base when the impact opened
-  int candidates = 0;          // particles compressed between ball and base at that step
+  int candidates = 0;          // particles compressed between ball and base during the impact
 };
 
 // What a reaction gave: ignition times and igniters per particle, from the online implementation or the
@@ -80,6 +83,9 @@ class OnlineReaction {
   std::vector<int> order_;       // ignited ids in ignition order
   int n_ignited_ = 0;
   IgnitionEvent first_;
+  int pending_wall_ = -1;          // base of the first compressing impact after relaxation, while it lasts
+  std::vector<int> pending_ids_;   // particles compressed during it so far (ascending)
+  double pending_speed_m_s_ = 0;   // [m/s]
   // grid of the propagation check: the not-yet-reacting particles
   CellGrid grid_;
   std::vector<int> cell_of_;  // per id, -1: reacting (not in the grid)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <cstdint>
 #include <queue>
@@ -22,27 +23,36 @@ auto step_time(double dt) {
   return [dt](long step) { return static_cast<double>(step) * dt; };  // t = step dt, as the engine
 }
 
-// 1. First ignition: the first step at t >= t_relax with particles compressed between ball and a base
-// (base- before base+), one of them chosen with the scene's seed (as OnlineReaction::ignite_first).
-// Returns its step, -1 if there is none by the horizon.
+// 1. First ignition (IgnitionEvent): the first impact with a base that compresses particles at
+// t >= t_relax (base- before base+ at one step); one of all the particles it compresses from then on is
+// drawn with the scene's seed at the step it ends, as OnlineReaction::ignite_first. Returns that step, -1
+// if the impact has not ended by the horizon (or there is none).
 long first_ignition(const Trajectory& tr, const ReactionParams& p, double dt, std::uint64_t seed, long horizon,
                     ReactionResult& R) {
   const auto t_of = step_time(dt);
-  long s0 = -1;
-  for (const auto& c : tr.candidates()) {
-    if (c.step > horizon) break;
-    if (!(t_of(c.step) >= p.t_relax_s)) continue;
-    if (s0 >= 0 && c.step != s0) break;
-    if (s0 >= 0) continue;  // base+ record of the same step: base- was first
-    s0 = c.step;
-    const auto pick = random_below(c.ids.size(), RngStream::Ignition, seed, static_cast<std::uint64_t>(c.step));
-    R.first.particle = c.ids[pick];
-    R.first.t_s = t_of(c.step);
-    R.first.wall = c.wall;
-    R.first.candidates = static_cast<int>(c.ids.size());
-    R.first.impact_speed_m_s = c.speed_m_s;
+  const auto& cands = tr.candidates();
+  std::size_t k = 0;
+  while (k < cands.size() && cands[k].step <= horizon && !(t_of(cands[k].step) >= p.t_relax_s)) ++k;
+  if (k == cands.size() || cands[k].step > horizon) return -1;
+  const CandidateRecord& c0 = cands[k];
+  long end = -1;  // the step the impact ends: the first step after c0 at which the ball has left that base
+  for (const auto& im : tr.impacts())
+    if (im.wall == c0.wall && im.t_start_s <= t_of(c0.step) && t_of(c0.step) <= im.t_end_s) end = std::lround(im.t_end_s / dt);
+  if (end < 0 || end > horizon) return -1;
+  std::vector<int> ids, merged;
+  for (; k < cands.size() && cands[k].step <= end; ++k) {
+    if (cands[k].wall != c0.wall) continue;
+    merged.clear();
+    std::set_union(ids.begin(), ids.end(), cands[k].ids.begin(), cands[k].ids.end(), std::back_inserter(merged));
+    ids.swap(merged);
   }
-  return s0;
+  const auto pick = random_below(ids.size(), RngStream::Ignition, seed, static_cast<std::uint64_t>(end));
+  R.first.particle = ids[pick];
+  R.first.t_s = t_of(end);
+  R.first.wall = c0.wall;
+  R.first.candidates = static_cast<int>(ids.size());
+  R.first.impact_speed_m_s = c0.speed_m_s;
+  return end;
 }
 
 // The proximity intervals of d_ig as adjacency per particle (compressed rows, both directions), read

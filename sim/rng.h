@@ -9,7 +9,8 @@ namespace millviz {
 
 // Stream ids: one per random decision of the model.
 enum class RngStream : std::uint64_t {
-  Ignition = 1,  // choice of the first reacting particle among the compressed ones
+  Ignition = 1,       // choice of the first reacting particle among the compressed ones
+  InitialJitter = 2,  // displacement of each body's start (step = axis 0..2, index = body; the ball is N)
 };
 
 inline std::uint64_t mix64(std::uint64_t z) {

@@ -56,8 +56,8 @@ case_ expl_110 3 "largest stable dt" "explicit walls at 1.1 x their stability li
 scene nu40 1000 "$mech[kinematics]\nfrequency_hz = 40.0\n"
 case_ nu40 0 - "nu = 40 Hz" -- run "$tmp/nu40.toml" --t-end 0.05 --out "$tmp/out_nu40"
 fast='[reaction]\nrelaxation_periods = 0.5\n'
-scene k_big 1000 "$fast""rate_constant_per_s = 1.0e5\nalpha_min = 0.05\nignition_gap_m = 2.0e-3\n"
-case_ k_big 0 "alpha_cum reached|extinguished|every particle" "k = 1e5 1/s (window of 1.7 ms; alpha_min 0.05, d_ig 2e-3 m so that it spreads; ignition order checked)" -- run "$tmp/k_big.toml" --t-end 0.3 --out "$tmp/out_k_big"
+scene k_big 1000 "$fast""rate_constant_per_s = 1.0e5\nalpha_min = 0.05\nignition_gap_m = 5.0e-3\n"
+case_ k_big 0 "alpha_cum reached|extinguished|every particle" "k = 1e5 1/s (window of 1.7 ms; alpha_min 0.05, d_ig 5e-3 m so that it spreads; ignition order checked)" -- run "$tmp/k_big.toml" --t-end 0.3 --out "$tmp/out_k_big"
 python3 - "$tmp/out_k_big/ignition.csv" <<'PY' || { echo "FAIL: k = 1e5: ignition order"; fail=1; }
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))

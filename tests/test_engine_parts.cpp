@@ -162,10 +162,19 @@ TEST(InitialState, MatchesTheFreshSimulationByParticleId) {
   EXPECT_EQ(st.ball.y, sim.ball_position().y);
   EXPECT_EQ(st.ball.z, sim.ball_position().z);
   EXPECT_EQ(st.notes, sim.notes());
-  // The lattice itself: layers along x from block_x_min_m, spaced by lattice_spacing_m, ids in layer order.
-  EXPECT_EQ(st.x[0], s.block_x_min_m);
-  EXPECT_GT(st.x[s.particle_count - 1], st.x[0]);
-  for (int id = 1; id < s.particle_count; ++id) EXPECT_GE(st.x[id], st.x[id - 1]);
+  // The lattice itself (no jitter): layers along x from block_x_min_m, spaced by lattice_spacing_m, ids in
+  // layer order; with the jitter, every body within jitter_m of its lattice point along each axis.
+  const InitialState lat = initial_state(test::scene_from("[initial]\njitter_m = 0.0\n"));
+  EXPECT_EQ(lat.x[0], s.block_x_min_m);
+  EXPECT_GT(lat.x[s.particle_count - 1], lat.x[0]);
+  for (int id = 1; id < s.particle_count; ++id) EXPECT_GE(lat.x[id], lat.x[id - 1]);
+  ASSERT_GT(s.initial_jitter_m, 0.0);
+  double largest = 0;
+  for (int id = 0; id < s.particle_count; ++id)
+    for (double d : {st.x[id] - lat.x[id], st.y[id] - lat.y[id], st.z[id] - lat.z[id]}) largest = std::max(largest, std::abs(d));
+  EXPECT_LE(largest, s.initial_jitter_m);
+  EXPECT_GT(largest, 0.9 * s.initial_jitter_m) << "the jitter should use its whole range over 15000 draws";
+  EXPECT_NE(st.ball.x, lat.ball.x);
 }
 
 TEST(InitialState, RefusesAnArrayThatDoesNotFitTheVial) {
