@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "ensemble.h"
 #include "io.h"
 #include "run.h"
 #include "scene.h"
@@ -18,7 +19,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "figures", "table1", "convergence", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "convergence", "list", "check", "bench", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -86,6 +87,20 @@ int main(int argc, char** argv) {
   table_cmd->add_option("--out", table_out, "output folder (default out/; one folder per run)");
   table_cmd->add_flag("--no-cache", table_no_cache, "do not reuse cached trajectories from earlier commands");
 
+  EnsembleRequest ens;
+  std::string ens_reading = "design", ens_out;
+  bool ens_no_progress = false;
+  auto* ens_cmd = app.add_subcommand("ensemble", "seeds of each run: per-seed results and summaries over the seeds");
+  ens_cmd->add_option("scenes", ens.scenes, "scene names or paths, or table1 (runs 1-16)")->required();
+  ens_cmd->add_option("--seeds", ens.seeds, "seeds 1..N of each run (default 8)")->check(CLI::Range(1, 10000));
+  ens_cmd->add_option("--reading", ens_reading, "contact reading: design, literal or both")
+      ->check(CLI::IsMember({"design", "literal", "both"}));
+  ens_cmd->add_option("--jobs", ens.jobs, "worker processes (default 1)")->check(CLI::Range(1, 256));
+  ens_cmd->add_option("--threads", ens.threads, "engine threads per worker")->check(CLI::Range(1, 256));
+  ens_cmd->add_option("--out", ens_out, "output folder (default out/ensemble)");
+  ens_cmd->add_flag("--keep-logs", ens.keep_logs, "keep each trajectory in the cache after all its runs are written");
+  ens_cmd->add_flag("--no-progress", ens_no_progress, "no progress line on stderr");
+
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
   std::string check_scene;
@@ -137,6 +152,12 @@ int main(int argc, char** argv) {
     if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
     if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads);
     if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
+    if (*ens_cmd) {
+      ens.readings = ens_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{ens_reading};
+      ens.out = ens_out;
+      ens.progress = !ens_no_progress;
+      return ensemble_command(ens);
+    }
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
     if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file);

@@ -37,6 +37,8 @@ class TrajectoryStore {
   Found find(const Scene& s, TrajectoryNeeds needs, const std::filesystem::path& fallback, int threads, bool reuse);
   // Keeps a trajectory in memory for the next find() of this process.
   void hold(const std::filesystem::path& file, std::unique_ptr<Trajectory> t) { held_[file.string()] = std::move(t); }
+  // Drops a held trajectory (its memory) once no later run needs it.
+  void forget(const std::filesystem::path& file) { held_.erase(file.string()); }
 
  private:
   std::filesystem::path dir_;

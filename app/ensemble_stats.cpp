@@ -1,0 +1,179 @@
+// The ensemble's statistics (README "Ensembles"): per seed, per run over the seeds, and pooled per
+// frequency. Intervals are the 2.5 and 97.5 % empirical quantiles of the seeds' values (type 7): the
+// spread of single realisations, which is what a single paper run is one draw of.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "ensemble.h"
+#include "io.h"
+#include "run_folder.h"
+
+namespace millviz {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  if (!fs::exists(p)) return rows;
+  std::istringstream in(read_file(p));
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> r;
+    std::string cell;
+    std::istringstream ls(line);
+    while (std::getline(ls, cell, ',')) r.push_back(cell);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+double opt(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN; }
+std::string cell(double v) { return std::isfinite(v) ? fmt(v) : std::string(); }
+
+struct Stat {
+  double median = kNaN, lo = kNaN, hi = kNaN;
+  int n = 0;
+};
+Stat stat(const std::vector<double>& all) {
+  std::vector<double> v;
+  for (double x : all)
+    if (std::isfinite(x)) v.push_back(x);
+  return {quantile(v, 0.5), quantile(v, 0.025), quantile(v, 0.975), static_cast<int>(v.size())};
+}
+
+}  // namespace
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double h = (static_cast<double>(v.size()) - 1) * q;
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+EnsembleRow read_member(const Scene& s, const std::string& run, const std::string& reading, int seed, const fs::path& dir) {
+  EnsembleRow r;
+  r.run = run, r.reading = reading, r.seed = seed;
+  r.t01_s = r.t05_s = r.t09_s = r.t_first_s = kNaN;
+  const auto m = nlohmann::json::parse(read_file(dir / run_files::kManifest));
+  r.end_reason = m.value("end_reason", "");
+  r.simulated_s = m.value("simulated_time_s", 0.0);
+  r.nu_hz = s.frequency_hz, r.k_per_s = s.rate_constant_per_s, r.d_ig_m = s.ignition_gap_m, r.alpha_min = s.alpha_min;
+  r.period_s = s.period_s();
+  if (m.contains("reaction")) {
+    const auto& rj = m["reaction"];
+    r.t01_s = opt(rj, "t_alpha_cum_0.1_s"), r.t05_s = opt(rj, "t_alpha_cum_0.5_s"), r.t09_s = opt(rj, "t_alpha_cum_0.9_s");
+    r.alpha_cum_final = rj.value("alpha_cum_final", 0.0);
+    r.ignited = rj.value("ignited", 0);
+    if (rj.contains("ignition") && rj["ignition"].value("particle", -1) >= 0) {
+      r.t_first_s = rj["ignition"].value("t_s", kNaN);
+      r.first_candidates = rj["ignition"].value("candidates", 0);
+    }
+  }
+  for (const auto& row : csv_rows(dir / run_files::kIgnition)) r.t_ig_s.push_back(std::stod(row[1]));
+  for (const auto& row : csv_rows(dir / run_files::kImpacts)) {
+    const double t = std::stod(row[0]), v = std::stod(row[3]), ke0 = std::stod(row[4]), ke1 = std::stod(row[5]);
+    if (row[2] == "lateral" || t < 2 * r.period_s || v < 0.5) continue;  // main ball-base impacts after two swings
+    r.main_impacts.push_back({t, v, ke0 > 0 ? std::sqrt(std::max(0.0, ke1 / ke0)) : kNaN});
+  }
+  return r;
+}
+
+namespace {
+
+std::string runs_csv(const std::vector<EnsembleRow>& rows) {
+  std::ostringstream o;
+  o << "reading,seed,run,nu_hz,k_per_s,d_ig_m,alpha_min,t_alpha_cum_0.1_s,t_alpha_cum_0.5_s,t_alpha_cum_0.9_s,"
+       "alpha_cum_final,ignited,t_first_ignition_s,first_ignition_candidates,simulated_time_s,end_reason\n";
+  for (const auto& r : rows)
+    o << r.reading << ',' << r.seed << ',' << r.run << ',' << fmt(r.nu_hz) << ',' << fmt(r.k_per_s) << ',' << fmt(r.d_ig_m) << ','
+      << fmt(r.alpha_min) << ',' << cell(r.t01_s) << ',' << cell(r.t05_s) << ',' << cell(r.t09_s) << ',' << fmt(r.alpha_cum_final)
+      << ',' << r.ignited << ',' << cell(r.t_first_s) << ',' << r.first_candidates << ',' << fmt(r.simulated_s) << ",\""
+      << r.end_reason << "\"\n";
+  return o.str();
+}
+
+std::string summary_csv(const std::vector<EnsembleRow>& rows) {
+  std::map<std::pair<std::string, std::string>, std::vector<const EnsembleRow*>> by;
+  for (const auto& r : rows) by[{r.reading, r.run}].push_back(&r);
+  std::ostringstream o;
+  o << "reading,run,seeds";
+  for (const char* q : {"t_alpha_cum_0.1_s", "t_alpha_cum_0.5_s", "t_alpha_cum_0.9_s", "alpha_cum_final", "t_first_ignition_s"})
+    o << ',' << q << "_median," << q << "_q2.5," << q << "_q97.5," << q << "_seeds";
+  o << ",fraction_reaching_alpha_cum_0.5,fraction_dying_out_below_10_ignitions\n";
+  for (const auto& [key, v] : by) {
+    std::vector<double> a[5];
+    int reach = 0, die = 0;
+    for (const EnsembleRow* r : v) {
+      a[0].push_back(r->t01_s), a[1].push_back(r->t05_s), a[2].push_back(r->t09_s);
+      a[3].push_back(r->alpha_cum_final), a[4].push_back(r->t_first_s);
+      reach += std::isfinite(r->t05_s);
+      die += r->ignited < 10;
+    }
+    o << key.first << ',' << key.second << ',' << v.size();
+    for (const auto& x : a) {
+      const Stat s = stat(x);
+      o << ',' << cell(s.median) << ',' << cell(s.lo) << ',' << cell(s.hi) << ',' << s.n;
+    }
+    o << ',' << fmt(static_cast<double>(reach) / v.size()) << ',' << fmt(static_cast<double>(die) / v.size()) << '\n';
+  }
+  return o.str();
+}
+
+// Per reading and frequency, pooled over seeds: main impacts per swing and the ball's restitution from
+// the longest run of each trajectory; ignitions (after the first) within +-10 % of a half swing of an
+// inversion point, over every run (uniform timing gives 20 %).
+std::string pooled_csv(const std::vector<EnsembleRow>& rows) {
+  std::map<std::pair<std::string, double>, std::map<int, const EnsembleRow*>> longest;
+  std::map<std::pair<std::string, double>, std::pair<long, long>> phase;  // near, all
+  for (const auto& r : rows) {
+    const EnsembleRow*& l = longest[{r.reading, r.nu_hz}][r.seed];
+    if (!l || r.simulated_s > l->simulated_s) l = &r;
+    const double half = 0.5 * r.period_s;
+    auto& [near, all] = phase[{r.reading, r.nu_hz}];
+    for (double t : r.t_ig_s) {
+      if (t == r.t_first_s) continue;
+      const double ph = t / half - std::floor(t / half);
+      ++all;
+      near += ph < 0.1 || ph > 0.9;
+    }
+  }
+  std::ostringstream o;
+  o << "reading,nu_hz,seeds,main_impacts_per_swing_median,main_impacts_per_swing_q2.5,main_impacts_per_swing_q97.5,"
+       "restitution_median,restitution_q2.5,restitution_q97.5,main_impacts,ignitions_near_inversion_fraction,ignitions\n";
+  for (const auto& [key, seeds] : longest) {
+    std::vector<double> per_swing, e;
+    for (const auto& [seed, r] : seeds) {
+      const double swings = (r->simulated_s - 2 * r->period_s) / r->period_s;
+      if (swings > 0.5) per_swing.push_back(r->main_impacts.size() / swings);
+      for (const auto& im : r->main_impacts) e.push_back(im.restitution);
+    }
+    const Stat a = stat(per_swing), b = stat(e);
+    const auto [near, all] = phase[key];
+    o << key.first << ',' << fmt(key.second) << ',' << seeds.size() << ',' << cell(a.median) << ',' << cell(a.lo) << ','
+      << cell(a.hi) << ',' << cell(b.median) << ',' << cell(b.lo) << ',' << cell(b.hi) << ',' << b.n << ','
+      << cell(all ? static_cast<double>(near) / all : kNaN) << ',' << all << '\n';
+  }
+  return o.str();
+}
+
+}  // namespace
+
+void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const fs::path& out) {
+  write_file_atomic(out / "ensemble_runs.csv", runs_csv(rows));
+  write_file_atomic(out / "ensemble_summary.csv", summary_csv(rows));
+  write_file_atomic(out / "ensemble_pooled.csv", pooled_csv(rows));
+}
+
+}  // namespace millviz

@@ -1,0 +1,38 @@
+#!/bin/sh
+# millviz ensemble (README "Ensembles"): two runs sharing a trajectory, three seeds, two workers. A run
+# killed halfway and resumed gives the same outputs, bit for bit, as one in one go; the seeds give other
+# realisations; finished trajectories leave the cache. Usage: cli_ensemble.sh <millviz> <scratch folder>
+set -eu
+bin=$1; tmp=$2
+rm -rf "$tmp"; mkdir -p "$tmp"; cd "$tmp"
+for r in run01 run04; do
+  printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.25\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$r" > "$r-small.toml"
+done
+MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out a --no-progress > a.log 2>&1
+# the same, killed after 1 s (with its workers), then resumed
+MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress > b1.log 2>&1 &
+pid=$!
+sleep 1
+kill -TERM "$pid" 2>/dev/null || true
+wait "$pid" 2>/dev/null || true
+sleep 0.5
+n=$(find b/runs -name manifest.json 2>/dev/null | wc -l)
+echo "killed with $n of 6 runs done"
+[ "$n" -lt 6 ] || { echo "FAIL: the ensemble finished before it was killed; the test proves nothing"; exit 1; }
+MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress > b2.log 2>&1
+for f in ensemble_runs.csv ensemble_summary.csv ensemble_pooled.csv; do
+  cmp a/$f b/$f || { echo "FAIL: $f differs between the uninterrupted and the resumed ensemble"; exit 1; }
+done
+for d in $(cd a/runs && find . -name manifest.json | xargs -n1 dirname); do
+  for f in alpha_cum.csv ignition.csv impacts.csv; do
+    cmp "a/runs/$d/$f" "b/runs/$d/$f" || { echo "FAIL: $d/$f differs after resumption"; exit 1; }
+  done
+done
+rows=$(tail -n +2 a/ensemble_runs.csv | wc -l)
+[ "$rows" -eq 6 ] || { echo "FAIL: $rows rows in ensemble_runs.csv, expected 6"; exit 1; }
+if cmp -s a/runs/design/seed1/run01-small/impacts.csv a/runs/design/seed2/run01-small/impacts.csv; then
+  echo "FAIL: seeds 1 and 2 gave the same trajectory"; exit 1
+fi
+left=$(find cache-a -name '*.traj' | wc -l)
+[ "$left" -eq 0 ] || { echo "FAIL: $left trajectories left in the cache after their runs were written"; exit 1; }
+echo "ok: resumed ensemble identical to the uninterrupted one; seeds differ; cache emptied"
