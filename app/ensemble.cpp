@@ -185,26 +185,37 @@ int run_all(const EnsembleRequest& req, const std::vector<Group>& groups) {
 
 }  // namespace
 
-int ensemble_command(const EnsembleRequest& req_in) {
+EnsembleResult run_ensemble(const EnsembleRequest& req_in) {
   EnsembleRequest req = req_in;
   if (req.out.empty()) req.out = fs::path("out") / "ensemble";
   if (req.seeds < 1 || req.seeds > 10000) throw SceneError("--seeds " + std::to_string(req.seeds) + " is out of range; accepted range: 1 <= value <= 10000");
   if (req.jobs < 1 || req.jobs > 256) throw SceneError("--jobs " + std::to_string(req.jobs) + " is out of range; accepted range: 1 <= value <= 256");
   ensure_writable_dir(req.out);
-  const auto t0 = Clock::now();
   const std::vector<Group> groups = plan_groups(req);
   std::size_t n = 0;
   for (const auto& g : groups) n += g.members.size();
   std::fprintf(stderr, "ensemble: %zu runs over %zu trajectories (%d seeds, reading %s), %d worker process(es)\n", n,
                groups.size(), req.seeds, req.readings.size() > 1 ? "both" : req.readings[0].c_str(), req.jobs);
-  const int status = run_all(req, groups);
+  EnsembleResult res;
+  res.status = run_all(req, groups);
   std::vector<EnsembleRow> rows;
   for (const auto& g : groups)
-    for (const auto& m : g.members) rows.push_back(read_member(m.scene, m.run, m.reading, m.seed, m.out));
+    for (const auto& m : g.members) {
+      if (!finished(m)) throw std::runtime_error("ensemble: run " + m.out.string() + " did not finish; run the command again to resume");
+      rows.push_back(read_member(m.scene, m.run, m.reading, m.seed, m.out));
+      res.members.push_back({m.run, m.reading, m.seed, m.out});
+    }
   write_ensemble_outputs(rows, req.out);
-  std::printf("ensemble: %zu runs in %.1f s; %s/ensemble_runs.csv, ensemble_summary.csv, ensemble_pooled.csv\n", n,
-              seconds_since(t0), req.out.string().c_str());
-  return status;
+  return res;
+}
+
+int ensemble_command(const EnsembleRequest& req) {
+  const auto t0 = Clock::now();
+  const EnsembleResult r = run_ensemble(req);
+  const fs::path out = req.out.empty() ? fs::path("out") / "ensemble" : req.out;
+  std::printf("ensemble: %zu runs in %.1f s; %s/ensemble_runs.csv, ensemble_summary.csv, ensemble_pooled.csv\n",
+              r.members.size(), seconds_since(t0), out.string().c_str());
+  return r.status;
 }
 
 }  // namespace millviz

@@ -22,6 +22,19 @@ struct EnsembleRequest {
 };
 int ensemble_command(const EnsembleRequest& req);
 
+// One finished member of an ensemble: its run folder.
+struct EnsembleMember {
+  std::string run, reading;
+  int seed = 1;
+  std::filesystem::path dir;
+};
+struct EnsembleResult {
+  int status = 0;  // worst exit status of the workers
+  std::vector<EnsembleMember> members;
+};
+// Runs (or resumes) the ensemble and writes its CSVs; what ensemble_command and `figures --seeds` use.
+EnsembleResult run_ensemble(const EnsembleRequest& req);
+
 // What one member's run folder gives.
 struct EnsembleRow {
   std::string run, reading, end_reason;

@@ -31,6 +31,11 @@ struct FigureOutput {
 // Draws figure `number` into `out` from the loaded runs. Figure 2 renders its panels with the OSMesa renderer.
 FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs, const std::filesystem::path& out);
 
+// Figures 3, 4(b), 5 and 6 over seeds: the median and the 5-95 % band of the seeds of each run
+// (`runs`: run name -> its seeds). Writes fig<N>_seeds.png/.svg/.csv (fig4b_seeds for Figure 4).
+FigureOutput make_band_figure(int number, const std::map<std::string, std::vector<RunData>>& runs,
+                              const std::filesystem::path& out);
+
 struct Claim {
   std::string claim, paper, measured, verdict;
 };

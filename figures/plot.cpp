@@ -192,8 +192,33 @@ void draw_vlines(cairo_t* cr, const Axes& a) {
   cairo_set_dash(cr, nullptr, 0, 0);
 }
 
+// The band of a series (an interval over realisations): a translucent polygon from y_lo up and y_hi back.
+void draw_band(cairo_t* cr, const Axes& a, const Series& s) {
+  const auto& c = kPalette[s.colour % 8];
+  cairo_set_source_rgba(cr, c[0], c[1], c[2], 0.22);
+  bool open = false;
+  std::size_t first = 0;
+  auto close = [&](std::size_t end) {  // one polygon per run of finite points [first, end)
+    for (std::size_t k = end; k-- > first;) cairo_line_to(cr, a.tx(s.x[k]), a.ty(s.y_hi[k]));
+    cairo_close_path(cr);
+    cairo_fill(cr);
+    open = false;
+  };
+  for (std::size_t k = 0; k < s.x.size(); ++k) {
+    const bool ok = std::isfinite(s.x[k]) && std::isfinite(s.y_lo[k]) && std::isfinite(s.y_hi[k]);
+    if (!ok) {
+      if (open) close(k);
+      continue;
+    }
+    if (!open) cairo_move_to(cr, a.tx(s.x[k]), a.ty(s.y_lo[k])), first = k, open = true;
+    else cairo_line_to(cr, a.tx(s.x[k]), a.ty(s.y_lo[k]));
+  }
+  if (open) close(s.x.size());
+}
+
 void draw_series(cairo_t* cr, const Axes& a, const Series& s) {
   const Panel& p = a.p;
+  if (s.y_lo.size() == s.x.size() && s.y_hi.size() == s.x.size() && !s.x.empty()) draw_band(cr, a, s);
   const auto& c = kPalette[s.colour % 8];
   cairo_set_source_rgb(cr, c[0], c[1], c[2]);
   cairo_set_line_width(cr, 1.8);

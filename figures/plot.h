@@ -16,6 +16,7 @@ struct Series {
   enum Style { Line, Step, Points, LinePoints } style = Line;
   int colour = 0;               // index into a fixed palette
   bool dashed = false;
+  std::vector<double> y_lo, y_hi;  // when set (same size as x): a translucent band between them under the line
 };
 
 struct Panel {

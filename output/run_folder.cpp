@@ -202,6 +202,9 @@ RunData load_run(const std::string& name, const fs::path& dir) {
   std::ifstream mf(dir / run_files::kManifest);
   const auto m = nlohmann::json::parse(mf);
   if (m.contains("reaction") && !m["reaction"]["t_alpha_cum_0.5_s"].is_null()) r.t05_s = m["reaction"]["t_alpha_cum_0.5_s"];
+  const std::string end = m.value("end_reason", "");
+  r.grows_past_end = end.rfind("horizon reached", 0) == 0 && end.find("every particle ignited") == std::string::npos;
+  for (double t : r.t_ig) r.ignited += std::isfinite(t);
   return r;
 }
 

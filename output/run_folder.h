@@ -71,6 +71,8 @@ struct RunData {
   };
   std::vector<Imp> impacts;                 // impacts.csv
   double t05_s = -1;                        // manifest: t at alpha_cum = 0.5
+  bool grows_past_end = false;              // manifest: the run stopped at its horizon while still spreading
+  int ignited = 0;                          // particles ignited (ignition.csv)
   SnapshotFile snapshot(long step) const;   // snapshots/<run_files::snapshot(step)>
   bool has_snapshot(long step) const;
 };
