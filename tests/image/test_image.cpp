@@ -2,11 +2,15 @@
 // pinned before the first context is created. Each image's SHA-256 over its raw RGBA pixels is compared
 // with tests/image/baselines.json; when GL_RENDERER or GL_VERSION differ from the recorded ones, the image
 // is compared with the stored reference PNG under a named tolerance instead, and the test says so.
-// Regenerate on purpose: MILLVIZ_REGENERATE_IMAGE_BASELINES=1 ctest --test-dir build -L image
+// Regenerate on purpose: MILLVIZ_REGENERATE_IMAGE_BASELINES=1 ctest --test-dir build -L image (exactly 1;
+// any other value, 0 included, compares).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <sstream>
+#include <string_view>
 #include <filesystem>
 #include <fstream>
 #include <glm/glm.hpp>
@@ -36,8 +40,79 @@ using namespace millviz;
 namespace {
 
 const fs::path kDir = MILLVIZ_IMAGE_TEST_DIR;
-constexpr double kMinShareWithin2 = 0.995;  // tolerance when the renderer differs: share of pixels within +-2
-constexpr double kMinPsnrDb = 40.0;         // ... and PSNR over RGB
+// Tolerance when the renderer differs from the baseline's (all four must hold):
+constexpr double kMinShareWithin2 = 0.995;  // share of pixels within +-2 on every channel
+constexpr double kMinPsnrDb = 40.0;         // PSNR over RGB [dB]
+// |mean(image - reference)| per RGB channel [levels]: another rasteriser rounds some pixels up and some
+// down, so its differences average out; a uniform shift of 1 level (which the two above let through, as
+// they do one of 2) gives 1.0 and fails.
+constexpr double kMaxMeanDiffLevels = 0.5;
+// Largest mean |image - reference| over RGB in any 16 x 16 block [levels]: edge pixels that round
+// differently are scattered, so a block's mean stays small; a few wrongly coloured particles (discs of
+// ~10 pixels differing by ~100 levels) put one block near 4 and fail, while they change under 0.1 % of
+// the pixels and keep the PSNR above 40 dB. Measured with Mesa's softpipe instead of llvmpipe: mean
+// differences within 0.03 levels on every image; blocks 0 on the spheres and figures 3-6, 5.2 on figure 2
+// and 44-48 on the three run views (the overlay text and the colour bar, where PSNR falls to 28 dB too).
+constexpr int kBlockPx = 16;
+constexpr double kMaxBlockMeanAbsDiffLevels = 1.5;
+
+// MILLVIZ_REGENERATE_IMAGE_BASELINES=1 (exactly) rewrites the baselines; unset or anything else compares.
+bool regenerating() {
+  const char* v = std::getenv("MILLVIZ_REGENERATE_IMAGE_BASELINES");
+  return v != nullptr && std::string_view(v) == "1";
+}
+
+// The fallback comparison's figures for `img` against the reference `ref` (same size).
+struct FallbackMetrics {
+  double share_within2 = 0, psnr_db = 0;
+  double mean_diff[3] = {0, 0, 0};  // mean(img - ref) per RGB channel [levels]
+  double max_block_mad = 0;         // largest block mean |img - ref| over RGB [levels]
+  int block_x = 0, block_y = 0;     // its top-left pixel
+};
+FallbackMetrics fallback_metrics(const Image& img, const Image& ref) {
+  FallbackMetrics m;
+  const auto d = compare_images(img, ref, 2);
+  m.share_within2 = d.share_within;
+  m.psnr_db = d.psnr_db;
+  const int W = img.width, H = img.height;
+  double sum[3] = {0, 0, 0};
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t i = 4 * (static_cast<std::size_t>(y) * W + x) + c;
+        sum[c] += static_cast<int>(img.rgba[i]) - static_cast<int>(ref.rgba[i]);
+      }
+  for (int c = 0; c < 3; ++c) m.mean_diff[c] = sum[c] / (static_cast<double>(W) * H);
+  // blocks on a grid of half their size, so a defect on a block boundary is not split in two
+  for (int y0 = 0; y0 < H; y0 += kBlockPx / 2)
+    for (int x0 = 0; x0 < W; x0 += kBlockPx / 2) {
+      const int y1 = std::min(H, y0 + kBlockPx), x1 = std::min(W, x0 + kBlockPx);
+      double s = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x)
+          for (int c = 0; c < 3; ++c) {
+            const std::size_t i = 4 * (static_cast<std::size_t>(y) * W + x) + c;
+            s += std::abs(static_cast<int>(img.rgba[i]) - static_cast<int>(ref.rgba[i]));
+          }
+      const double mad = s / (3.0 * (y1 - y0) * (x1 - x0));
+      if (mad > m.max_block_mad) m.max_block_mad = mad, m.block_x = x0, m.block_y = y0;
+    }
+  return m;
+}
+
+// Empty when `img` passes the fallback comparison, else what failed.
+std::string fallback_failures(const FallbackMetrics& m) {
+  std::ostringstream why;
+  if (m.share_within2 < kMinShareWithin2) why << "share within +-2 " << m.share_within2 << " < " << kMinShareWithin2 << "; ";
+  if (m.psnr_db < kMinPsnrDb) why << "PSNR " << m.psnr_db << " dB < " << kMinPsnrDb << " dB; ";
+  for (int c = 0; c < 3; ++c)
+    if (std::abs(m.mean_diff[c]) > kMaxMeanDiffLevels)
+      why << "channel " << "RGB"[c] << " mean difference " << m.mean_diff[c] << " levels, |.| > " << kMaxMeanDiffLevels << "; ";
+  if (m.max_block_mad > kMaxBlockMeanAbsDiffLevels)
+    why << kBlockPx << "x" << kBlockPx << " block at (" << m.block_x << ", " << m.block_y << ") mean |difference| "
+        << m.max_block_mad << " levels > " << kMaxBlockMeanAbsDiffLevels << "; ";
+  return why.str();
+}
 
 GlContext& context() {
   static std::unique_ptr<GlContext> ctx = [] {
@@ -65,7 +140,7 @@ void check_baseline(const std::string& name, const Image& img, const std::string
   nlohmann::ordered_json base = nlohmann::ordered_json::object();
   if (fs::exists(json_path)) base = nlohmann::ordered_json::parse(std::ifstream(json_path));
   const std::string sha = rgba_sha256(img);
-  if (std::getenv("MILLVIZ_REGENERATE_IMAGE_BASELINES")) {
+  if (regenerating()) {
     base[name] = {{"sha256_rgba", sha}, {"width", img.width}, {"height", img.height},
                   {"gl_renderer", ctx.renderer()}, {"gl_version", ctx.version()}, {"other_versions", extra}};
     fs::create_directories(kDir / "ref");
@@ -85,13 +160,17 @@ void check_baseline(const std::string& name, const Image& img, const std::string
   std::cout << name << ": renderer differs from the baseline's (" << b["gl_renderer"] << ", " << b["gl_version"]
             << " vs " << ctx.renderer() << ", " << ctx.version() << "): comparing with " << ref.filename()
             << " under tolerance (>= " << kMinShareWithin2 * 100 << " % of pixels within +-2, PSNR >= " << kMinPsnrDb
-            << " dB) instead of the checksum\n";
+            << " dB, |mean difference| <= " << kMaxMeanDiffLevels << " per channel, every " << kBlockPx << "x"
+            << kBlockPx << " block's mean |difference| <= " << kMaxBlockMeanAbsDiffLevels
+            << " levels) instead of the checksum\n";
   const Image r = read_png(ref);
   ASSERT_EQ(r.width, img.width);
   ASSERT_EQ(r.height, img.height);
-  const auto d = compare_images(img, r, 2);
-  EXPECT_GE(d.share_within, kMinShareWithin2) << name;
-  EXPECT_GE(d.psnr_db, kMinPsnrDb) << name;
+  const FallbackMetrics m = fallback_metrics(img, r);
+  std::cout << name << ": within +-2 " << m.share_within2 << ", PSNR " << m.psnr_db << " dB, mean difference "
+            << m.mean_diff[0] << " " << m.mean_diff[1] << " " << m.mean_diff[2] << ", largest block mean |difference| "
+            << m.max_block_mad << "\n";
+  EXPECT_EQ(fallback_failures(m), "") << name;
 }
 
 RenderSettings small(CameraPreset c) {
@@ -309,7 +388,7 @@ TEST(Image, FigureChecksumsOnASmallRun) {
     const fs::path json_path = kDir / "baselines.json";
     nlohmann::ordered_json base = nlohmann::ordered_json::parse(std::ifstream(json_path));
     const std::string key = "figure" + std::to_string(f) + "_csv";
-    if (std::getenv("MILLVIZ_REGENERATE_IMAGE_BASELINES")) {
+    if (regenerating()) {
       base[key] = {{"sha256", sha256_hex(csv_text)}};
       std::ofstream(json_path) << base.dump(2) << "\n";
     } else {
@@ -321,4 +400,54 @@ TEST(Image, FigureChecksumsOnASmallRun) {
     check_baseline("figure" + std::to_string(f), img, "cairo " + cairo);
   }
   fs::remove_all(dir);
+}
+
+// The fallback comparison itself, on broken variants of a real reference image (the 300-particle run
+// from the side): unchanged it passes; every channel shifted by +1 level, or five particle-sized discs
+// recoloured from alpha = 0 to alpha = 1, it must fail, and by the check meant to catch each.
+TEST(ImageTolerance, FallbackRejectsUniformShiftAndRecolouredParticles) {
+  const Image ref = read_png(kDir / "ref" / "run_side.png");
+  const int W = ref.width, H = ref.height;
+  ASSERT_EQ(fallback_failures(fallback_metrics(ref, ref)), "") << "the reference must pass against itself";
+
+  Image shifted = ref;
+  for (std::size_t i = 0; i < shifted.rgba.size(); ++i)
+    if (i % 4 != 3) shifted.rgba[i] = static_cast<std::uint8_t>(std::min(255, shifted.rgba[i] + 1));
+  const FallbackMetrics ms = fallback_metrics(shifted, ref);
+  std::cout << "shift +1: within +-2 " << ms.share_within2 << ", PSNR " << ms.psnr_db << " dB, mean difference "
+            << ms.mean_diff[0] << " " << ms.mean_diff[1] << " " << ms.mean_diff[2] << ", largest block "
+            << ms.max_block_mad << "\n";
+  const std::string ws = fallback_failures(ms);
+  EXPECT_NE(ws.find("mean difference"), std::string::npos) << "a uniform +1 shift must fail the mean check: " << ws;
+
+  // Particle pixels: bluish (the colour map's alpha = 0 end) inside the vial, away from the colour bar;
+  // five of them at least 24 pixels apart, each recoloured as a disc of radius 1.5 px (9 pixels, the
+  // width of a particle in this 320 x 180 view) with the alpha = 1 colour.
+  std::vector<std::pair<int, int>> picked;
+  for (int y = 0; y < H && picked.size() < 5; ++y)
+    for (int x = 40; x < 250 && picked.size() < 5; ++x) {
+      const std::uint8_t* p = &ref.rgba[4 * (static_cast<std::size_t>(y) * W + x)];
+      if (p[2] < p[0] + 40) continue;
+      bool far = true;
+      for (auto [px, py] : picked) far = far && std::hypot(px - x, py - y) >= 24;
+      if (far) picked.emplace_back(x, y);
+    }
+  ASSERT_EQ(picked.size(), 5u) << "the reference shows too few particles";
+  const auto red = conversion_colour(1.0);
+  Image discs = ref;
+  int changed = 0;
+  for (auto [cx, cy] : picked)
+    for (int y = cy - 2; y <= cy + 2; ++y)
+      for (int x = cx - 2; x <= cx + 2; ++x) {
+        if (x < 0 || y < 0 || x >= W || y >= H || (x - cx) * (x - cx) + (y - cy) * (y - cy) > 2.25) continue;
+        std::uint8_t* p = &discs.rgba[4 * (static_cast<std::size_t>(y) * W + x)];
+        for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(std::lround(red[c] * 255));
+        ++changed;
+      }
+  const FallbackMetrics md = fallback_metrics(discs, ref);
+  std::cout << "5 recoloured discs (" << changed << " pixels): within +-2 " << md.share_within2 << ", PSNR "
+            << md.psnr_db << " dB, mean difference " << md.mean_diff[0] << " " << md.mean_diff[1] << " "
+            << md.mean_diff[2] << ", largest block " << md.max_block_mad << "\n";
+  const std::string wd = fallback_failures(md);
+  EXPECT_NE(wd.find("block"), std::string::npos) << "five recoloured particles must fail the block check: " << wd;
 }
