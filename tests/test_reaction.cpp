@@ -91,3 +91,50 @@ TEST(Propagation, AlphaCumIsTheMeanOfTheParticles) {
   const double t = 0.02;
   EXPECT_DOUBLE_EQ(r.reaction->result().alpha_cum(t), jmak_alpha(684.5, 1.649, t) / 4);  // Eq. (3), N_p = 4
 }
+
+namespace {
+// Two particles at rest in a vial at rest, 5 mm apart (out of range); particle 0 ignited at t = 0. After
+// step `move_after`'s check, particle 1 is put 0.5 mm from particle 0 (in range of d_ig = 0.7 mm).
+// Returns particle 1's ignition time (+inf: never) after `steps` steps.
+double second_ignition(double alpha_min, long move_after, long steps) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s[charge]\nparticle_count = 2\n[initial]\nball_position_m = [0.015, 0.0, 0.0]\n"
+                "[reaction]\nalpha_min = %g\nignition_gap_m = 7.0e-4\n[output]\nenergy_balance = false\n",
+                test::kVialAtRest, alpha_min);
+  const Scene scene = test::scene_from(buf);
+  Simulation sim(scene, SimOptions{});
+  const double d = scene.particle_diameter_m;
+  sim.set_body(0, {-0.01, 0.0, 0.0}, {0, 0, 0});
+  sim.set_body(1, {-0.01, d + 5e-3, 0.0}, {0, 0, 0});
+  sim.refresh();
+  OnlineReaction reaction(ReactionParams::from(scene), 2, scene.particle_radius_m(), 1);
+  reaction.ignite(0, 0.0);
+  for (long s = 1; s <= steps; ++s) {
+    sim.step();
+    reaction.after_step(sim, nullptr);
+    if (s == move_after) {
+      sim.set_body(1, {-0.01, d + 5e-4, 0.0}, {0, 0, 0});
+      sim.refresh();
+    }
+  }
+  return reaction.ignition_times()[1];
+}
+}  // namespace
+
+// Rule 2's closing edge: a particle past alpha = 1 - alpha_min ignites nobody. The last check inside the
+// window of a particle ignited at t = 0 is the last step s with s dt <= tau(1 - alpha_min); a neighbour in
+// range from that check on ignites there, one in range only from the next check on never does.
+TEST(Propagation, WindowClosesAtOneMinusAlphaMin) {
+  for (double amin : {0.3, 0.05}) {
+    const Scene s = test::scene_from(std::string(test::kVialAtRest) + "[reaction]\nalpha_min = " + std::to_string(amin) + "\n");
+    const double dt = s.dt_s, tau_close = jmak_time(s.rate_constant_per_s, s.avrami_exponent, 1 - amin);
+    long s_last = 0;
+    while (static_cast<double>(s_last + 1) * dt <= tau_close) ++s_last;  // as OnlineReaction: t - t_ig <= tau_close
+    std::printf("alpha_min %g: window closes at %.6g s, last check at step %ld\n", amin, tau_close, s_last);
+    const double just_before = second_ignition(amin, s_last - 1, s_last + 200);
+    EXPECT_EQ(just_before, static_cast<double>(s_last) * dt) << "in range at the last check inside the window";
+    const double just_after = second_ignition(amin, s_last, s_last + 200);
+    EXPECT_TRUE(std::isinf(just_after)) << "in range only after the window closed, yet ignited at " << just_after;
+  }
+}
