@@ -87,3 +87,51 @@ TEST(Frames, VialFrameAgreesWithInertialFrame) {
     EXPECT_LT(max_dev, c.tol) << scheme << " dt " << c.dt;
   }
 }
+
+namespace {
+// A free particle (no contact, no gravity) integrated in the swinging vial frame (fictitious forces,
+// dt = 5 us) and mapped to the inertial frame with R(t) moves on a straight line at constant velocity.
+// The deviation is the integrator's error in the fictitious forces. It is first order in dt (7.84e-7 m at
+// 5 us, 3.92e-7 m at 2.5 us): the step evaluates a(n+1) with v(n+1/2) (sim/simulation.cpp, Simulation::step),
+// so the Coriolis term -2 Omega x v lags half a step; with v(n+1) it would be second order.
+double free_particle_deviation(double dt) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "[charge]\nparticle_count = 1\n[initial]\nball_position_m = [0.012, 0.0, 0.0]\n"
+                "[integration]\ndt_s = %g\n", dt);
+  Scene s = test::scene_from(buf);
+  Simulation sim(s, {});
+  const auto p = vial_motion_params(s);
+  const Eigen::Vector3d r0(-0.015, 0.005, 0.0), v0(0.0, 0.05, 0.02);  // vial frame [m], [m/s]
+  sim.set_body(0, {r0.x(), r0.y(), r0.z()}, {v0.x(), v0.y(), v0.z()});
+  sim.refresh();
+  // inertial velocity V = R (v + Omega x rho), rho = L e_z + r (Omega in vial axes)
+  const auto f0 = vial_frame_state(p, 0.0);
+  const Eigen::Vector3d rho0 = r0 + Eigen::Vector3d(0, 0, p.arm_length_m);
+  const Eigen::Vector3d X0 = inertial_position(p, 0.0, r0), V0 = f0.rotation * (v0 + f0.omega.cross(rho0));
+  const double T = 0.012;
+  const long steps = std::lround(T / s.dt_s);
+  double max_dev = 0, min_gap = 1, path = 0;
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    const double t = sim.time_s();
+    const Eigen::Vector3d r(sim.x()[0], sim.y()[0], sim.z()[0]);
+    const Eigen::Vector3d X = inertial_position(p, t, r);
+    max_dev = std::max(max_dev, (X - (X0 + V0 * t)).norm());
+    min_gap = std::min({min_gap, sim.particle_wall_gap(0, 0), sim.particle_wall_gap(0, 1), sim.particle_wall_gap(0, 2)});
+    const auto b = sim.ball_position();
+    min_gap = std::min(min_gap, (r - Eigen::Vector3d(b.x, b.y, b.z)).norm() - s.ball_radius_m() - s.particle_radius_m());
+    path = std::max(path, (r - r0).norm());
+  }
+  std::printf("free particle, dt = %g s: max |X - (X0 + V0 t)| = %.3g m over %.0f ms; it moved %.3g m in the vial "
+              "frame; min gap to walls and ball %.3g m\n", dt, max_dev, T * 1e3, path, min_gap);
+  EXPECT_GT(min_gap, 0.0) << "the particle must stay free of contacts";
+  EXPECT_GT(path, 1e-3) << "the vial must move under it";
+  return max_dev;
+}
+}  // namespace
+
+TEST(Frames, FreeParticleIsAStraightUniformLineInTheInertialFrame) {
+  const double e5 = free_particle_deviation(5e-6), e25 = free_particle_deviation(2.5e-6);
+  EXPECT_LT(e5, 2e-6);  // measured 7.8e-7 m over 12 ms (14 mm of travel in the vial frame)
+  EXPECT_GT(e5 / e25, 1.8) << "the error must fall at least in proportion to dt (measured ratio 2.0)";
+}
