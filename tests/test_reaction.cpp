@@ -2,11 +2,14 @@
 // completion for k = 684.5 1/s; a hand-built scenario with known ignition times.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "reaction.h"
+#include "replay.h"
+#include "trajectory.h"
 #include "test_util.h"
 
 using namespace millviz;
@@ -136,5 +139,51 @@ TEST(Propagation, WindowClosesAtOneMinusAlphaMin) {
     EXPECT_EQ(just_before, static_cast<double>(s_last) * dt) << "in range at the last check inside the window";
     const double just_after = second_ignition(amin, s_last, s_last + 200);
     EXPECT_TRUE(std::isinf(just_after)) << "in range only after the window closed, yet ignited at " << just_after;
+  }
+}
+
+// Where the replay says the mechanics stop (ReplayOutcome::end_step), on a hand-built drop: vial at rest,
+// gravity along -x, the ball falling on one layer of 13 particles lying on base- (square lattice of 1.2 mm,
+// gaps 0.9 mm inside d_ig = 1 mm). The impact squeezes the centre particle, which ignites first and pushes
+// its neighbours apart; two of them come back into range 19-20 ms later, inside its window, and nobody
+// else ignites. So the mechanics end at the first step with t > t_ig,last + tau(1 - alpha_min). With
+// alpha_min = 0 the window opens at ignition, all 13 ignite within two steps and the end is the last
+// ignition (were some left, it would be -1: the window never closes).
+TEST(Replay, EndStepIsTheFirstStepAfterTheLastWindowCloses) {
+  for (double amin : {0.3, 0.05, 0.0}) {
+    char buf[768];
+    std::snprintf(buf, sizeof buf,
+                  "%sgravity_m_s2 = [-200.0, 0.0, 0.0]\n[charge]\nparticle_count = 13\n"
+                  "[initial]\nlattice_spacing_m = 1.2e-3\nblock_radius_m = 2.4e-3\nblock_x_min_m = -0.02885\n"
+                  "ball_position_m = [-0.0221, 0.0, 0.0]\n[reaction]\nalpha_min = %g\nrelaxation_periods = 0.0\nignition_gap_m = 1.0e-3\n"
+                  "[output]\nenergy_balance = false\nsnapshot_times_s = []\n",
+                  test::kVialAtRest, amin);
+    const Scene scene = test::scene_from(buf);
+    const ReactionParams p = ReactionParams::from(scene);
+    TrajectoryNeeds needs;
+    needs.thresholds_m = {p.d_ig_m};
+    needs.t_relax_s = p.t_relax_s;
+    Trajectory tr(scene, needs, 1);
+    const double tau_close = jmak_time(p.k_per_s, p.n, 1 - amin);
+    tr.extend(std::lround((0.03 + std::min(tau_close, 0.05)) / scene.dt_s));
+    const auto rep = replay_reaction(tr, p, scene.dt_s, scene.seed);
+    ASSERT_TRUE(rep.result.ignited()) << "the ball's impact must compress a particle";
+    double t_last = 0;
+    for (int id : rep.result.order) t_last = std::max(t_last, rep.result.t_ig[id]);
+    std::printf("alpha_min %g: %d of 13 ignited, first at %.6g s, last at %.6g s, end_step %ld; (id, t_ig, igniter):", amin,
+                rep.result.ignited_count(), rep.result.first.t_s, t_last, rep.end_step);
+    for (int id : rep.result.order) std::printf(" (%d, %.6g, %d)", id, rep.result.t_ig[id], rep.result.igniter[id]);
+    std::printf("\n");
+    if (amin == 0.0 && rep.result.ignited_count() < 13) {
+      EXPECT_EQ(rep.end_step, -1) << "a window that never closes leaves the end undecided";
+      continue;
+    }
+    long want = 0;
+    if (rep.result.ignited_count() == 13) {
+      want = std::lround(t_last / scene.dt_s);  // everyone reacts: nothing more needs the mechanics
+    } else {
+      while (!(static_cast<double>(want) * scene.dt_s > t_last + tau_close)) ++want;
+    }
+    EXPECT_EQ(rep.end_step, want) << "alpha_min " << amin;
   }
 }
