@@ -114,11 +114,11 @@ case_ amin05 2 "empty ignition window.*alpha_min < 0.5" "alpha_min = 0.5" -- run
 # nothing to check). ignition.csv from the replay has no gap column values (the replay does not know the
 # gaps), so the case runs again with VTK snapshots at every ignition step, and each propagated ignition is
 # checked there at a surface gap <= 0 (touching or overlapping).
-scene dig0 1000 "$fast""ignition_gap_m = 0.0\nalpha_min = 0.05\n"
+scene dig0 1000 "$fast""ignition_gap_m = 0.0\nalpha_min = 0.0\n"
 bounds="2e-4 $pile window stop=0.15 spreads=10"
-case_ dig0 0 - "d_ig = 0 (touching or overlapping only; alpha_min 0.05 so that it spreads; every ignition at overlap, from snapshots)" -- run "$tmp/dig0.toml" --t-end 0.15 --out "$tmp/out_dig0"
+case_ dig0 0 - "d_ig = 0 (touching or overlapping only; alpha_min 0, a window that never closes, so that it spreads; every ignition at overlap, from snapshots)" -- run "$tmp/dig0.toml" --t-end 0.15 --out "$tmp/out_dig0"
 times=$(python3 -c "import csv; print(', '.join(sorted({r['t_ig_s'] for r in csv.DictReader(open('$tmp/out_dig0/ignition.csv'))}, key=float)))")
-scene dig0_snap 1000 "$fast""ignition_gap_m = 0.0\nalpha_min = 0.05\n" "$times"
+scene dig0_snap 1000 "$fast""ignition_gap_m = 0.0\nalpha_min = 0.0\n" "$times"
 "$bin" run "$tmp/dig0_snap.toml" --t-end 0.15 --out "$tmp/out_dig0_snap" --no-progress > "$tmp/dig0_snap.log" 2>&1 \
   && cmp -s "$tmp/out_dig0/ignition.csv" "$tmp/out_dig0_snap/ignition.csv" \
   && python3 "$checks" "$tmp/out_dig0" 2e-4 $pile overlap-at="$tmp/out_dig0_snap" | sed 's/^/    /' && [ ${PIPESTATUS[0]} -eq 0 ] \

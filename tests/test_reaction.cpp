@@ -155,8 +155,8 @@ TEST(Replay, EndStepIsTheFirstStepAfterTheLastWindowCloses) {
     std::snprintf(buf, sizeof buf,
                   "%sgravity_m_s2 = [-200.0, 0.0, 0.0]\n[charge]\nparticle_count = 13\n"
                   "[initial]\nlattice_spacing_m = 1.2e-3\nblock_radius_m = 2.4e-3\nblock_x_min_m = -0.02885\n"
-                  "ball_position_m = [-0.0221, 0.0, 0.0]\n[reaction]\nalpha_min = %g\nrelaxation_periods = 0.0\nignition_gap_m = 1.0e-3\n"
-                  "[output]\nenergy_balance = false\nsnapshot_times_s = []\n",
+                  "ball_position_m = [-0.0221, 0.0, 0.0]\n[reaction]\nalpha_min = %g\nrelaxation_periods = 0.0\nignition_gap_m = 3.0e-3\nrate_constant_per_s = 2.0e4\n"
+                  "[output]\nenergy_balance = false\nsnapshot_times_s = []\nimpact_gap_m = 1.0e-4\n",
                   test::kVialAtRest, amin);
     const Scene scene = test::scene_from(buf);
     const ReactionParams p = ReactionParams::from(scene);
@@ -167,13 +167,19 @@ TEST(Replay, EndStepIsTheFirstStepAfterTheLastWindowCloses) {
     const double tau_close = jmak_time(p.k_per_s, p.n, 1 - amin);
     tr.extend(std::lround((0.03 + std::min(tau_close, 0.05)) / scene.dt_s));
     const auto rep = replay_reaction(tr, p, scene.dt_s, scene.seed);
-    ASSERT_TRUE(rep.result.ignited()) << "the ball's impact must compress a particle";
+    // the first ignition comes at the end of the impact (IgnitionEvent): an impact gap of 0.1 mm lets the
+    // rebounding ball end it, where the default 0.3 mm (a diameter) would hold it open on the pile
+    ASSERT_TRUE(rep.result.ignited()) << "the ball's impact must compress a particle and end";
     double t_last = 0;
     for (int id : rep.result.order) t_last = std::max(t_last, rep.result.t_ig[id]);
     std::printf("alpha_min %g: %d of 13 ignited, first at %.6g s, last at %.6g s, end_step %ld; (id, t_ig, igniter):", amin,
                 rep.result.ignited_count(), rep.result.first.t_s, t_last, rep.end_step);
     for (int id : rep.result.order) std::printf(" (%d, %.6g, %d)", id, rep.result.t_ig[id], rep.result.igniter[id]);
     std::printf("\n");
+    if (amin == 0.3) {  // the rule after the last window, with propagation: the last ignition is not the first
+      EXPECT_GE(rep.result.ignited_count(), 2);
+      EXPECT_LT(rep.result.ignited_count(), 13);
+    }
     if (amin == 0.0 && rep.result.ignited_count() < 13) {
       EXPECT_EQ(rep.end_step, -1) << "a window that never closes leaves the end undecided";
       continue;
