@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "constants.h"
+#include "ensemble.h"
 #include "figures.h"
 #include "git_revision.h"
 #include "io.h"
@@ -143,7 +144,8 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache) {
   return worst;
 }
 
-int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads) {
+namespace {
+std::set<int> parse_figures(const std::vector<std::string>& which) {
   std::set<int> want;
   for (const auto& w : which) {
     if (w == "all") {
@@ -161,6 +163,48 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   }
   if (want.empty())
     for (const auto& r : figure_recipes()) want.insert(r.number);
+  return want;
+}
+}  // namespace
+
+int figures_seeds_command(const FiguresSeedsRequest& req) {
+  const std::set<int> want = parse_figures(req.which);
+  const fs::path out = req.out.empty() ? fs::path("out") / "figures" : req.out;
+  ensure_writable_dir(out);
+  EnsembleRequest e;
+  for (const auto& r : figure_recipes())
+    if (want.count(r.number) && r.number != 2) e.scenes.insert(e.scenes.end(), r.runs.begin(), r.runs.end());
+  if (e.scenes.empty()) throw SceneError("figure 2 has no seed bands; ask for 3, 4, 5, 6 or all with --seeds");
+  e.seeds = req.seeds, e.readings = req.readings, e.jobs = req.jobs, e.threads = req.threads;
+  e.out = req.ensemble.empty() ? fs::path("out") / "ensemble" : req.ensemble;
+  const auto t0 = Clock::now();
+  const EnsembleResult res = run_ensemble(e);
+  for (const auto& reading : req.readings) {
+    std::map<std::string, std::vector<RunData>> runs;
+    for (const auto& m : res.members)
+      if (m.reading == reading) runs[m.run].push_back(load_run(m.run, m.dir));
+    const fs::path dir = out / ("seeds-" + reading);
+    ensure_writable_dir(dir);
+    std::ostringstream idx;
+    idx << "# millviz figures over " << req.seeds << " seeds, " << reading << " reading\n\nmillviz " MILLVIZ_VERSION " ("
+        MILLVIZ_GIT_REVISION "). Line: median over the seeds; band: 5-95 % of the seeds. Runs: " << e.out.string() << "/runs/"
+        << reading << "/.\n\n";
+    for (int n : want) {
+      if (n == 2) continue;
+      std::fprintf(stderr, "figures: figure %d over %d seeds (%s)\n", n, req.seeds, reading.c_str());
+      const FigureOutput o = make_band_figure(n, runs, dir);
+      idx << "## Figure " << n << "\n\n![Figure " << n << "](" << o.files[0] << ")\n\n" << o.caption << "\n\nFiles:";
+      for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
+      idx << "\n\n";
+    }
+    write_file_atomic(dir / "index.md", idx.str());
+  }
+  std::printf("wrote %s/seeds-*/ (figures over %d seeds) in %.1f s\n", out.string().c_str(), req.seeds, seconds_since(t0));
+  return res.status;
+}
+
+int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads) {
+  const std::set<int> want = parse_figures(which);
   const fs::path out = out_dir.empty() ? fs::path("out") / "figures" : fs::path(out_dir);
   ensure_writable_dir(out);
   // plan: only the runs the requested figures name, slowest reaction of each trajectory first

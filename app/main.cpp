@@ -64,6 +64,14 @@ int main(int argc, char** argv) {
   fig_cmd->add_option("which", fig_which, "figure numbers (2 3 4 5 6) or all (default all)");
   fig_cmd->add_option("--out", fig_out, "output folder (default out/figures)");
   fig_cmd->add_option("--threads", fig_threads, "worker threads")->check(CLI::Range(1, 256));
+  FiguresSeedsRequest fig_seeds;
+  fig_seeds.seeds = 1;
+  std::string fig_reading = "design", fig_ensemble;
+  fig_cmd->add_option("--seeds", fig_seeds.seeds, "with N > 1: Figures 3, 4(b), 5, 6 over seeds 1..N (median, 5-95 % band)")
+      ->check(CLI::Range(1, 10000));
+  fig_cmd->add_option("--reading", fig_reading, "with --seeds: design, literal or both")->check(CLI::IsMember({"design", "literal", "both"}));
+  fig_cmd->add_option("--jobs", fig_seeds.jobs, "with --seeds: worker processes")->check(CLI::Range(1, 256));
+  fig_cmd->add_option("--ensemble", fig_ensemble, "with --seeds: the ensemble folder to run or reuse (default out/ensemble)");
 
   std::string conv_scene, conv_out;
   std::vector<double> conv_dts;
@@ -150,6 +158,11 @@ int main(int argc, char** argv) {
       return run_command(still);
     }
     if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
+    if (*fig_cmd && fig_seeds.seeds > 1) {
+      fig_seeds.which = fig_which, fig_seeds.out = fig_out, fig_seeds.ensemble = fig_ensemble, fig_seeds.threads = fig_threads;
+      fig_seeds.readings = fig_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{fig_reading};
+      return figures_seeds_command(fig_seeds);
+    }
     if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads);
     if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
     if (*ens_cmd) {

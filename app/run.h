@@ -49,6 +49,14 @@ int list_command();
 int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
                         double h_long, double h_short, int threads, const std::string& out_dir);
 int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads);
+// Figures 3, 4(b), 5 and 6 with the median and a 5-95 % band over seeds, from an ensemble (run or resumed).
+struct FiguresSeedsRequest {
+  std::vector<std::string> which;
+  int seeds = 8, jobs = 1, threads = 1;
+  std::vector<std::string> readings = {"design"};
+  std::filesystem::path out, ensemble;  // defaults out/figures, out/ensemble
+};
+int figures_seeds_command(const FiguresSeedsRequest& req);
 int table1_command(int threads, const std::string& out_dir, bool no_cache);
 // mode: "step" (DEM throughput), "proximity" (the same with the proximity log recorded: its overhead),
 // "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
