@@ -56,7 +56,4 @@ EnsembleRow read_member(const Scene& scene, const std::string& run, const std::s
 // ensemble_pooled.csv (per reading and frequency, pooled over seeds), ensemble.md.
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const std::filesystem::path& out);
 
-// Empirical quantile q in [0, 1] of v (linear between order statistics, Hyndman-Fan type 7); NaN if empty.
-double quantile(std::vector<double> v, double q);
-
 }  // namespace millviz

@@ -12,6 +12,7 @@
 #include "ensemble.h"
 #include "io.h"
 #include "run_folder.h"
+#include "stats.h"
 
 namespace millviz {
 
@@ -21,21 +22,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  if (!fs::exists(p)) return rows;
-  std::istringstream in(read_file(p));
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> r;
-    std::string cell;
-    std::istringstream ls(line);
-    while (std::getline(ls, cell, ',')) r.push_back(cell);
-    rows.push_back(r);
-  }
-  return rows;
-}
 
 double opt(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN; }
 std::string cell(double v) { return std::isfinite(v) ? fmt(v) : std::string(); }
@@ -53,14 +39,6 @@ Stat stat(const std::vector<double>& all) {
 
 }  // namespace
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const double h = (static_cast<double>(v.size()) - 1) * q;
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 EnsembleRow read_member(const Scene& s, const std::string& run, const std::string& reading, int seed, const fs::path& dir) {
   EnsembleRow r;
@@ -81,8 +59,9 @@ EnsembleRow read_member(const Scene& s, const std::string& run, const std::strin
       r.first_candidates = rj["ignition"].value("candidates", 0);
     }
   }
-  for (const auto& row : csv_rows(dir / run_files::kIgnition)) r.t_ig_s.push_back(std::stod(row[1]));
-  for (const auto& row : csv_rows(dir / run_files::kImpacts)) {
+  if (fs::exists(dir / run_files::kIgnition))
+    for (const auto& row : read_csv_rows(dir / run_files::kIgnition)) r.t_ig_s.push_back(std::stod(row[1]));
+  for (const auto& row : fs::exists(dir / run_files::kImpacts) ? read_csv_rows(dir / run_files::kImpacts) : std::vector<std::vector<std::string>>{}) {
     const double t = std::stod(row[0]), v = std::stod(row[3]), ke0 = std::stod(row[4]), ke1 = std::stod(row[5]);
     if (row[2] == "lateral" || t < 2 * r.period_s || v < 0.5) continue;  // main ball-base impacts after two swings
     r.main_impacts.push_back({t, v, ke0 > 0 ? std::sqrt(std::max(0.0, ke1 / ke0)) : kNaN});

@@ -28,6 +28,16 @@ RenderSettings render_settings(const Scene& s) {
   return r;
 }
 
+VideoSettings video_settings(const Scene& s) {
+  VideoSettings vs;
+  vs.width_px = s.width_px;
+  vs.height_px = s.height_px;
+  vs.frame_rate_hz = s.frame_rate_hz;
+  vs.encoder_threads = s.encoder_threads;
+  vs.crf = s.crf;
+  return vs;
+}
+
 FrameData frame_data(const Scene& s, const FrameRecord& f, const ReactionResult* reaction) {
   FrameData d;
   d.centres = f.xyz;
@@ -51,12 +61,7 @@ FrameData frame_data(const Scene& s, const FrameRecord& f, const ReactionResult*
 DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const ReactionResult* reaction,
                       const std::filesystem::path& path, bool progress) {
   DrawTimes times;
-  VideoSettings vs;
-  vs.width_px = s.width_px;
-  vs.height_px = s.height_px;
-  vs.frame_rate_hz = s.frame_rate_hz;
-  vs.encoder_threads = s.encoder_threads;
-  vs.crf = s.crf;
+  const VideoSettings vs = video_settings(s);
   auto writer = open_video(path, vs);  // refuses early when built without FFmpeg
   auto ctx = create_osmesa_context();
   Renderer r(*ctx, render_settings(s));
@@ -93,12 +98,7 @@ struct VideoPipe::Job {
 
 VideoPipe::VideoPipe(const Scene& s, const std::filesystem::path& path, std::size_t queue_frames)
     : scene_(s), capacity_(std::max<std::size_t>(1, queue_frames)) {
-  VideoSettings vs;
-  vs.width_px = s.width_px;
-  vs.height_px = s.height_px;
-  vs.frame_rate_hz = s.frame_rate_hz;
-  vs.encoder_threads = s.encoder_threads;
-  vs.crf = s.crf;
+  const VideoSettings vs = video_settings(s);
   writer_ = open_video(path, vs);
   thread_ = std::thread([this] { work(); });
 }

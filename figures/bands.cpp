@@ -14,6 +14,7 @@
 #include "io.h"
 #include "jmak.h"
 #include "plot.h"
+#include "stats.h"
 
 namespace millviz {
 
@@ -24,15 +25,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using Seeds = std::vector<RunData>;
 
-double q(std::vector<double> v, double p) {  // quantile of the finite values (type 7), NaN if none
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const double h = (static_cast<double>(v.size()) - 1) * p;
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
+double q(const std::vector<double>& v, double p) { return quantile(v, p); }
 
 // alpha_cum(t) of one seed (Eq. 3 from its ignition times); NaN past its end while it was still spreading.
 double alpha_cum_at(const RunData& r, double t) {

@@ -154,9 +154,7 @@ SnapshotFile read_vtk_snapshot(const fs::path& p) {
   return s;
 }
 
-namespace {
-
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+std::vector<std::vector<std::string>> read_csv_rows(const fs::path& p) {
   std::ifstream in(p);
   if (!in) throw std::runtime_error(p.string() + ": missing (the run did not write it)");
   std::vector<std::vector<std::string>> rows;
@@ -172,6 +170,8 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
   return rows;
 }
 
+namespace {
+
 double num(const std::string& s) { return s.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(s); }
 
 }  // namespace
@@ -185,17 +185,17 @@ RunData load_run(const std::string& name, const fs::path& dir) {
   r.dir = dir;
   r.scene = load_scene(name);
   r.t_ig.assign(r.scene.particle_count, std::numeric_limits<double>::infinity());
-  for (const auto& row : read_csv(dir / run_files::kIgnition)) r.t_ig[std::stoi(row[0])] = num(row[1]);
-  for (const auto& row : read_csv(dir / run_files::kAlphaCum)) r.ac_t.push_back(num(row[0])), r.ac.push_back(num(row[1]));
+  for (const auto& row : read_csv_rows(dir / run_files::kIgnition)) r.t_ig[std::stoi(row[0])] = num(row[1]);
+  for (const auto& row : read_csv_rows(dir / run_files::kAlphaCum)) r.ac_t.push_back(num(row[0])), r.ac.push_back(num(row[1]));
   if (fs::exists(dir / run_files::kHistograms))
-    for (const auto& row : read_csv(dir / run_files::kHistograms)) {
+    for (const auto& row : read_csv_rows(dir / run_files::kHistograms)) {
       const double t = num(row[0]);
       if (r.hists.empty() || r.hists.back().t_s != t) r.hists.push_back({t, {}, {}});
       r.hists.back().x_m.push_back(num(row[3]));
       r.hists.back().f_per_m.push_back(num(row[6]));
     }
   if (fs::exists(dir / run_files::kImpacts))
-    for (const auto& row : read_csv(dir / run_files::kImpacts)) {
+    for (const auto& row : read_csv_rows(dir / run_files::kImpacts)) {
       const int wall = row[2] == "base-" ? 0 : (row[2] == "base+" ? 1 : 2);
       r.impacts.push_back({num(row[0]), num(row[3]), num(row[4]), num(row[5]), wall});
     }

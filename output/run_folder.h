@@ -77,5 +77,7 @@ struct RunData {
   bool has_snapshot(long step) const;
 };
 RunData load_run(const std::string& name, const std::filesystem::path& dir);
+// The rows of a run folder's CSV file after its header, split at commas; throws naming a missing file.
+std::vector<std::vector<std::string>> read_csv_rows(const std::filesystem::path& p);
 
 }  // namespace millviz
