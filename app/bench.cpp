@@ -1,8 +1,12 @@
 // `millviz bench`: DEM throughput, the proximity log's overhead, and the replay time (README "Speed").
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "constants.h"
+#include "io.h"
 #include "pipeline.h"
 #include "proximity.h"
 #include "replay.h"
@@ -14,16 +18,29 @@ namespace millviz {
 
 namespace fs = std::filesystem;
 
-int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
-                  const std::string& mode, const std::string& trajectory_file) {
+namespace {
+// The bench scene: the scene with another reading and/or N particles. For N particles the initial array
+// is packed closer, so that it fits the same vial: a cubic lattice of spacing (pi R^2 L / N)^(1/3) over
+// 90 % of the vial's radius and length (same particle size and mass).
+Scene bench_scene(const std::string& scene_arg, const std::string& reading, int particles) {
   Scene s = load_scene(scene_arg);
-  if (reading != s.reading) {
-    // re-resolve the classes with the other assignment table
-    if (s.source.rfind("scenes/", 0) != 0)
-      throw SceneError("--reading " + reading + " works with embedded scenes; set [contacts] reading in " + s.source);
-    std::string text = "base = \"" + s.name + "\"\n[contacts]\nreading = \"" + reading + "\"\n";
-    s = parse_scene({"bench-" + reading + ".toml", text});
+  if (reading == s.reading && particles <= 0) return s;
+  if (s.source.rfind("scenes/", 0) != 0)
+    throw SceneError("--reading and --particles work with embedded scenes; set them in " + s.source);
+  std::string text = "base = \"" + s.name + "\"\n[contacts]\nreading = \"" + reading + "\"\n";
+  if (particles > 0) {
+    const double R = 0.9 * (s.vial_radius_m - s.particle_radius_m()), L = 0.9 * (s.vial_length_m - s.particle_diameter_m);
+    const double a = std::min(s.lattice_spacing_m, std::cbrt(kPi * R * R * L / particles));
+    text += "[charge]\nparticle_count = " + std::to_string(particles) + "\n[initial]\nlattice_spacing_m = " + fmt(a) +
+            "\nblock_radius_m = " + fmt(R) + "\nblock_x_min_m = " + fmt(-0.5 * L) + "\nball_position_m = [0.0, 0.0, 0.0]\n";
   }
+  return parse_scene({"bench.toml", text});
+}
+}  // namespace
+
+int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
+                  const std::string& mode, const std::string& trajectory_file, int particles) {
+  Scene s = bench_scene(scene_arg, reading, particles);
   if (mode == "replay") {
     const fs::path f = trajectory_file.empty() ? TrajectoryStore(TrajectoryStore::default_dir()).file_for(s) : fs::path(trajectory_file);
     if (!fs::exists(f)) throw SceneError("no cached trajectory for " + s.name + " (" + f.string() + "): run `millviz run " + s.name + "` first");
@@ -82,6 +99,9 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   }
   std::sort(rates.begin(), rates.end());
   std::printf("median of %d reps (min %.4g, max %.4g)\n", reps, rates.front(), rates.back());
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  std::printf("peak memory %.1f MB, %.0f bytes per particle\n", ru.ru_maxrss / 1024.0, ru.ru_maxrss * 1024.0 / (s.particle_count + 1));
   std::printf("particle-steps/s: %.6g\n", rates[rates.size() / 2]);
   return kOk;
 }

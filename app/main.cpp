@@ -125,6 +125,10 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--threads", bench_threads, "worker threads")->check(CLI::Range(1, 256));
   bench_cmd->add_option("--reading", bench_reading, "contact assignment")->check(CLI::IsMember({"design", "literal"}));
   bench_cmd->add_option("--steps", bench_steps, "timed steps per repetition")->check(CLI::Range(1L, 100000000L));
+  int bench_particles = 0;
+  bench_cmd->add_option("--particles", bench_particles,
+                        "N particles in the same vial (initial array packed to fit; same particle size), to show cost O(N)")
+      ->check(CLI::Range(1, 200000));
   bench_cmd->add_option("--reps", bench_reps, "repetitions (the median is reported)")->check(CLI::Range(1, 101));
   std::string bench_mode = "step";
   bench_cmd->add_option("--mode", bench_mode,
@@ -173,7 +177,8 @@ int main(int argc, char** argv) {
     }
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
-    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file);
+    if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file,
+                                         bench_particles);
   } catch (const SceneError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;
