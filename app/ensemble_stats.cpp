@@ -149,7 +149,45 @@ std::string pooled_csv(const std::vector<EnsembleRow>& rows) {
 
 }  // namespace
 
+namespace {
+
+std::string interval(const Stat& s, const char* f) {
+  if (s.n == 0) return "–";
+  char b[96];
+  std::snprintf(b, sizeof b, f, s.median, s.lo, s.hi);
+  return b;
+}
+
+// ensemble.md: per reading and run, the medians with their 2.5-97.5 % intervals over the seeds.
+std::string summary_md(const std::vector<EnsembleRow>& rows) {
+  std::map<std::pair<std::string, std::string>, std::vector<const EnsembleRow*>> by;
+  for (const auto& r : rows) by[{r.reading, r.run}].push_back(&r);
+  std::ostringstream o;
+  o << "# Ensemble\n\nMedian over the seeds [2.5 %, 97.5 % quantiles]; t(alpha_cum) over the seeds that reach it.\n\n"
+       "| reading | run | nu [Hz] | k [1/s] | d_ig [m] | seeds | t(alpha_cum = 0.5) [s] | seeds reaching 0.5 | final alpha_cum | "
+       "dying out (< 10 ignited) | first ignition [s] |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [key, v] : by) {
+    std::vector<double> t05, fin, t1;
+    int reach = 0, die = 0;
+    for (const EnsembleRow* r : v) {
+      t05.push_back(r->t05_s), fin.push_back(r->alpha_cum_final), t1.push_back(r->t_first_s);
+      reach += std::isfinite(r->t05_s), die += r->ignited < 10;
+    }
+    const EnsembleRow& r0 = *v.front();
+    char head[160];
+    std::snprintf(head, sizeof head, "| %s | %s | %g | %g | %g | %zu | ", key.first.c_str(), key.second.c_str(), r0.nu_hz, r0.k_per_s,
+                  r0.d_ig_m, v.size());
+    o << head << interval(stat(t05), "%.3f [%.3f, %.3f]") << " | " << reach << " of " << v.size() << " | "
+      << interval(stat(fin), "%.3f [%.3f, %.3f]") << " | " << die << " of " << v.size() << " | "
+      << interval(stat(t1), "%.3f [%.3f, %.3f]") << " |\n";
+  }
+  return o.str();
+}
+
+}  // namespace
+
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const fs::path& out) {
+  write_file_atomic(out / "ensemble.md", summary_md(rows));
   write_file_atomic(out / "ensemble_runs.csv", runs_csv(rows));
   write_file_atomic(out / "ensemble_summary.csv", summary_csv(rows));
   write_file_atomic(out / "ensemble_pooled.csv", pooled_csv(rows));
