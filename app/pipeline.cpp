@@ -8,6 +8,7 @@
 
 #include "frames.h"
 #include "git_revision.h"
+#include "initial_state.h"
 #include "io.h"
 #include "observers.h"
 #include "simulation.h"
@@ -99,15 +100,17 @@ RunPlan plan_run(const RunRequest& req) {
   if (!std::isfinite(p.t_end_s) || p.t_end_s > 1e4)
     throw SceneError("--t-end " + fmt(p.t_end_s) + " is out of range; accepted range: 0 <= value <= 10000 [s]");
   require_stable(scene);
-  p.out = req.out_dir.empty() ? fs::path("out") / scene.name : req.out_dir;
-  ensure_writable_dir(p.out);
-  if (!scene.snapshot_times_s.empty()) ensure_writable_dir(p.out / run_files::kSnapshotDir);
   const double dt = scene.dt_s;
   p.total_steps = std::lround(p.t_end_s / dt);
   for (double t : req.still_times_s)
     if (t > p.t_end_s + 0.5 * dt)
       throw SceneError("--at " + fmt(t) + " is beyond the run's horizon " + fmt(p.t_end_s) +
                        " s; accepted range: 0 <= value <= " + fmt(p.t_end_s) + " [s]");
+  (void)initial_state(scene);  // its SceneError (an array that does not fit) before anything is created
+  // Only now, with every input checked, the output folders.
+  p.out = req.out_dir.empty() ? fs::path("out") / scene.name : req.out_dir;
+  ensure_writable_dir(p.out);
+  if (!scene.snapshot_times_s.empty()) ensure_writable_dir(p.out / run_files::kSnapshotDir);
   // What the outputs need of the mechanics.
   p.params = ReactionParams::from(scene);
   p.snapshot_steps = steps_for_times(scene.snapshot_times_s, dt);

@@ -4,7 +4,13 @@
 set -u
 bin=$1; broken=$2; tmp=$3
 rm -rf "$tmp"; mkdir -p "$tmp"
+export MILLVIZ_CACHE_DIR="$tmp/cache"
 fail=0
+nothing() {  # folder...: none of them exists, nor the cache
+  for d in "$@" "$MILLVIZ_CACHE_DIR"; do
+    [ -e "$d" ] && { echo "FAIL: $d was created by a bad-input run"; fail=1; }
+  done
+}
 check() {  # expected-status expected-text args...
   want=$1; text=$2; shift 2
   "$bin" "$@" >"$tmp/stdout" 2>"$tmp/stderr"; got=$?
@@ -12,11 +18,15 @@ check() {  # expected-status expected-text args...
   if ! grep -qF -- "$text" "$tmp/stderr"; then echo "FAIL: millviz $*: stderr lacks '$text'"; cat "$tmp/stderr"; fail=1; fi
 }
 check 2 "unknown key [vial] radius_mm" run "$broken/unknown_key.toml" --out "$tmp/out1"
-[ -e "$tmp/out1" ] && { echo "FAIL: output folder created for a broken scene"; fail=1; }
 check 2 "out of range" run "$broken/out_of_range.toml" --out "$tmp/out2"
 check 2 "--threads" run run01 --threads 0 --out "$tmp/out3"
 check 2 "--t-end" run run01 --t-end -1 --out "$tmp/out4"
 check 2 "neither an embedded scene" run run99 --out "$tmp/out5"
+check 2 "is beyond the run's horizon" run run01 --t-end 0.01 --at 0.5 --out "$tmp/out8"
+# a scene error that only the initial array shows (it does not fit the vial)
+printf 'base = "run01"\n[charge]\nparticle_count = 200000\n' > "$tmp/huge.toml"
+check 2 "does not fit the vial" run "$tmp/huge.toml" --out "$tmp/out10"
+nothing "$tmp/out1" "$tmp/out2" "$tmp/out3" "$tmp/out4" "$tmp/out5" "$tmp/out8" "$tmp/out10"
 # an unwritable output folder (a file where the folder should be)
 : > "$tmp/afile"
 check 2 "output folder" run run01 --t-end 0.0001 --out "$tmp/afile/sub"
@@ -24,7 +34,7 @@ check 2 "output folder" run run01 --t-end 0.0001 --out "$tmp/afile/sub"
 printf 'base = "run01"\n[contacts]\nreading = "literal"\n[integration]\nwall_scheme = "explicit"\n' > "$tmp/lit.toml"
 check 3 "largest stable dt = 2.52" run "$tmp/lit.toml" --out "$tmp/out6"
 check 3 "largest stable dt = 2.52" check "$tmp/lit.toml"
-[ -e "$tmp/out6" ] && { echo "FAIL: output folder created for a refused scene"; fail=1; }
+nothing "$tmp/out6" "$tmp/afile/sub"
 # a reaction that never ignites (no powder to compress) says so, with exit status 5
 printf 'base = "run01"\n[charge]\nparticle_count = 0\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\n' > "$tmp/empty.toml"
 check 5 "never ignited" run "$tmp/empty.toml" --out "$tmp/out7" --no-progress
