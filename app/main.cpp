@@ -185,6 +185,9 @@ int main(int argc, char** argv) {
   } catch (const CorruptFileError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;
+  } catch (const WriteError& e) {
+    std::cerr << "millviz: " << e.what() << " (the files written before it are intact)\n";
+    return kRuntimeFailure;
   } catch (const OutputError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;

@@ -37,3 +37,6 @@ set_tests_properties(architecture_includes PROPERTIES LABELS unit)
 
 add_test(NAME cli_ensemble COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_ensemble.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/ensemble_scratch)
 set_tests_properties(cli_ensemble PROPERTIES LABELS unit)
+
+add_test(NAME cli_full_disk COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_full_disk.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/full_disk_scratch)
+set_tests_properties(cli_full_disk PROPERTIES LABELS unit)

@@ -31,7 +31,12 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
   if (dir.empty()) dir = ".";
   std::string tmpl = (dir / ("." + path.filename().string() + ".tmp-XXXXXX")).string();
   int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) throw OutputError(path.string() + ": cannot create a temporary file in " + dir.string() + ": " + std::strerror(errno));
+  if (fd < 0) {
+    const int err = errno;
+    const std::string what = path.string() + ": cannot create a temporary file in " + dir.string() + ": " + std::strerror(err);
+    if (err == EACCES || err == EROFS || err == ENOENT || err == ENOTDIR) throw OutputError(what);  // the folder itself
+    throw WriteError(what);
+  }
   const char* p = content.data();
   std::size_t left = content.size();
   while (left > 0) {
@@ -41,7 +46,7 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
       int err = errno;
       ::close(fd);
       ::unlink(tmpl.c_str());
-      throw OutputError(path.string() + ": write failed: " + std::strerror(err));
+      throw WriteError(path.string() + ": write failed: " + std::strerror(err));
     }
     p += n;
     left -= static_cast<std::size_t>(n);
@@ -50,12 +55,12 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     int err = errno;
     ::unlink(tmpl.c_str());
-    throw OutputError(path.string() + ": write failed: " + std::strerror(err));
+    throw WriteError(path.string() + ": write failed: " + std::strerror(err));
   }
   if (::rename(tmpl.c_str(), path.c_str()) != 0) {
     int err = errno;
     ::unlink(tmpl.c_str());
-    throw OutputError(path.string() + ": cannot rename the temporary file into place: " + std::strerror(err));
+    throw WriteError(path.string() + ": cannot rename the temporary file into place: " + std::strerror(err));
   }
 }
 

@@ -13,6 +13,13 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A write that failed midway (disk full, I/O error): a runtime failure, not bad input. The target is
+// untouched and no temporary file is left.
+class WriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Creates `dir` (and parents) and checks that a file can be created in it. Throws OutputError
 // naming the folder and the reason.
 void ensure_writable_dir(const std::filesystem::path& dir);
