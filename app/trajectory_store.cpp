@@ -1,6 +1,13 @@
 #include "trajectory_store.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdlib>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -40,6 +47,22 @@ TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
 
 }  // namespace
 
+TrajectoryStore::EntryLock::EntryLock(const fs::path& entry) {
+  const fs::path p = entry.string() + ".lock";
+  fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw OutputError(p.string() + ": cannot create the cache lock: " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    waited_ = true;  // another process records this trajectory: wait for it, then use what it saved
+    std::fprintf(stderr, "millviz: waiting for another millviz process recording %s\n", entry.string().c_str());
+    while (::flock(fd_, LOCK_EX) != 0)
+      if (errno != EINTR) throw OutputError(p.string() + ": cannot lock: " + std::strerror(errno));
+  }
+}
+
+TrajectoryStore::EntryLock::~EntryLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock; the lock file stays (removing it would race)
+}
+
 fs::path TrajectoryStore::default_dir() {
   if (const char* d = std::getenv("MILLVIZ_CACHE_DIR"); d && *d) return d;
   if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "millviz";
@@ -57,7 +80,10 @@ TrajectoryStore::Found TrajectoryStore::find(const Scene& s, TrajectoryNeeds nee
                                              int threads, bool reuse) {
   Found f;
   f.file = enabled() ? file_for(s) : fallback;
-  if (enabled()) ensure_writable_dir(f.file.parent_path());
+  if (enabled()) {
+    ensure_writable_dir(f.file.parent_path());
+    f.lock = std::make_unique<EntryLock>(f.file);  // one writer per entry; the others wait and reuse it
+  }
   f.source = "simulated by this run";
   auto adopt = [&](std::unique_ptr<Trajectory> t, const std::string& src) {
     std::string why;

@@ -26,7 +26,22 @@ class TrajectoryStore {
   // Cache file of a scene's trajectory (store enabled).
   std::filesystem::path file_for(const Scene& s) const;
 
+  // An exclusive lock on one cache entry (flock on <entry>.lock), held while a process may write it.
+  class EntryLock {
+   public:
+    explicit EntryLock(const std::filesystem::path& entry);  // waits for another holder
+    ~EntryLock();
+    EntryLock(const EntryLock&) = delete;
+    EntryLock& operator=(const EntryLock&) = delete;
+    bool waited() const { return waited_; }
+
+   private:
+    int fd_ = -1;
+    bool waited_ = false;
+  };
+
   struct Found {
+    std::unique_ptr<EntryLock> lock;         // held until the run has saved the entry (cache only)
     std::unique_ptr<Trajectory> trajectory;  // never null
     std::filesystem::path file;              // where it is saved: the cache entry or `fallback`
     std::string source;                      // "cache", "checkpoint" or "simulated by this run"

@@ -40,3 +40,6 @@ set_tests_properties(cli_ensemble PROPERTIES LABELS unit)
 
 add_test(NAME cli_full_disk COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_full_disk.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/full_disk_scratch)
 set_tests_properties(cli_full_disk PROPERTIES LABELS unit)
+
+add_test(NAME cli_shared_cache COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_shared_cache.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/shared_cache_scratch)
+set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
