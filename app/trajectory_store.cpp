@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "hash.h"
@@ -22,14 +23,32 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// SHA-256 of this executable: the determinism contract is "same scene, same seed, same binary", so a
-// cached trajectory is reused only by the binary that recorded it.
+std::string file_digest(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return sha256_hex(ss.str());
+}
+
+// SHA-256 of this executable and of the C, C++, maths, GCC and OpenMP runtime libraries it has loaded:
+// the determinism contract is "same scene, same seed, same binary", and those libraries' code (libm's
+// exp and sqrt, libgomp's scheduling) is part of what computes the bits, so a cached trajectory is reused
+// only by the binary and runtime that recorded it.
 const std::string& binary_digest() {
   static const std::string d = [] {
-    std::ifstream in("/proc/self/exe", std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return sha256_hex(ss.str());
+    std::string all = "exe=" + file_digest("/proc/self/exe");
+    std::set<std::string> libs;
+    std::ifstream maps("/proc/self/maps");
+    for (std::string line; std::getline(maps, line);) {
+      const auto slash = line.find('/');
+      if (slash == std::string::npos) continue;
+      const std::string path = line.substr(slash);
+      const std::string name = fs::path(path).filename().string();
+      for (const char* lib : {"libc.so", "libm.so", "libstdc++.so", "libgcc_s.so", "libgomp.so"})
+        if (name.rfind(lib, 0) == 0) libs.insert(path);
+    }
+    for (const auto& l : libs) all += "|" + fs::path(l).filename().string() + "=" + file_digest(l);
+    return sha256_hex(all);
   }();
   return d;
 }

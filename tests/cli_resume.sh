@@ -12,10 +12,10 @@ MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" run "$tmp/resume.toml" --out "$tmp/a" --
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" run "$tmp/resume.toml" --out "$tmp/b" --no-progress --checkpoint-every 0 > /dev/null 2>&1 &
 pid=$!
 i=0
-while [ -z "$(ls "$tmp/cache-b" 2>/dev/null)" ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
+while [ -z "$(ls "$tmp/cache-b"/*.traj 2>/dev/null)" ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done
 kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 [ -e "$tmp/b/manifest.json" ] && { echo "FAIL: the run finished before it could be killed; the test proves nothing"; exit 1; }
-[ -n "$(ls "$tmp/cache-b" 2>/dev/null)" ] || { echo "FAIL: no checkpoint written"; exit 1; }
+[ -n "$(ls "$tmp/cache-b"/*.traj 2>/dev/null)" ] || { echo "FAIL: no checkpoint written"; exit 1; }
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" run "$tmp/resume.toml" --out "$tmp/b" --no-progress > /dev/null || { echo "FAIL: resumed run"; exit 1; }
 grep -q '"source": "cache, extended by this run"' "$tmp/b/manifest.json" || { echo "FAIL: the second run did not resume from the checkpoint"; grep '"source"' "$tmp/b/manifest.json"; exit 1; }
 fail=0
