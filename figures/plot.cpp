@@ -108,8 +108,9 @@ std::string tick_label(double v, bool log) {
 void auto_range(const Panel& p, bool x_axis, double& lo, double& hi) {
   lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& s : p.series)
-    for (double v : x_axis ? s.x : s.y)
-      if (std::isfinite(v) && (!(x_axis ? p.logx : p.logy) || v > 0)) lo = std::min(lo, v), hi = std::max(hi, v);
+    for (const auto* vs : {x_axis ? &s.x : &s.y, x_axis ? &s.x : &s.y_lo, x_axis ? &s.x : &s.y_hi})  // bands count
+      for (double v : *vs)
+        if (std::isfinite(v) && (!(x_axis ? p.logx : p.logy) || v > 0)) lo = std::min(lo, v), hi = std::max(hi, v);
   const bool log = x_axis ? p.logx : p.logy;
   if (!std::isfinite(lo)) lo = log ? 1e-3 : 0, hi = 1;
   if (hi == lo) hi = lo + (lo == 0 ? 1 : std::abs(lo) * 0.1);
