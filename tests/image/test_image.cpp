@@ -25,6 +25,7 @@
 #include "gl_context.h"
 #include "hash.h"
 #include "image.h"
+#include "jmak.h"
 #include "observers.h"
 #include "reaction.h"
 #include "renderer.h"
@@ -399,6 +400,42 @@ TEST(Image, FigureChecksumsOnASmallRun) {
     Image img = read_png(png);
     check_baseline("figure" + std::to_string(f), img, "cairo " + cairo);
   }
+  // Figure 6 over three seeds (seed k: every ignition delayed by k * 10 ms): the band's median is the
+  // middle seed's alpha_cum (Eq. 3 from its ignition times), and q05 <= median <= q95 on every row.
+  std::map<std::string, std::vector<RunData>> seeds;
+  for (const auto& [n, r] : runs)
+    for (int k = 0; k < 3; ++k) {
+      RunData v = r;
+      for (double& t : v.t_ig) t += 0.01 * k;
+      seeds[n].push_back(v);
+    }
+  make_band_figure(6, seeds, dir);
+  std::ifstream bc(dir / "fig6_seeds.csv");
+  std::string line;
+  std::getline(bc, line);
+  EXPECT_EQ(line, "panel,series,t_s,median,q05,q95,seeds");
+  int rows = 0, checked = 0;
+  while (std::getline(bc, line)) {
+    std::vector<std::string> c;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) c.push_back(x);
+    ASSERT_GE(c.size(), 6u) << line;
+    ++rows;
+    if (c[3].empty()) continue;
+    const double t = std::stod(c[2]), med = std::stod(c[3]), lo = std::stod(c[4]), hi = std::stod(c[5]);
+    EXPECT_LE(lo, med + 1e-15) << line;
+    EXPECT_LE(med, hi + 1e-15) << line;
+    if (c[0] == "a" && c[1] == "run01" && t <= runs["run01"].ac_t.back()) {
+      const RunData& mid = seeds["run01"][1];
+      double sum = 0;
+      for (double ti : mid.t_ig)
+        if (std::isfinite(ti)) sum += jmak_alpha(mid.scene.rate_constant_per_s, mid.scene.avrami_exponent, t - ti);
+      EXPECT_NEAR(med, sum / mid.scene.particle_count, 1e-12) << "t = " << t;
+      ++checked;
+    }
+  }
+  EXPECT_GT(rows, 1000);
+  EXPECT_GT(checked, 100);
   fs::remove_all(dir);
 }
 
