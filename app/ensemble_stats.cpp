@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "ensemble.h"
@@ -186,8 +187,95 @@ std::string summary_md(const std::vector<EnsembleRow>& rows) {
 
 }  // namespace
 
+namespace {
+
+// The paper's claims over the seeds, one column per reading, each with the rule that gives its verdict.
+struct ClaimRow {
+  std::string claim, paper, rule;
+  std::map<std::string, std::string> by_reading;  // measured; verdict
+};
+
+std::vector<double> values(const std::vector<EnsembleRow>& rows, const std::string& reading, const std::string& run,
+                           double EnsembleRow::*f) {
+  std::vector<double> v;
+  for (const auto& r : rows)
+    if (r.reading == reading && r.run == run) v.push_back(r.*f);
+  return v;
+}
+
+std::string claims_md(const std::vector<EnsembleRow>& rows) {
+  std::set<std::string> readings;
+  for (const auto& r : rows) readings.insert(r.reading);
+  std::vector<ClaimRow> c(6);
+  c[0] = {"ball impacts with the bases (14.6 Hz)", "about two main impacts per swing", "agrees when 2 lies in the 2.5-97.5 % interval over seeds", {}};
+  c[1] = {"effective restitution of the ball (14.6 Hz)", "about 0.5", "agrees when 0.5 lies in the 2.5-97.5 % interval over all main impacts", {}};
+  c[2] = {"ignitions at or near the inversion points (14.6 Hz, all runs)", "a significant number", "agrees when the share within +-10 % of a half swing of an inversion exceeds 1.2 x the 20 % of uniform timing", {}};
+  c[3] = {"propagation against k (runs 1, 5, 9)", "accelerates strongly as k increases", "agrees when the medians of t(alpha_cum = 0.5) fall with k and their intervals do not overlap", {}};
+  c[4] = {"propagation against nu (runs 16, 1, 2)", "accelerates only slightly as nu increases", "slight when the medians of t(alpha_cum = 0.5) at 11.6 and 21.6 Hz differ by less than 25 %", {}};
+  c[5] = {"run 4 spreads (Figure 5(a))", "it spreads", "agrees when at least half the seeds reach alpha_cum = 0.5", {}};
+  char b[320];
+  for (const auto& rd : readings) {
+    std::vector<double> per_swing, e;
+    long near = 0, all = 0;
+    std::map<int, const EnsembleRow*> longest;
+    for (const auto& r : rows) {
+      if (r.reading != rd || r.nu_hz != 14.6) continue;
+      const EnsembleRow*& l = longest[r.seed];
+      if (!l || r.simulated_s > l->simulated_s) l = &r;
+      for (double t : r.t_ig_s) {
+        if (t == r.t_first_s) continue;
+        const double ph = t / (0.5 * r.period_s) - std::floor(t / (0.5 * r.period_s));
+        ++all, near += ph < 0.1 || ph > 0.9;
+      }
+    }
+    for (const auto& [seed, r] : longest) {
+      per_swing.push_back(r->main_impacts.size() / std::max(1e-9, (r->simulated_s - 2 * r->period_s) / r->period_s));
+      for (const auto& im : r->main_impacts) e.push_back(im.restitution);
+    }
+    const Stat a = stat(per_swing), re = stat(e);
+    std::snprintf(b, sizeof b, "%.2f [%.2f, %.2f] per swing, %d seeds; %s", a.median, a.lo, a.hi, a.n, a.n && a.lo <= 2 && 2 <= a.hi ? "agrees" : "differs");
+    c[0].by_reading[rd] = b;
+    std::snprintf(b, sizeof b, "%.2f [%.2f, %.2f] over %d impacts; %s", re.median, re.lo, re.hi, re.n, re.n && re.lo <= 0.5 && 0.5 <= re.hi ? "agrees" : "differs");
+    c[1].by_reading[rd] = b;
+    const double share = all ? static_cast<double>(near) / all : 0;
+    std::snprintf(b, sizeof b, "%.1f %% of %ld ignitions; %s", 100 * share, all, share > 0.24 ? "agrees" : "differs");
+    c[2].by_reading[rd] = b;
+    auto t05 = [&](const char* run) { return stat(values(rows, rd, run, &EnsembleRow::t05_s)); };
+    const Stat k1 = t05("run01"), k2 = t05("run05"), k3 = t05("run09");
+    std::snprintf(b, sizeof b, "%.3f, %.3f, %.3f s (k = 684.5, 68.45, 6.845 1/s); %s", k1.median, k2.median, k3.median,
+                  k1.n && k2.n && k3.n && k1.hi < k2.lo && k2.hi < k3.lo ? "agrees" : "not shown");
+    c[3].by_reading[rd] = b;
+    const Stat n1 = t05("run16"), n2 = t05("run01"), n3 = t05("run02");
+    const double rel = n1.n && n3.n ? std::abs(n1.median - n3.median) / n1.median : kNaN;
+    std::snprintf(b, sizeof b, "%.3f, %.3f, %.3f s (11.6, 14.6, 21.6 Hz), %.0f %% apart; %s", n1.median, n2.median, n3.median, 100 * rel,
+                  std::isfinite(rel) ? (rel < 0.25 ? "agrees" : "stronger than slightly") : "not shown");
+    c[4].by_reading[rd] = b;
+    const auto r4 = values(rows, rd, "run04", &EnsembleRow::t05_s);
+    int reach = 0;
+    for (double t : r4) reach += std::isfinite(t);
+    std::snprintf(b, sizeof b, "reaches alpha_cum = 0.5 in %d of %zu seeds; %s", reach, r4.size(), !r4.empty() && 2 * reach >= static_cast<int>(r4.size()) ? "agrees" : "differs");
+    c[5].by_reading[rd] = b;
+  }
+  std::ostringstream o;
+  o << "\n## The paper's claims over the seeds\n\nComputed by `millviz ensemble` from the runs above; each verdict follows "
+       "the rule in its row. Completion of a single particle in about 6e-2 s follows from Eq. 2 by construction "
+       "(alpha = 0.99 at 0.048 s for k = 684.5 1/s) and is not a measurement.\n\n| claim | paper | rule |";
+  for (const auto& rd : readings) o << ' ' << rd << " reading |";
+  o << "\n|---|---|---|";
+  for (std::size_t k = 0; k < readings.size(); ++k) o << "---|";
+  o << '\n';
+  for (const auto& r : c) {
+    o << "| " << r.claim << " | " << r.paper << " | " << r.rule << " |";
+    for (const auto& rd : readings) o << ' ' << r.by_reading.at(rd) << " |";
+    o << '\n';
+  }
+  return o.str();
+}
+
+}  // namespace
+
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const fs::path& out) {
-  write_file_atomic(out / "ensemble.md", summary_md(rows));
+  write_file_atomic(out / "ensemble.md", summary_md(rows) + claims_md(rows));
   write_file_atomic(out / "ensemble_runs.csv", runs_csv(rows));
   write_file_atomic(out / "ensemble_summary.csv", summary_csv(rows));
   write_file_atomic(out / "ensemble_pooled.csv", pooled_csv(rows));
