@@ -110,8 +110,42 @@ class Reader {
     return *n;
   }
 
-  double real(const std::string& table, const std::string& key, double lo, double hi,
-              const char* unit, bool lo_open = false) {
+  // The getters the scene is read with: an error is recorded (errors()) and a value inside the accepted
+  // range is returned, so that every error of a file is reported at once.
+  double real(const std::string& table, const std::string& key, double lo, double hi, const char* unit,
+              bool lo_open = false) {
+    return collect([&] { return real_or_throw(table, key, lo, hi, unit, lo_open); }, lo_open ? hi : lo);
+  }
+  std::int64_t integer(const std::string& table, const std::string& key, std::int64_t lo, std::int64_t hi,
+                       const char* unit) {
+    return collect([&] { return integer_or_throw(table, key, lo, hi, unit); }, lo);
+  }
+  bool boolean(const std::string& table, const std::string& key) {
+    return collect([&] { return boolean_or_throw(table, key); }, false);
+  }
+  std::string string(const std::string& table, const std::string& key, const std::vector<std::string>& allowed,
+                     bool required = true, const std::string& fallback = "") {
+    return collect([&] { return string_or_throw(table, key, allowed, required, fallback); },
+                   allowed.empty() ? fallback : allowed.front());
+  }
+  std::vector<double> reals(const std::string& table, const std::string& key, std::size_t count_lo,
+                            std::size_t count_hi, double lo, double hi, const char* unit) {
+    return collect([&] { return reals_or_throw(table, key, count_lo, count_hi, lo, hi, unit); },
+                   std::vector<double>(std::max<std::size_t>(count_lo, 1), lo));
+  }
+  const std::vector<std::string>& errors() const { return errors_; }
+  template <class F, class T>
+  T collect(F&& f, T fallback) {
+    try {
+      return f();
+    } catch (const SceneError& e) {
+      errors_.push_back(e.what());
+      return fallback;
+    }
+  }
+
+  double real_or_throw(const std::string& table, const std::string& key, double lo, double hi,
+                       const char* unit, bool lo_open) {
     std::string file;
     const auto& n = require(table, key, unit, &file);
     double v;
@@ -137,8 +171,8 @@ class Reader {
     return format_double(lo) + (lo_open ? " < value <= " : " <= value <= ") + format_double(hi) + " [" + unit + "]";
   }
 
-  std::int64_t integer(const std::string& table, const std::string& key, std::int64_t lo, std::int64_t hi,
-                       const char* unit) {
+  std::int64_t integer_or_throw(const std::string& table, const std::string& key, std::int64_t lo, std::int64_t hi,
+                                const char* unit) {
     std::string file;
     const auto& n = require(table, key, unit, &file);
     auto i = n.as_integer();
@@ -150,7 +184,7 @@ class Reader {
     return i->get();
   }
 
-  bool boolean(const std::string& table, const std::string& key) {
+  bool boolean_or_throw(const std::string& table, const std::string& key) {
     std::string file;
     const auto& n = require(table, key, "true or false", &file);
     auto b = n.as_boolean();
@@ -158,8 +192,8 @@ class Reader {
     return b->get();
   }
 
-  std::string string(const std::string& table, const std::string& key, const std::vector<std::string>& allowed,
-                     bool required = true, const std::string& fallback = "") {
+  std::string string_or_throw(const std::string& table, const std::string& key, const std::vector<std::string>& allowed,
+                              bool required, const std::string& fallback) {
     std::string file;
     const toml::node* n = required ? &require(table, key, "text", &file) : find(table, key, &file);
     if (!n) return fallback;
@@ -176,8 +210,8 @@ class Reader {
     return s->get();
   }
 
-  std::vector<double> reals(const std::string& table, const std::string& key, std::size_t count_lo,
-                            std::size_t count_hi, double lo, double hi, const char* unit) {
+  std::vector<double> reals_or_throw(const std::string& table, const std::string& key, std::size_t count_lo,
+                                     std::size_t count_hi, double lo, double hi, const char* unit) {
     std::string file;
     const auto& n = require(table, key, unit, &file);
     auto a = n.as_array();
@@ -205,6 +239,7 @@ class Reader {
   }
 
  private:
+  std::vector<std::string> errors_;
   void walk(const toml::table& t, const std::string& prefix, const std::string& file) {
     for (auto&& [k, v] : t) {
       std::string key(k.str());
@@ -422,12 +457,16 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
     r.find("", "base", &file);
     s.description = r.string("", "description", {}, false, "");
   }
-  read_vial_and_kinematics(r, s);
-  read_charge_and_initial(r, s);
-  read_contacts(r, s);
-  read_integration_and_reaction(r, s);
-  read_output_render_video(r, s);
-  r.reject_unknown();
+  // each group's checks across its keys may throw at once; the other groups are still read
+  for (auto* read : {read_vial_and_kinematics, read_charge_and_initial, read_contacts, read_integration_and_reaction,
+                     read_output_render_video})
+    r.collect([&] { return (read(r, s), 0); }, 0);
+  r.collect([&] { return (r.reject_unknown(), 0); }, 0);
+  if (!r.errors().empty()) {  // every error of the file at once, each with file:line
+    std::string all;
+    for (const auto& e : r.errors()) all += (all.empty() ? "" : "\n") + e;
+    throw SceneError(all);
+  }
   check_geometry(s);
   return s;
 }

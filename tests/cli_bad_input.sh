@@ -26,7 +26,13 @@ check 2 "is beyond the run's horizon" run run01 --t-end 0.01 --at 0.5 --out "$tm
 # a scene error that only the initial array shows (it does not fit the vial)
 printf 'base = "run01"\n[charge]\nparticle_count = 200000\n' > "$tmp/huge.toml"
 check 2 "does not fit the vial" run "$tmp/huge.toml" --out "$tmp/out10"
-nothing "$tmp/out1" "$tmp/out2" "$tmp/out3" "$tmp/out4" "$tmp/out5" "$tmp/out8" "$tmp/out10"
+# a file with several errors reports all of them at once, each with file:line
+printf 'base = "run01"\n[charge]\nparticle_count = -5\n[integration]\ndt_s = "fast"\n[vial]\nradius_mm = 3\n[reaction]\nalpha_min = 0.9\n' > "$tmp/multi.toml"
+check 2 "multi.toml:3: key [charge] particle_count = -5 is out of range" run "$tmp/multi.toml" --out "$tmp/out11"
+for text in 'multi.toml:5: key [integration] dt_s = "fast" must be a number' "multi.toml:9: key [reaction] alpha_min" "multi.toml:7: unknown key [vial] radius_mm"; do
+  grep -qF -- "$text" "$tmp/stderr" || { echo "FAIL: the several-errors file does not report '$text'"; cat "$tmp/stderr"; fail=1; }
+done
+nothing "$tmp/out1" "$tmp/out2" "$tmp/out3" "$tmp/out4" "$tmp/out5" "$tmp/out8" "$tmp/out10" "$tmp/out11"
 # an unwritable output folder (a file where the folder should be)
 : > "$tmp/afile"
 check 2 "output folder" run run01 --t-end 0.0001 --out "$tmp/afile/sub"
