@@ -88,6 +88,18 @@ void ImpactLog::load(ByteReader& r) {
   const auto n = r.pod<std::uint64_t>();
   done_.clear();
   for (std::uint64_t k = 0; k < n; ++k) done_.push_back(get_impact(r));
+  // consistency: walls 0..2, particle ids below the particle count the marks imply
+  if (mark_.size() % 3 != 0) r.fail("impact log: marks of " + std::to_string(mark_.size()) + " entries");
+  const long np = static_cast<long>(mark_.size() / 3);
+  auto ids_ok = [&](const std::vector<int>& v) {
+    for (int id : v)
+      if (id < 0 || (np > 0 && id >= np)) return false;
+    return true;
+  };
+  for (int k = 0; k < 3; ++k)
+    if (cur_[k].wall < 0 || cur_[k].wall > 2 || !ids_ok(cur_[k].compressed) || !ids_ok(now_[k])) r.fail("impact log: open impact " + std::to_string(k));
+  for (const auto& im : done_)
+    if (im.wall < 0 || im.wall > 2 || !ids_ok(im.compressed)) r.fail("impact log: a closed impact's wall or particle ids");
 }
 
 SnapshotRecord capture_snapshot(const Simulation& sim) {

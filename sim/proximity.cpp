@@ -243,7 +243,11 @@ void ProximityRecorder::save(ByteWriter& w) const {
 
 void ProximityRecorder::load(ByteReader& r) {
   if (r.vec<double>() != d_) r.fail("proximity thresholds differ");
-  for (auto& c : closed_) c = r.vec<ProximityInterval>();
+  for (auto& c : closed_) {
+    c = r.vec<ProximityInterval>();
+    for (const auto& v : c)
+      if (v.i < 0 || v.j <= v.i || v.j >= n_ || v.first < 0 || v.last < v.first - 1) r.fail("proximity interval out of range");
+  }
   auto oi = r.vec<std::int32_t>(), oj = r.vec<std::int32_t>();
   auto ok = r.vec<std::uint8_t>();
   auto os = r.vec<std::int64_t>();

@@ -784,7 +784,14 @@ void Simulation::load_state(long step, const std::vector<double>& s) {
                              std::to_string(expect));
   std::size_t k = 0;
   builds_ = static_cast<long>(s[k++]);
-  for (int i = 0; i < n_; ++i) id_[i] = static_cast<int>(s[k++]);
+  std::vector<char> seen(static_cast<std::size_t>(n_), 0);
+  for (int i = 0; i < n_; ++i) {
+    const double v = s[k++];
+    if (!(v >= 0 && v < n_) || seen[static_cast<std::size_t>(v)])
+      throw std::runtime_error("checkpoint state: particle ids are not a permutation of 0.." + std::to_string(n_ - 1));
+    id_[i] = static_cast<int>(v);
+    seen[static_cast<std::size_t>(v)] = 1;
+  }
   for (int i = 0; i < n_; ++i) ball_contact_step_[i] = static_cast<long>(s[k++]);
   for (int i = 0; i < n_; ++i) index_of_[id_[i]] = i;
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_})

@@ -233,8 +233,33 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   }
   t->rows_ = r.vec<IndicatorRow>();
   if (!r.at_end()) r.fail("trailing data");
+  t->check_loaded(r, step);
   return t;
 }
 
+
+}  // namespace millviz
+
+namespace millviz {
+
+// A file whose checksum matches may still be inconsistent (written by another build, or crafted): every
+// count, id and step is checked against the scene before the trajectory is used.
+void Trajectory::check_loaded(const ByteReader& r, long step) const {
+  const long n = scene_.particle_count;
+  if (step < 0) r.fail("field step = " + std::to_string(step));
+  for (const auto& c : candidates_) {
+    if (c.step < 0 || c.step > step || c.wall < 0 || c.wall > 1) r.fail("field candidates: step or wall out of range");
+    for (int id : c.ids)
+      if (id < 0 || id >= n) r.fail("field candidates: particle id " + std::to_string(id) + " of " + std::to_string(n));
+  }
+  if (prox_start_ > step + 1) r.fail("field proximity_start_step = " + std::to_string(prox_start_));
+  for (const auto& [st, f] : frames_)
+    if (st < 0 || st > step || f.xyz.size() != static_cast<std::size_t>(3 * n)) r.fail("field frames: step or size");
+  for (const auto& [st, sn] : snapshots_)
+    for (const auto* v : {&sn.x, &sn.y, &sn.z, &sn.vx, &sn.vy, &sn.vz})
+      if (st < 0 || st > step || v->size() != static_cast<std::size_t>(n)) r.fail("field snapshots: step or size");
+  for (const auto& row : rows_)
+    if (row.step < 0 || row.step > step) r.fail("field indicator rows: step " + std::to_string(row.step));
+}
 
 }  // namespace millviz

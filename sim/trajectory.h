@@ -92,6 +92,7 @@ class Trajectory {
   void start_proximity_if_due(const Simulation& sim);
   void record_indicators(const Simulation& sim);
   std::size_t threshold_index(double d_m) const;
+  void check_loaded(const ByteReader& r, long step) const;
   Scene scene_;
   TrajectoryNeeds needs_;
   std::unique_ptr<Simulation> sim_;

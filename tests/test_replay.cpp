@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "hash.h"
 #include "replay.h"
 #include "scene.h"
 #include "trajectory.h"
@@ -125,4 +126,48 @@ TEST(Replay, CorruptTrajectoryFileIsNamed) {
   std::filesystem::resize_file(path, 50);
   EXPECT_THROW(Trajectory::load(path, scene, 1), CorruptFileError);
   std::filesystem::remove(path);
+}
+
+// Files from elsewhere: a cached trajectory whose bytes were changed but whose checksum was recomputed
+// (as a crafted or foreign file would be) is loaded or refused with CorruptFileError naming the file,
+// never a crash, another exception or an allocation beyond what its size implies (ByteReader bounds them).
+TEST(Replay, MutatedTrajectoryFilesAreRefusedNotCrashed) {
+  namespace fs = std::filesystem;
+  const Scene scene = parse_scene({"mutate-300.toml", "base = \"run01\"\n[charge]\nparticle_count = 300\n[reaction]\n"
+                                                      "relaxation_periods = 0.5\n[output]\nsnapshot_times_s = [0.02]\n"});
+  TrajectoryNeeds needs;
+  needs.thresholds_m = {7e-4};
+  needs.t_relax_s = 0.5 * scene.period_s();
+  needs.snapshot_steps = {std::lround(0.02 / scene.dt_s)};
+  needs.frame_steps = {std::lround(0.03 / scene.dt_s)};
+  Trajectory tr(scene, needs, 1);
+  tr.extend(std::lround(0.06 / scene.dt_s));
+  const fs::path f = fs::temp_directory_path() / "millviz_mutate.traj";
+  tr.save(f);
+  std::ifstream in(f, std::ios::binary);
+  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(file.size(), 8u + 64u);
+  const std::string magic = file.substr(0, 8), payload = file.substr(8, file.size() - 72);
+  std::uint64_t z = 12345;
+  int refused = 0, loaded = 0;
+  for (int k = 0; k < 300; ++k) {
+    std::string p = payload;
+    const int flips = 1 + k % 4;
+    for (int q = 0; q < flips; ++q) {
+      z = z * 6364136223846793005ULL + 1442695040888963407ULL;
+      const std::size_t at = (z >> 17) % p.size();
+      p[at] = static_cast<char>(p[at] ^ static_cast<char>(1 << ((z >> 9) % 8)));
+    }
+    std::ofstream(f, std::ios::binary) << magic << p << sha256_hex(p);
+    try {
+      auto t = Trajectory::load(f, scene, 1);
+      ++loaded;  // a change that keeps it consistent (a position, a time): usable
+    } catch (const CorruptFileError& e) {
+      ++refused;
+      EXPECT_NE(std::string(e.what()).find(f.string()), std::string::npos) << e.what();
+    }
+  }
+  std::printf("300 mutated files: %d refused, %d loaded\n", refused, loaded);
+  EXPECT_GT(refused, 30);
+  fs::remove(f);
 }
