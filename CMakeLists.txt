@@ -12,6 +12,13 @@ endif()
 # choices), no -march=native (the binary's results must not depend on the build machine's CPU).
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
 
+# Fuzzing build (tests/fuzz/run.sh): clang with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer
+option(MILLVIZ_FUZZ "build the libFuzzer harnesses (clang only)" OFF)
+if(MILLVIZ_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(OpenMP REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -30,4 +37,7 @@ add_subdirectory(render)
 add_subdirectory(figures)
 add_subdirectory(app)
 add_subdirectory(tests)
+if(MILLVIZ_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 add_subdirectory(bench)

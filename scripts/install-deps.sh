@@ -12,6 +12,7 @@ PACKAGES="
   libcairo2-dev fonts-dejavu-core
   libssl-dev
   python3
+  clang libclang-rt-14-dev libomp-dev
 "
 missing=""
 for p in $PACKAGES; do

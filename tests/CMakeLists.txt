@@ -43,3 +43,8 @@ set_tests_properties(cli_full_disk PROPERTIES LABELS unit)
 
 add_test(NAME cli_shared_cache COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_shared_cache.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/shared_cache_scratch)
 set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
+
+# libFuzzer harnesses of the scene and trajectory loaders under ASan + UBSan, about a minute in all
+# (tests/fuzz/run.sh builds them with clang in build-fuzz/)
+add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
+set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800)

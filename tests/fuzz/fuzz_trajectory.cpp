@@ -1,0 +1,35 @@
+// libFuzzer harness: the trajectory loader (cache files and checkpoints). The input is the payload; the
+// harness adds the magic and a matching SHA-256, so the fuzzer reaches every field check past the
+// checksum. Anything but a CorruptFileError is a bug. README "Tests", label fuzz.
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "hash.h"
+#include "scene.h"
+#include "serial.h"
+#include "trajectory.h"
+
+namespace {
+const millviz::Scene& scene() {  // a small charge: each input builds its engine
+  static const millviz::Scene s = millviz::parse_scene(
+      {"fuzz-traj.toml", "base = \"run01\"\n[charge]\nparticle_count = 20\n[output]\nsnapshot_times_s = []\n"});
+  return s;
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const std::filesystem::path f =
+      std::filesystem::temp_directory_path() / ("millviz_fuzz_" + std::to_string(getpid()) + ".traj");
+  const std::string payload(reinterpret_cast<const char*>(data), size);
+  std::ofstream(f, std::ios::binary) << "MVTRAJ01" << payload << millviz::sha256_hex(payload);
+  try {
+    (void)millviz::Trajectory::load(f, scene(), 1);
+  } catch (const millviz::CorruptFileError&) {
+  }
+  return 0;
+}

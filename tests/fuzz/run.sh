@@ -1,0 +1,19 @@
+#!/bin/sh
+# Builds the libFuzzer harnesses with clang, ASan and UBSan in their own build folder and runs each for
+# <seconds> on a copy of its seed corpus (tests/fuzz/corpus_*). Any crash, leak or UB report fails.
+# Usage: run.sh <source folder> <build folder> <seconds per harness>
+set -eu
+src=$1; build=$2; secs=$3
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DMILLVIZ_FUZZ=ON > "$build.configure.log" 2>&1 \
+  || { cat "$build.configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" --target millviz_fuzz_scene millviz_fuzz_trajectory > "$build.build.log" 2>&1 \
+  || { tail -30 "$build.build.log"; exit 1; }
+for h in scene trajectory; do
+  work="$build/corpus_$h"; rm -rf "$work"; mkdir -p "$work"
+  cp "$src/tests/fuzz/corpus_$h"/* "$work"/ 2>/dev/null || true
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 "$build/tests/fuzz/millviz_fuzz_$h" -max_total_time="$secs" \
+    -rss_limit_mb=2048 -print_final_stats=1 "$work" > "$build/fuzz_$h.log" 2>&1 \
+    || { echo "FAIL: fuzz_$h"; tail -40 "$build/fuzz_$h.log"; exit 1; }
+  grep -E 'stat::number_of_executed_units' "$build/fuzz_$h.log" | sed "s/^/fuzz_$h: /"
+done
+echo "ok: both harnesses ran without a crash, leak or UB report"
