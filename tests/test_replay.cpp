@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "hash.h"
+#include "serial.h"
 #include "replay.h"
 #include "scene.h"
 #include "trajectory.h"
@@ -170,4 +171,19 @@ TEST(Replay, MutatedTrajectoryFilesAreRefusedNotCrashed) {
   std::printf("300 mutated files: %d refused, %d loaded\n", refused, loaded);
   EXPECT_GT(refused, 30);
   fs::remove(f);
+}
+
+// Regression of the trajectory fuzzer's first finding: an empty list was copied through a null pointer
+// (undefined behaviour, reported by UBSan); it round-trips, and so do its neighbours.
+TEST(Serial, EmptyListsRoundTrip) {
+  ByteWriter w;
+  w.vec(std::vector<double>{});
+  w.vec(std::vector<int>{7, 8});
+  w.vec(std::vector<long>{});
+  const std::string bytes = w.bytes();
+  ByteReader r(bytes, "test");
+  EXPECT_TRUE(r.vec<double>().empty());
+  EXPECT_EQ(r.vec<int>(), (std::vector<int>{7, 8}));
+  EXPECT_TRUE(r.vec<long>().empty());
+  EXPECT_TRUE(r.at_end());
 }

@@ -29,7 +29,7 @@ class ByteWriter {
   void vec(const std::vector<T>& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     pod<std::uint64_t>(v.size());
-    buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    if (!v.empty()) buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   void str(const std::string& s) {
     pod<std::uint64_t>(s.size());
@@ -58,7 +58,7 @@ class ByteReader {
     const auto n = pod<std::uint64_t>();
     if (n > (d_.size() - pos_) / sizeof(T)) fail("a list of " + std::to_string(n) + " items runs past the end");
     std::vector<T> v(n);
-    std::memcpy(v.data(), d_.data() + pos_, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), d_.data() + pos_, n * sizeof(T));  // an empty vector's data() may be null
     pos_ += n * sizeof(T);
     return v;
   }

@@ -12,7 +12,7 @@ for h in scene trajectory; do
   work="$build/corpus_$h"; rm -rf "$work"; mkdir -p "$work"
   cp "$src/tests/fuzz/corpus_$h"/* "$work"/ 2>/dev/null || true
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 "$build/tests/fuzz/millviz_fuzz_$h" -max_total_time="$secs" \
-    -rss_limit_mb=2048 -print_final_stats=1 "$work" > "$build/fuzz_$h.log" 2>&1 \
+    -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$build/" "$work" > "$build/fuzz_$h.log" 2>&1 \
     || { echo "FAIL: fuzz_$h"; tail -40 "$build/fuzz_$h.log"; exit 1; }
   grep -E 'stat::number_of_executed_units' "$build/fuzz_$h.log" | sed "s/^/fuzz_$h: /"
 done
