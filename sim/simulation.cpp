@@ -782,8 +782,13 @@ void Simulation::load_state(long step, const std::vector<double>& s) {
   if (s.size() != expect)
     throw std::runtime_error("checkpoint state has " + std::to_string(s.size()) + " values, expected " +
                              std::to_string(expect));
+  auto whole = [](double v, double lo, double hi, const char* what) {  // an integer field stored as a double
+    if (!(v >= lo && v <= hi) || v != std::floor(v))
+      throw std::runtime_error(std::string("checkpoint state: ") + what + " out of range");
+    return static_cast<long>(v);
+  };
   std::size_t k = 0;
-  builds_ = static_cast<long>(s[k++]);
+  builds_ = whole(s[k++], 0, 9.0e15, "neighbour build count");
   std::vector<char> seen(static_cast<std::size_t>(n_), 0);
   for (int i = 0; i < n_; ++i) {
     const double v = s[k++];
@@ -792,7 +797,7 @@ void Simulation::load_state(long step, const std::vector<double>& s) {
     id_[i] = static_cast<int>(v);
     seen[static_cast<std::size_t>(v)] = 1;
   }
-  for (int i = 0; i < n_; ++i) ball_contact_step_[i] = static_cast<long>(s[k++]);
+  for (int i = 0; i < n_; ++i) ball_contact_step_[i] = whole(s[k++], -1, static_cast<double>(step), "ball contact step");
   for (int i = 0; i < n_; ++i) index_of_[id_[i]] = i;
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_})
     for (auto& e : *v) e = s[k++];
@@ -809,6 +814,9 @@ void Simulation::load_state(long step, const std::vector<double>& s) {
                       &energy_.e0_j, &energy_.max_abs_residual_j})
       *e = s[k++];
   }
+  for (const auto* v : {&xb_, &yb_, &zb_})
+    for (double e : *v)
+      if (!std::isfinite(e)) throw std::runtime_error("checkpoint state: a neighbour-build position is not finite");
   step_ = step;
   // Rebuild the neighbour list from the saved build positions, as the uninterrupted run has it (the
   // build count is restored afterwards so that the reorder schedule continues unchanged).
