@@ -155,7 +155,16 @@ int run_all(const EnsembleRequest& req, const std::vector<Group>& groups) {
     if (pid < 0) throw std::runtime_error("ensemble: cannot start a worker process");
     if (pid == 0) {
       prctl(PR_SET_PDEATHSIG, SIGTERM);  // a killed ensemble takes its workers with it
-      _exit(run_groups(req, groups, j));
+      int code = kRuntimeFailure;
+      try {
+        code = run_groups(req, groups, j);
+      } catch (const SceneError& e) {
+        std::fprintf(stderr, "millviz: ensemble worker %d: %s\n", j, e.what()), code = kBadInput;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "millviz: ensemble worker %d: %s\n", j, e.what());
+      }
+      std::fflush(nullptr);
+      _exit(code);
     }
     kids.push_back(pid);
   }
