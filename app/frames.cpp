@@ -58,40 +58,6 @@ FrameData frame_data(const Scene& s, const FrameRecord& f, const ReactionResult*
 
 }  // namespace
 
-DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const ReactionResult* reaction,
-                      const std::filesystem::path& path, bool progress) {
-  DrawTimes times;
-  const VideoSettings vs = video_settings(s);
-  auto writer = open_video(path, vs);  // refuses early when built without FFmpeg
-  auto ctx = create_osmesa_context();
-  Renderer r(*ctx, render_settings(s));
-  const bool tty = progress && isatty(STDERR_FILENO);
-  double render_ms = 0, encode_ms = 0;
-  std::vector<std::uint8_t> px;
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    auto t0 = Clock::now();
-    r.render_into(frame_data(s, frames[k], reaction), px);
-    render_ms += ms_since(t0);
-    t0 = Clock::now();
-    writer->add_frame(px);
-    encode_ms += ms_since(t0);
-    if (tty && (k % 10 == 0 || k + 1 == frames.size())) {
-      std::fprintf(stderr, "\r  video: frame %zu / %zu   ", k + 1, frames.size());
-      std::fflush(stderr);
-    }
-  }
-  auto t0 = Clock::now();
-  writer->finish();
-  encode_ms += ms_since(t0);
-  if (tty) std::fprintf(stderr, "\n");
-  times.frames = static_cast<long>(frames.size());
-  if (times.frames > 0) {
-    times.render_ms_per_frame = render_ms / times.frames;
-    times.encode_ms_per_frame = encode_ms / times.frames;
-  }
-  return times;
-}
-
 struct VideoPipe::Job {
   FrameData frame;
 };

@@ -23,15 +23,11 @@ struct DrawTimes {
   long frames = 0;
 };
 
-// `reaction`: gives alpha at each frame's time (nullptr: no reaction, alpha = 0 everywhere).
-// Writes `path` (MP4) atomically; progress on stderr when `progress`.
-DrawTimes write_video(const Scene& s, const std::vector<FrameRecord>& frames, const ReactionResult* reaction,
-                      const std::filesystem::path& path, bool progress);
 class VideoWriter;
 
 // Renders and encodes video frames on its own thread while the engine advances (README "Video and
 // stills"). push() blocks while `queue_frames` frames wait to be drawn, so memory stays bounded. The
-// MP4 is byte for byte the one write_video() gives for the same frames.
+// MP4 is byte for byte the one that drawing the same frames after the run gives (checked on run01).
 class VideoPipe {
  public:
   // Opens the MP4's temporary file beside `path` (refuses at once when built without FFmpeg).

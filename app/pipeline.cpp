@@ -52,9 +52,11 @@ class Progress {
   Clock::time_point t0_, last_;
 };
 
+}  // namespace
+
 // Proximity thresholds recorded by default: every d_ig of the embedded scenes that share this scene's
 // trajectory, and the scene's own (README "Trajectory cache").
-std::vector<double> shared_thresholds(const Scene& scene) {
+std::vector<double> shared_proximity_thresholds(const Scene& scene) {
   std::vector<double> d = {scene.ignition_gap_m};
   const std::string h = mechanical_input_hash(scene);
   for (const auto& n : embedded_scene_names()) {
@@ -65,6 +67,8 @@ std::vector<double> shared_thresholds(const Scene& scene) {
   d.erase(std::unique(d.begin(), d.end()), d.end());
   return d;
 }
+
+namespace {
 
 // The end step the recorded trajectory implies (-1: undecided, extend further).
 long decide_end(const RunRequest& req, const RunPlan& p, const Trajectory& traj, const Advance& a) {
@@ -87,7 +91,6 @@ long decide_end(const RunRequest& req, const RunPlan& p, const Trajectory& traj,
 
 }  // namespace
 
-std::vector<double> shared_proximity_thresholds(const Scene& scene) { return shared_thresholds(scene); }
 
 RunPlan plan_run(const RunRequest& req) {
   RunPlan p;
@@ -120,7 +123,7 @@ RunPlan plan_run(const RunRequest& req) {
   TrajectoryNeeds& needs = p.needs;
   needs.energy = scene.energy_balance;
   if (p.with_reaction) {
-    needs.thresholds_m = req.thresholds_m.empty() ? shared_thresholds(scene) : req.thresholds_m;
+    needs.thresholds_m = req.thresholds_m.empty() ? shared_proximity_thresholds(scene) : req.thresholds_m;
     needs.thresholds_m.push_back(scene.ignition_gap_m);
     needs.t_relax_s = p.params.t_relax_s;
   }
