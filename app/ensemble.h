@@ -50,6 +50,9 @@ struct EnsembleRow {
     double t_s, speed_m_s, restitution;
   };
   std::vector<MainImpact> main_impacts;  // ball-base impacts above 0.5 m/s after two swings (impacts.csv)
+  std::filesystem::path dir;             // the run folder (snapshots, compactness.csv)
+  double dt_s = 0, lattice_spacing_m = 0, vial_length_m = 0;  // [s], [m], [m] of the scene
+  std::vector<double> snapshot_times_s, histogram_times_s;    // [s] of the scene
 };
 EnsembleRow read_member(const Scene& scene, const std::string& run, const std::string& reading, int seed, const std::filesystem::path& dir);
 // ensemble_runs.csv (one row per seed and run), ensemble_summary.csv (per reading and run),

@@ -13,6 +13,7 @@
 #include "ensemble.h"
 #include "io.h"
 #include "run_folder.h"
+#include "figures.h"
 #include "stats.h"
 
 namespace millviz {
@@ -50,6 +51,8 @@ EnsembleRow read_member(const Scene& s, const std::string& run, const std::strin
   r.simulated_s = m.value("simulated_time_s", 0.0);
   r.nu_hz = s.frequency_hz, r.k_per_s = s.rate_constant_per_s, r.d_ig_m = s.ignition_gap_m, r.alpha_min = s.alpha_min;
   r.period_s = s.period_s();
+  r.dir = dir, r.dt_s = s.dt_s, r.lattice_spacing_m = s.lattice_spacing_m, r.vial_length_m = s.vial_length_m;
+  r.snapshot_times_s = s.snapshot_times_s, r.histogram_times_s = s.histogram_times_s;
   if (m.contains("reaction")) {
     const auto& rj = m["reaction"];
     r.t01_s = opt(rj, "t_alpha_cum_0.1_s"), r.t05_s = opt(rj, "t_alpha_cum_0.5_s"), r.t09_s = opt(rj, "t_alpha_cum_0.9_s");
@@ -203,16 +206,90 @@ std::vector<double> values(const std::vector<EnsembleRow>& rows, const std::stri
   return v;
 }
 
+// Relaxation, compactness and Figure 3 over the seeds, from the longest run of each 14.6 Hz trajectory
+// (its snapshots and compactness.csv); rows 7-10 of the claims.
+void mechanics_claims(const std::map<int, const EnsembleRow*>& longest, std::vector<ClaimRow>& c, const std::string& rd) {
+  std::vector<double> kept, near, extent;
+  int fig3 = 0, fig3_seeds = 0;
+  double relax_t = kNaN, half_length = kNaN;
+  std::vector<double> e3[3];
+  for (const auto& [seed, r] : longest) {
+    half_length = 0.5 * r->vial_length_m;
+    // relaxation: the last snapshot within two swings
+    double t_rel = -1;
+    for (double t : r->snapshot_times_s)
+      if (t > 0 && t <= 2 * r->period_s + 1e-12) t_rel = std::max(t_rel, t);
+    const fs::path s0 = r->dir / run_files::snapshot(0), s1 = r->dir / run_files::snapshot(std::lround(t_rel / r->dt_s));
+    if (t_rel > 0 && fs::exists(s0) && fs::exists(s1)) {
+      kept.push_back(neighbour_pairs_kept(read_vtk_snapshot(s0), {read_vtk_snapshot(s1)}, r->lattice_spacing_m).at(0));
+      relax_t = t_rel;
+    }
+    // compactness over time after relaxation, and at the Figure 3 times
+    const fs::path cf = r->dir / run_files::kCompactness;
+    if (!fs::exists(cf)) continue;
+    std::vector<double> nw, ex;
+    std::vector<std::pair<double, double>> series;  // t, x-extent
+    for (const auto& row : read_csv_rows(cf)) {
+      const double t = std::stod(row.at(0)), f = std::stod(row.at(1)), e = std::stod(row.at(2));
+      series.emplace_back(t, e);
+      if (t >= 2 * r->period_s) nw.push_back(f), ex.push_back(e);
+    }
+    near.push_back(quantile(nw, 0.5)), extent.push_back(quantile(ex, 0.5));
+    if (r->histogram_times_s.size() == 3 && !series.empty()) {
+      double e[3];
+      for (int k = 0; k < 3; ++k) {  // the row nearest each Figure 3 time
+        const double t = r->histogram_times_s[k];
+        auto it = std::min_element(series.begin(), series.end(), [t](const auto& a, const auto& b) { return std::abs(a.first - t) < std::abs(b.first - t); });
+        e[k] = it->second;
+        e3[k].push_back(e[k]);
+      }
+      ++fig3_seeds;
+      fig3 += e[1] > e[0] && e[1] > e[2];
+    }
+  }
+  char b[320];
+  const Stat k = stat(kept), nwf = stat(near), ext = stat(extent);
+  std::snprintf(b, sizeof b, "%.1f %% [%.1f, %.1f] of the initial pairs kept at t = %g s, %d seeds; %s", 100 * k.median, 100 * k.lo,
+                100 * k.hi, relax_t, k.n, k.n ? (k.hi < 0.2 ? "agrees" : "differs") : "not shown");
+  c[7].by_reading[rd] = b;
+  std::snprintf(b, sizeof b, "%.2f [%.2f, %.2f] within one diameter of a wall, %d seeds; %s", nwf.median, nwf.lo, nwf.hi, nwf.n,
+                nwf.n ? (nwf.lo > 0.75 ? "agrees" : "differs") : "not shown");
+  c[8].by_reading[rd] = b;
+  std::snprintf(b, sizeof b, "%.1f mm [%.1f, %.1f] (half the vial: %.1f mm), %d seeds; %s", 1e3 * ext.median, 1e3 * ext.lo, 1e3 * ext.hi,
+                1e3 * half_length, ext.n, ext.n ? (ext.hi < half_length ? "agrees" : "differs") : "not shown");
+  c[9].by_reading[rd] = b;
+  std::snprintf(b, sizeof b, "x-extent %.1f, %.1f, %.1f mm (medians at the three times); expanded then contracting in %d of %d seeds; %s",
+                1e3 * quantile(e3[0], 0.5), 1e3 * quantile(e3[1], 0.5), 1e3 * quantile(e3[2], 0.5), fig3, fig3_seeds,
+                fig3_seeds ? (2 * fig3 >= fig3_seeds ? "agrees" : "differs") : "not shown");
+  c[10].by_reading[rd] = b;
+}
+
 std::string claims_md(const std::vector<EnsembleRow>& rows) {
   std::set<std::string> readings;
   for (const auto& r : rows) readings.insert(r.reading);
-  std::vector<ClaimRow> c(6);
+  std::vector<ClaimRow> c(12);
   c[0] = {"ball impacts with the bases (14.6 Hz)", "about two main impacts per swing", "agrees when 2 lies in the 2.5-97.5 % interval over seeds", {}};
   c[1] = {"effective restitution of the ball (14.6 Hz)", "about 0.5", "agrees when 0.5 lies in the 2.5-97.5 % interval over all main impacts", {}};
   c[2] = {"ignitions at or near the inversion points (14.6 Hz, all runs)", "a significant number", "agrees when the share within +-10 % of a half swing of an inversion exceeds 1.2 x the 20 % of uniform timing", {}};
   c[3] = {"propagation against k (runs 1, 5, 9)", "accelerates strongly as k increases", "agrees when the medians of t(alpha_cum = 0.5) fall with k and their intervals do not overlap", {}};
   c[4] = {"propagation against nu (runs 16, 1, 2)", "accelerates only slightly as nu increases", "slight when the medians of t(alpha_cum = 0.5) at 11.6 and 21.6 Hz differ by less than 25 %", {}};
   c[5] = {"run 4 spreads (Figure 5(a))", "it spreads", "agrees when at least half the seeds reach alpha_cum = 0.5", {}};
+  c[6] = {"propagation against d_ig (runs 4, 1 at 14.6 Hz; 3, 2 at 21.6 Hz)", "accelerates only slightly as d_ig increases",
+          "slight when the medians of t(alpha_cum = 0.5) at d_ig = 7e-5 and 7e-4 m differ by less than 25 % at both frequencies", {}};
+  c[7] = {"relaxation (14.6 Hz)", "information about the starting conditions lost within two swings",
+          "agrees when, at the last snapshot within two swings, the 97.5 % quantile over seeds of the share of initial "
+          "nearest-neighbour pairs (<= 1.05 lattice spacings) still that close is below 20 %", {}};
+  c[8] = {"particles at the walls (14.6 Hz)", "the vast majority remain in contact with the reactor walls or quite close to them",
+          "agrees when the 2.5 % quantile over seeds of the median over time (t >= 2 swings) of the fraction of particles "
+          "within one diameter of a wall exceeds 0.75", {}};
+  c[9] = {"compact granular body (14.6 Hz)", "remains quite compact, never spreading across the reactor",
+          "agrees when the 97.5 % quantile over seeds of the median over time (t >= 2 swings) of the x-extent holding "
+          "the central 90 % of the particles is below half the vial length", {}};
+  c[10] = {"Figure 3: expansion, then contraction (14.6 Hz)", "broad at the intermediate time (expanded), contracting after the inversion",
+           "agrees when in at least half the seeds the x-extent holding the central 90 % at the intermediate time of Figure 3 "
+           "exceeds the extents at the first and the last time", {}};
+  c[11] = {"single-particle reaction time", "complete in about 6e-2 s at k = 684.5 1/s",
+           "by construction: follows from Eq. 2, not a measurement", {}};
   char b[320];
   for (const auto& rd : readings) {
     std::vector<double> per_swing, e;
@@ -255,6 +332,15 @@ std::string claims_md(const std::vector<EnsembleRow>& rows) {
     for (double t : r4) reach += std::isfinite(t);
     std::snprintf(b, sizeof b, "reaches alpha_cum = 0.5 in %d of %zu seeds; %s", reach, r4.size(), !r4.empty() && 2 * reach >= static_cast<int>(r4.size()) ? "agrees" : "differs");
     c[5].by_reading[rd] = b;
+    const Stat d4 = t05("run04"), d1 = t05("run01"), d3 = t05("run03"), d2 = t05("run02");
+    const double r14 = d4.n && d1.n ? std::abs(d4.median - d1.median) / d4.median : kNaN;
+    const double r21 = d3.n && d2.n ? std::abs(d3.median - d2.median) / d3.median : kNaN;
+    std::snprintf(b, sizeof b, "14.6 Hz: %.3f, %.3f s (%.0f %% apart); 21.6 Hz: %.3f, %.3f s (%.0f %% apart); %s", d4.median, d1.median,
+                  100 * r14, d3.median, d2.median, 100 * r21,
+                  std::isfinite(r14) && std::isfinite(r21) ? (r14 < 0.25 && r21 < 0.25 ? "agrees" : "stronger than slightly") : "not shown");
+    c[6].by_reading[rd] = b;
+    mechanics_claims(longest, c, rd);
+    c[11].by_reading[rd] = "alpha = 0.99 at 0.048 s after ignition (k = 684.5 1/s, n = 3); by construction";
   }
   std::ostringstream o;
   o << "\n## The paper's claims over the seeds\n\nComputed by `millviz ensemble` from the runs above; each verdict follows "

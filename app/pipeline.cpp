@@ -122,6 +122,7 @@ RunPlan plan_run(const RunRequest& req) {
   p.frame_every = std::max(1L, std::lround(scene.frame_interval_s / dt));
   TrajectoryNeeds& needs = p.needs;
   needs.energy = scene.energy_balance;
+  needs.compactness = scene.compactness_log;
   if (p.with_reaction) {
     needs.thresholds_m = req.thresholds_m.empty() ? shared_proximity_thresholds(scene) : req.thresholds_m;
     needs.thresholds_m.push_back(scene.ignition_gap_m);
@@ -196,6 +197,7 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
   const double t_last = static_cast<double>(a.end) * scene.dt_s;
   if (scene.impact_log) folder.write(run_files::kImpacts, impacts_csv(traj.impacts(), t_last));
   if (scene.energy_balance) folder.write(run_files::kEnergy, energy_csv(traj.indicators(), a.end, scene.dt_s));
+  if (scene.compactness_log) folder.write(run_files::kCompactness, compactness_csv(traj.indicators(), a.end, scene.dt_s));
   for (long st : p.snapshot_steps) {
     if (st > a.end || !traj.snapshots().count(st)) continue;
     std::vector<double> alpha;

@@ -367,32 +367,21 @@ void impact_claims(const RunData& r, Claims& c) {
 
 // Relaxation: share of the initial nearest-neighbour pairs still neighbours at the snapshot times (run01).
 Claim relaxation_claim(const RunData& r) {
-  // relaxation: share of the initial nearest-neighbour pairs (centre distance <= 1.05 lattice spacings)
-  // that are still that close, at the default snapshot times
-  const double a = 1.05 * r.scene.lattice_spacing_m, a2 = a * a;
+  std::vector<SnapshotFile> later;
+  std::vector<double> times;
+  for (double t : r.scene.snapshot_times_s) {
+    const long st = std::lround(t / r.scene.dt_s);
+    if (t <= 0 || !r.has_snapshot(st)) continue;
+    later.push_back(r.snapshot(st));
+    times.push_back(t);
+  }
+  const std::vector<double> kept = neighbour_pairs_kept(r.snapshot(0), later, r.scene.lattice_spacing_m);
   std::ostringstream m;
   double last = 1;
-  const SnapshotFile s0 = r.snapshot(0);
-  const std::size_t n = s0.alpha.size();
-  std::vector<std::pair<int, int>> pairs;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j) {
-      const double dx = s0.xyz[3 * i] - s0.xyz[3 * j], dy = s0.xyz[3 * i + 1] - s0.xyz[3 * j + 1], dz = s0.xyz[3 * i + 2] - s0.xyz[3 * j + 2];
-      if (dx * dx + dy * dy + dz * dz <= a2) pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
-    }
-  for (double t : r.scene.snapshot_times_s) {
-    if (t <= 0) continue;
-    const long st = std::lround(t / r.scene.dt_s);
-    if (!r.has_snapshot(st)) continue;
-    const SnapshotFile s1 = r.snapshot(st);
-    long kept = 0;
-    for (auto [i, j] : pairs) {
-      const double dx = s1.xyz[3 * i] - s1.xyz[3 * j], dy = s1.xyz[3 * i + 1] - s1.xyz[3 * j + 1], dz = s1.xyz[3 * i + 2] - s1.xyz[3 * j + 2];
-      kept += dx * dx + dy * dy + dz * dz <= a2;
-    }
-    last = pairs.empty() ? 0 : static_cast<double>(kept) / pairs.size();
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    last = kept[k];
     char b[128];
-    std::snprintf(b, sizeof b, "%s%.1f %% at t = %g s (%.2f swings)", m.tellp() > 0 ? ", " : "", 100 * last, t, t / r.scene.period_s());
+    std::snprintf(b, sizeof b, "%s%.1f %% at t = %g s (%.2f swings)", k ? ", " : "", 100 * last, times[k], times[k] / r.scene.period_s());
     m << b;
   }
   return {"relaxation", "information about the starting conditions lost within two swings",
@@ -451,6 +440,27 @@ void propagation_claims(const Runs& runs, Claims& c) {
 }
 
 }  // namespace
+
+std::vector<double> neighbour_pairs_kept(const SnapshotFile& s0, const std::vector<SnapshotFile>& later, double spacing_m) {
+  const double a = 1.05 * spacing_m, a2 = a * a;  // [m] nearest neighbours of the initial lattice
+  const std::size_t n = s0.xyz.size() / 3;
+  auto close = [&](const SnapshotFile& s, std::size_t i, std::size_t j) {
+    const double dx = s.xyz[3 * i] - s.xyz[3 * j], dy = s.xyz[3 * i + 1] - s.xyz[3 * j + 1], dz = s.xyz[3 * i + 2] - s.xyz[3 * j + 2];
+    return dx * dx + dy * dy + dz * dz <= a2;
+  };
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      if (close(s0, i, j)) pairs.emplace_back(i, j);
+  std::vector<double> shares;
+  for (const auto& s1 : later) {
+    if (s1.xyz.size() != s0.xyz.size()) throw std::runtime_error("neighbour_pairs_kept: snapshots of different particle counts");
+    long kept = 0;
+    for (auto [i, j] : pairs) kept += close(s1, i, j);
+    shares.push_back(pairs.empty() ? 0 : static_cast<double>(kept) / pairs.size());
+  }
+  return shares;
+}
 
 std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
   Claims c;

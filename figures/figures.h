@@ -41,4 +41,9 @@ struct Claim {
 };
 std::vector<Claim> claims(const std::map<std::string, RunData>& runs);
 
+// Relaxation (the paper: "information about starting conditions is lost within two cycles"): of the
+// particle pairs that are nearest neighbours in `initial` (centre distance <= 1.05 `spacing_m`), the share
+// [-] still that close in each of `later`.
+std::vector<double> neighbour_pairs_kept(const SnapshotFile& initial, const std::vector<SnapshotFile>& later, double spacing_m);
+
 }  // namespace millviz

@@ -59,6 +59,17 @@ std::string energy_csv(const std::vector<IndicatorRow>& rows, long last_step, do
   return e.str();
 }
 
+std::string compactness_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s) {
+  std::ostringstream e;
+  e << "t_s,near_wall_fraction,x_extent90_m\n";
+  for (const auto& r : rows) {
+    if (r.step > last_step) break;
+    if (r.near_wall_fraction < 0) continue;  // not recorded
+    e << fmt(static_cast<double>(r.step) * dt_s) << ',' << fmt(r.near_wall_fraction) << ',' << fmt(r.x_extent90_m) << '\n';
+  }
+  return e.str();
+}
+
 std::string histograms_csv(const std::vector<Histogram>& hs, int n) {
   std::ostringstream o;
   o << "t_s,x_lo_m,x_hi_m,x_center_m,count,fraction,f_per_m\n";

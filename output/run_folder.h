@@ -19,6 +19,7 @@ inline constexpr const char* kManifest = "manifest.json";
 inline constexpr const char* kImpacts = "impacts.csv";
 inline constexpr const char* kEnergy = "energy.csv";
 inline constexpr const char* kHistograms = "x_histograms.csv";
+inline constexpr const char* kCompactness = "compactness.csv";
 inline constexpr const char* kAlphaCum = "alpha_cum.csv";
 inline constexpr const char* kIgnition = "ignition.csv";
 inline constexpr const char* kSnapshotDir = "snapshots";

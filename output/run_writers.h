@@ -15,6 +15,8 @@ namespace millviz {
 
 std::string impacts_csv(const std::vector<Impact>& impacts, double t_last_s);  // impacts closed by t_last_s
 std::string energy_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s);
+// compactness.csv: t_s, near_wall_fraction [-], x_extent90_m [m] (observers.h Compactness), every 0.1 ms.
+std::string compactness_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s);
 std::string histograms_csv(const std::vector<Histogram>& h, int particle_count);
 std::string alpha_cum_csv(const AlphaCumCurve& c);
 std::string ignition_csv(const ReactionResult& r);

@@ -420,6 +420,7 @@ void read_output_render_video(Reader& r, Scene& s) {
   s.impact_log = r.boolean("output", "impact_log");
   s.impact_gap_m = r.real("output", "impact_gap_m", 0.0, 0.01, "m");
   s.energy_balance = r.boolean("output", "energy_balance");
+  s.compactness_log = r.boolean("output", "compactness_log");
   s.alpha_cum_interval_s = r.real("output", "alpha_cum_interval_s", 0.0, 10.0, "s", true);
   // [render]
   s.camera = r.string("render", "camera", {"side", "oblique", "axial"});
@@ -568,6 +569,7 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
       {"output.impact_gap_m", d(s.impact_gap_m), "m"},
       {"output.impact_log", s.impact_log ? "true" : "false", "-"},
       {"output.energy_balance", s.energy_balance ? "true" : "false", "-"},
+      {"output.compactness_log", s.compactness_log ? "true" : "false", "-"},
       {"output.alpha_cum_interval_s", d(s.alpha_cum_interval_s), "s"},
       {"render.camera", s.camera, "-"},
       {"render.width_px", std::to_string(s.width_px), "px"},

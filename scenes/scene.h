@@ -100,6 +100,7 @@ struct Scene {
   bool impact_log = true;                 // write impacts.csv
   double impact_gap_m = 0;                // [m] ball-wall surface gap that opens/closes an impact
   bool energy_balance = true;             // track the energy balance (manifest indicator)
+  bool compactness_log = true;            // write compactness.csv (near-wall fraction, x-extent, every 0.1 ms)
   double alpha_cum_interval_s = 0;        // [s] time grid of alpha_cum.csv
 
   // [render] images and video frames (README "Video and stills")

@@ -1,4 +1,5 @@
 #include "observers.h"
+#include "stats.h"
 
 #include <algorithm>
 #include <cmath>
@@ -133,6 +134,26 @@ Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin
     h.counts[std::clamp(b, 0, nb - 1)]++;
   }
   return h;
+}
+
+Compactness compactness(const Scene& scene, const Simulation& sim) {
+  const int n = sim.particle_count();
+  const double R = scene.vial_radius_m, H = scene.half_length_m(), r = scene.particle_radius_m(), d = scene.particle_diameter_m;
+  const auto X = sim.x(), Y = sim.y(), Z = sim.z();
+  std::vector<double> xs(static_cast<std::size_t>(n));
+  long near = 0;
+  for (int id = 0; id < n; ++id) {
+    const double x = X[id], y = Y[id], z = Z[id];
+    const double lateral = R - std::sqrt(y * y + z * z) - r, base = H - std::abs(x) - r;  // surface gaps [m]
+    near += std::min(lateral, base) <= d;
+    xs[static_cast<std::size_t>(id)] = x;  // by id: the quantiles do not depend on the storage order
+  }
+  Compactness c;
+  if (n == 0) return c;
+  c.near_wall_fraction = static_cast<double>(near) / n;
+  const double q05 = quantile_select(xs, 0.05), q95 = quantile_select(xs, 0.95);
+  c.x_extent90_m = q95 - q05;
+  return c;
 }
 
 std::vector<long> steps_for_times(const std::vector<double>& t, double dt) {

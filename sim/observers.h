@@ -50,6 +50,16 @@ struct Histogram {
 };
 Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin_m);
 
+// How compact the charge is (compactness.csv; the paper: "the granular body remains quite compact ... the
+// vast majority of powder particles simply remain in contact with the reactor walls or quite close to
+// them"): the fraction of particles whose surface lies within one particle diameter of a wall, and the
+// x-extent holding the central 90 % of them.
+struct Compactness {
+  double near_wall_fraction = 0;  // [-] gap to the nearest wall <= d (lateral: R - sqrt(y^2 + z^2) - r; base: H - |x| - r)
+  double x_extent90_m = 0;        // [m] 95 % minus 5 % quantile of the particles' x (type 7)
+};
+Compactness compactness(const Scene& scene, const Simulation& sim);
+
 // Powder and ball positions at one step, in particle-id order, single precision (video frames, stills;
 // the conversion degree is a function of the ignition times and is computed when the frame is drawn).
 struct FrameRecord {

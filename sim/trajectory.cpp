@@ -10,7 +10,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kMagic[8] = {'M', 'V', 'T', 'R', 'A', 'J', '0', '1'};
 
 SimOptions sim_options(const TrajectoryNeeds& n, int threads) {
   SimOptions o;
@@ -48,6 +47,7 @@ bool Trajectory::serves(const TrajectoryNeeds& n, std::string* why) const {
     return false;
   };
   if (n.energy && !needs_.energy) return no("it has no energy balance");
+  if (n.compactness && !needs_.compactness) return no("it has no compactness log");
   for (double d : n.thresholds_m)
     if (!std::binary_search(needs_.thresholds_m.begin(), needs_.thresholds_m.end(), d))
       return no("its proximity log lacks the threshold d_ig = " + std::to_string(d) + " m");
@@ -124,6 +124,10 @@ void Trajectory::record_indicators(const Simulation& sim) {
   }
   for (int c = 0; c < kPairClassCount; ++c) r.max_overlap[c] = sim.max_overlap_ratio()[c];
   r.neighbour_builds = sim.neighbour_builds();
+  if (needs_.compactness) {
+    const Compactness c = compactness(scene_, sim);
+    r.near_wall_fraction = c.near_wall_fraction, r.x_extent90_m = c.x_extent90_m;
+  }
   rows_.push_back(r);
 }
 
@@ -156,6 +160,7 @@ void Trajectory::save(const fs::path& p) const {
   ByteWriter w;
   w.str(mechanical_input_hash(scene_));
   w.pod<std::uint8_t>(needs_.energy);
+  w.pod<std::uint8_t>(needs_.compactness);
   w.vec(needs_.thresholds_m);
   w.pod(needs_.t_relax_s);
   w.pod(needs_.frame_every);
@@ -177,15 +182,16 @@ void Trajectory::save(const fs::path& p) const {
     w.pod(r.ball_x), w.pod(r.ball_v);
   }
   w.vec(rows_);
-  write_checked_file(p, kMagic, w.bytes());
+  write_checked_file(p, kTrajectoryMagic, w.bytes());
 }
 
 std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& scene, int threads) {
-  const std::string data = read_checked_file(p, kMagic);
+  const std::string data = read_checked_file(p, kTrajectoryMagic);
   ByteReader r(data, p.string());
   if (r.str() != mechanical_input_hash(scene)) r.fail("it belongs to other mechanical inputs");
   TrajectoryNeeds n;
   n.energy = r.pod<std::uint8_t>() != 0;
+  n.compactness = r.pod<std::uint8_t>() != 0;
   n.thresholds_m = r.vec<double>();
   n.t_relax_s = r.pod<double>();
   n.frame_every = r.pod<long>();
@@ -260,6 +266,9 @@ void Trajectory::check_loaded(const ByteReader& r, long step) const {
       if (st < 0 || st > step || v->size() != static_cast<std::size_t>(n)) r.fail("field snapshots: step or size");
   for (const auto& row : rows_)
     if (row.step < 0 || row.step > step) r.fail("field indicator rows: step " + std::to_string(row.step));
+  for (const auto& row : rows_)
+    if (!(row.near_wall_fraction >= -1 && row.near_wall_fraction <= 1) || !std::isfinite(row.x_extent90_m))
+      r.fail("field indicator rows: compactness at step " + std::to_string(row.step));
 }
 
 }  // namespace millviz

@@ -26,6 +26,9 @@ struct CandidateRecord {
   std::vector<int> ids;
 };
 
+// The first 8 bytes of a saved trajectory: its format (02: compactness in the indicator rows).
+inline constexpr char kTrajectoryMagic[8] = {'M', 'V', 'T', 'R', 'A', 'J', '0', '2'};
+
 // Error indicators every 0.1 ms of simulated time.
 struct IndicatorRow {
   long step = 0;
@@ -33,11 +36,13 @@ struct IndicatorRow {
   double max_abs_residual_j = 0;
   double max_overlap[kPairClassCount] = {0, 0, 0, 0};
   long neighbour_builds = 0;
+  double near_wall_fraction = -1, x_extent90_m = -1;  // [-], [m] (observers.h Compactness); -1: not recorded
 };
 
 // What a command needs of the mechanics.
 struct TrajectoryNeeds {
   bool energy = false;
+  bool compactness = false;          // compactness.csv ([output] compactness_log)
   std::vector<double> thresholds_m;  // proximity log thresholds (empty: no reaction)
   double t_relax_s = 0;              // the log starts after the first ignition candidate at t >= t_relax_s
   long frame_every = 0;              // video frames at multiples of this step count (0: none)

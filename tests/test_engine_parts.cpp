@@ -14,7 +14,9 @@
 #include <random>
 #include <vector>
 
+#include "observers.h"
 #include "simulation.h"
+#include "stats.h"
 #include "test_util.h"
 
 using namespace millviz;
@@ -180,4 +182,29 @@ TEST(InitialState, MatchesTheFreshSimulationByParticleId) {
 TEST(InitialState, RefusesAnArrayThatDoesNotFitTheVial) {
   const Scene s = test::scene_from("[charge]\nparticle_count = 200000\n");
   EXPECT_THROW(initial_state(s), SceneError);
+}
+
+// compactness.csv's two numbers on hand-placed particles: one touching the lateral wall, one a third of a
+// diameter from a base, one 0.8 diameters from the lateral wall (near by its surface, not by its centre),
+// one 1.2 diameters from it (not near), the rest on the axis.
+TEST(Compactness, NearWallFractionAndCentralExtentOnPlacedParticles) {
+  const Scene s = test::scene_from(std::string(test::kVialAtRest) + "[charge]\nparticle_count = 10\n");
+  Simulation sim(s, SimOptions{});
+  const double R = s.vial_radius_m, H = s.half_length_m(), r = s.particle_radius_m(), d = s.particle_diameter_m;
+  std::vector<double> xs;
+  for (int id = 0; id < 10; ++id) {
+    Vec3 p{-0.02 + 0.004 * id, 0.0, 0.0};
+    if (id == 0) p = {0.0, R - r, 0.0};                  // gap 0 to the lateral wall
+    if (id == 1) p = {H - r - d / 3, 0.0, 0.0};          // gap d/3 to base +
+    if (id == 2) p = {0.001, 0.0, -(R - r - 0.8 * d)};   // surface gap 0.8 d (centre gap 1.3 d): near
+    if (id == 3) p = {0.003, R - r - 1.2 * d, 0.0};      // gap 1.2 d: not near
+    sim.set_body(id, p, {0, 0, 0});
+    xs.push_back(p.x);
+  }
+  sim.set_body(-1, {0.0, 0.0, 0.012}, {0, 0, 0});  // the ball (not counted)
+  const Compactness c = compactness(s, sim);
+  EXPECT_DOUBLE_EQ(c.near_wall_fraction, 0.3);
+  EXPECT_DOUBLE_EQ(c.x_extent90_m, quantile(xs, 0.95) - quantile(xs, 0.05));
+  std::vector<double> v = xs;
+  EXPECT_DOUBLE_EQ(quantile_select(v, 0.3), quantile(xs, 0.3));
 }

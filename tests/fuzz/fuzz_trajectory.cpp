@@ -26,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const std::filesystem::path f =
       std::filesystem::temp_directory_path() / ("millviz_fuzz_" + std::to_string(getpid()) + ".traj");
   const std::string payload(reinterpret_cast<const char*>(data), size);
-  std::ofstream(f, std::ios::binary) << "MVTRAJ01" << payload << millviz::sha256_hex(payload);
+  std::ofstream(f, std::ios::binary) << std::string(millviz::kTrajectoryMagic, 8) << payload << millviz::sha256_hex(payload);
   try {
     (void)millviz::Trajectory::load(f, scene(), 1);
   } catch (const millviz::CorruptFileError&) {
