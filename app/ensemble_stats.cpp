@@ -250,18 +250,19 @@ void mechanics_claims(const std::map<int, const EnsembleRow*>& longest, std::vec
   char b[320];
   const Stat k = stat(kept), nwf = stat(near), ext = stat(extent);
   std::snprintf(b, sizeof b, "%.1f %% [%.1f, %.1f] of the initial pairs kept at t = %g s, %d seeds; %s", 100 * k.median, 100 * k.lo,
-                100 * k.hi, relax_t, k.n, k.n ? (k.hi < 0.2 ? "agrees" : "differs") : "not shown");
-  c[7].by_reading[rd] = b;
+                100 * k.hi, relax_t, k.n, k.hi < 0.2 ? "agrees" : "differs");
+  c[7].by_reading[rd] = k.n ? b : "no snapshot within two swings; not shown";
+  const std::string none = "no compactness.csv in these runs (written since trajectory format 02); not shown";
   std::snprintf(b, sizeof b, "%.2f [%.2f, %.2f] within one diameter of a wall, %d seeds; %s", nwf.median, nwf.lo, nwf.hi, nwf.n,
-                nwf.n ? (nwf.lo > 0.75 ? "agrees" : "differs") : "not shown");
-  c[8].by_reading[rd] = b;
+                nwf.lo > 0.75 ? "agrees" : "differs");
+  c[8].by_reading[rd] = nwf.n ? b : none;
   std::snprintf(b, sizeof b, "%.1f mm [%.1f, %.1f] (half the vial: %.1f mm), %d seeds; %s", 1e3 * ext.median, 1e3 * ext.lo, 1e3 * ext.hi,
-                1e3 * half_length, ext.n, ext.n ? (ext.hi < half_length ? "agrees" : "differs") : "not shown");
-  c[9].by_reading[rd] = b;
+                1e3 * half_length, ext.n, ext.hi < half_length ? "agrees" : "differs");
+  c[9].by_reading[rd] = ext.n ? b : none;
   std::snprintf(b, sizeof b, "x-extent %.1f, %.1f, %.1f mm (medians at the three times); expanded then contracting in %d of %d seeds; %s",
                 1e3 * quantile(e3[0], 0.5), 1e3 * quantile(e3[1], 0.5), 1e3 * quantile(e3[2], 0.5), fig3, fig3_seeds,
-                fig3_seeds ? (2 * fig3 >= fig3_seeds ? "agrees" : "differs") : "not shown");
-  c[10].by_reading[rd] = b;
+                2 * fig3 >= fig3_seeds ? "agrees" : "differs");
+  c[10].by_reading[rd] = fig3_seeds ? b : none;
 }
 
 std::string claims_md(const std::vector<EnsembleRow>& rows) {
