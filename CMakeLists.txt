@@ -19,6 +19,14 @@ if(MILLVIZ_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Sanitizer build (tests/sanitize/run.sh, CTest label sanitize): the whole suite under AddressSanitizer
+# and UndefinedBehaviorSanitizer in its own build folder
+option(MILLVIZ_SANITIZE "build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(MILLVIZ_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(OpenMP REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -171,10 +171,12 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
   const std::set<int> want = parse_figures(req.which);
   const fs::path out = req.out.empty() ? fs::path("out") / "figures" : req.out;
   ensure_writable_dir(out);
+  // the whole Table 1 ensemble, not only the figures' runs: its ensemble.md, shared with `millviz ensemble
+  // table1`, and validate.md then score every claim (the other runs share the figures' trajectories)
   EnsembleRequest e;
-  for (const auto& r : figure_recipes())
-    if (want.count(r.number) && r.number != 2) e.scenes.insert(e.scenes.end(), r.runs.begin(), r.runs.end());
-  if (e.scenes.empty()) throw SceneError("figure 2 has no seed bands; ask for 3, 4, 5, 6 or all with --seeds");
+  e.scenes = {"table1"};
+  if (!want.count(3) && !want.count(4) && !want.count(5) && !want.count(6))
+    throw SceneError("figure 2 has no seed bands; ask for 3, 4, 5, 6 or all with --seeds");
   e.seeds = req.seeds, e.readings = req.readings, e.jobs = req.jobs, e.threads = req.threads;
   e.out = req.ensemble.empty() ? fs::path("out") / "ensemble" : req.ensemble;
   const auto t0 = Clock::now();
@@ -199,7 +201,11 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
     }
     write_file_atomic(dir / "index.md", idx.str());
   }
-  std::printf("wrote %s/seeds-*/ (figures over %d seeds) in %.1f s\n", out.string().c_str(), req.seeds, seconds_since(t0));
+  write_file_atomic(out / "validate.md",
+                    "# Checks against the paper, over " + std::to_string(req.seeds) + " seeds\n\nWritten by `millviz figures --seeds` from the "
+                    "ensemble in " + e.out.string() + " (its ensemble.md has the per-run medians and intervals).\n" +
+                    ensemble_claims_md(res.rows));
+  std::printf("wrote %s/seeds-*/ and validate.md (figures over %d seeds) in %.1f s\n", out.string().c_str(), req.seeds, seconds_since(t0));
   return res.status;
 }
 

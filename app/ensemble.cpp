@@ -215,6 +215,7 @@ EnsembleResult run_ensemble(const EnsembleRequest& req_in) {
       res.members.push_back({m.run, m.reading, m.seed, m.out});
     }
   write_ensemble_outputs(rows, req.out);
+  res.rows = std::move(rows);
   return res;
 }
 

@@ -28,12 +28,6 @@ struct EnsembleMember {
   int seed = 1;
   std::filesystem::path dir;
 };
-struct EnsembleResult {
-  int status = 0;  // worst exit status of the workers
-  std::vector<EnsembleMember> members;
-};
-// Runs (or resumes) the ensemble and writes its CSVs; what ensemble_command and `figures --seeds` use.
-EnsembleResult run_ensemble(const EnsembleRequest& req);
 
 // What one member's run folder gives.
 struct EnsembleRow {
@@ -54,7 +48,18 @@ struct EnsembleRow {
   double dt_s = 0, lattice_spacing_m = 0, vial_length_m = 0;  // [s], [m], [m] of the scene
   std::vector<double> snapshot_times_s, histogram_times_s;    // [s] of the scene
 };
+struct EnsembleResult {
+  int status = 0;  // worst exit status of the workers
+  std::vector<EnsembleMember> members;
+  std::vector<EnsembleRow> rows;  // what each member's run folder gives, in the members' order
+};
+// Runs (or resumes) the ensemble and writes its CSVs; what ensemble_command and `figures --seeds` use.
+EnsembleResult run_ensemble(const EnsembleRequest& req);
+
 EnsembleRow read_member(const Scene& scene, const std::string& run, const std::string& reading, int seed, const std::filesystem::path& dir);
+// The paper's claims over the seeds (Markdown table, one column per reading, each verdict by the rule in
+// its row): the second part of ensemble.md and the body of `figures --seeds`'s validate.md.
+std::string ensemble_claims_md(const std::vector<EnsembleRow>& rows);
 // ensemble_runs.csv (one row per seed and run), ensemble_summary.csv (per reading and run),
 // ensemble_pooled.csv (per reading and frequency, pooled over seeds), ensemble.md.
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const std::filesystem::path& out);

@@ -344,7 +344,7 @@ std::string claims_md(const std::vector<EnsembleRow>& rows) {
     c[11].by_reading[rd] = "alpha = 0.99 at 0.048 s after ignition (k = 684.5 1/s, n = 3); by construction";
   }
   std::ostringstream o;
-  o << "\n## The paper's claims over the seeds\n\nComputed by `millviz ensemble` from the runs above; each verdict follows "
+  o << "\n## The paper's claims over the seeds\n\nComputed from the ensemble's runs (ensemble_runs.csv); each verdict follows "
        "the rule in its row. Completion of a single particle in about 6e-2 s follows from Eq. 2 by construction "
        "(alpha = 0.99 at 0.048 s for k = 684.5 1/s) and is not a measurement.\n\n| claim | paper | rule |";
   for (const auto& rd : readings) o << ' ' << rd << " reading |";
@@ -360,6 +360,8 @@ std::string claims_md(const std::vector<EnsembleRow>& rows) {
 }
 
 }  // namespace
+
+std::string ensemble_claims_md(const std::vector<EnsembleRow>& rows) { return claims_md(rows); }
 
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const fs::path& out) {
   write_file_atomic(out / "ensemble.md", summary_md(rows) + claims_md(rows));

@@ -44,6 +44,12 @@ set_tests_properties(cli_full_disk PROPERTIES LABELS unit)
 add_test(NAME cli_shared_cache COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_shared_cache.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/shared_cache_scratch)
 set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
 
+# The whole suite again, built with ASan + UBSan in build-asan/ (tests/sanitize/run.sh); not inside itself
+if(NOT MILLVIZ_SANITIZE)
+  add_test(NAME sanitized_suite COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sanitize/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-asan)
+  set_tests_properties(sanitized_suite PROPERTIES LABELS sanitize TIMEOUT 3600)
+endif()
+
 # libFuzzer harnesses of the scene and trajectory loaders under ASan + UBSan, about a minute in all
 # (tests/fuzz/run.sh builds them with clang in build-fuzz/)
 add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
