@@ -13,6 +13,7 @@ PACKAGES="
   libssl-dev
   python3
   clang libclang-rt-14-dev libomp-dev
+  slurm-wlm munge
 "
 missing=""
 for p in $PACKAGES; do
