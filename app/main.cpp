@@ -19,7 +19,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "convergence", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "task", "collect", "convergence", "list", "check", "bench", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -103,11 +103,54 @@ int main(int argc, char** argv) {
   ens_cmd->add_option("--seeds", ens.seeds, "seeds 1..N of each run (default 8)")->check(CLI::Range(1, 10000));
   ens_cmd->add_option("--reading", ens_reading, "contact reading: design, literal or both")
       ->check(CLI::IsMember({"design", "literal", "both"}));
-  ens_cmd->add_option("--jobs", ens.jobs, "worker processes (default 1)")->check(CLI::Range(1, 256));
-  ens_cmd->add_option("--threads", ens.threads, "engine threads per worker")->check(CLI::Range(1, 256));
-  ens_cmd->add_option("--out", ens_out, "output folder (default out/ensemble)");
+  auto* ens_jobs = ens_cmd->add_option("--jobs", ens.jobs, "worker processes (default 1)")->check(CLI::Range(1, 256));
+  auto* ens_threads = ens_cmd->add_option("--threads", ens.threads, "engine threads per worker")->check(CLI::Range(1, 256));
+  auto* ens_out_opt = ens_cmd->add_option("--out", ens_out, "output folder (default out/ensemble)");
   ens_cmd->add_flag("--keep-logs", ens.keep_logs, "keep each trajectory in the cache after all its runs are written");
   ens_cmd->add_flag("--no-progress", ens_no_progress, "no progress line on stderr");
+  std::string ens_plan, ens_slurm, ens_cache;
+  SlurmOptions ens_sl;
+  auto* ens_plan_opt = ens_cmd->add_option("--plan", ens_plan, "write the plan DIR/plan.json (DIR: the ensemble folder) and run nothing");
+  auto* ens_slurm_opt = ens_cmd->add_option("--slurm", ens_slurm, "write the plan and DIR/sweep.sbatch, a Slurm array job of its tasks");
+  ens_cmd->add_option("--cache", ens_cache, "trajectory cache folder (default: the user's cache; with --plan/--slurm DIR/cache)");
+  ens_cmd->add_option("--checkpoint-every", ens.checkpoint_every_s,
+                      "wall seconds between checkpoints of a trajectory (default 60; 0: every 0.02 s simulated)")
+      ->check(CLI::Range(0.0, 1e6));
+  ens_cmd->add_option("--partition", ens_sl.partition, "with --slurm: the partition (default: the cluster's)")->needs(ens_slurm_opt);
+  ens_cmd->add_option("--time", ens_sl.time, "with --slurm: wall-time limit of one task (Slurm format, e.g. 2:00:00)")->needs(ens_slurm_opt);
+  ens_cmd->add_option("--cpus-per-task", ens_sl.cpus_per_task, "with --slurm: CPUs of a task, its engine threads (default 1)")
+      ->check(CLI::Range(1, 256))
+      ->needs(ens_slurm_opt);
+  ens_cmd->add_option("--max-running", ens_sl.max_running, "with --slurm: at most M tasks at once (the array's %M)")
+      ->check(CLI::Range(1, 100000))
+      ->needs(ens_slurm_opt);
+  ens_cmd->add_flag("--submit", ens.submit, "with --slurm: submit it with sbatch and print the job id")->needs(ens_slurm_opt);
+  ens_plan_opt->excludes(ens_slurm_opt)->excludes(ens_out_opt)->excludes(ens_jobs);
+  ens_slurm_opt->excludes(ens_out_opt)->excludes(ens_jobs)->excludes(ens_threads);
+
+  std::string task_dir;
+  int task_index = -1, task_threads = 0;
+  auto* task_cmd = app.add_subcommand("task", "run one task of a plan (millviz ensemble --plan/--slurm) into DIR/tasks/<index>/");
+  task_cmd->add_option("dir", task_dir, "the plan's folder (holds plan.json)")->required();
+  task_cmd->add_option("index", task_index, "task index, 0 <= index < number of tasks")->required();
+  task_cmd->add_option("--threads", task_threads, "engine threads (default: the plan's)")->check(CLI::Range(1, 256));
+
+  std::string coll_dir;
+  bool coll_resubmit = false, coll_submit = false;
+  std::string coll_partition, coll_time;
+  int coll_cpus = 0, coll_max = 0;
+  auto* coll_cmd = app.add_subcommand("collect", "merge a plan's finished tasks into the ensemble's outputs; name the missing ones");
+  coll_cmd->add_option("dir", coll_dir, "the plan's folder (holds plan.json)")->required();
+  auto* coll_resub = coll_cmd->add_flag("--resubmit", coll_resubmit, "write DIR/resubmit.sbatch, an array of only the missing tasks");
+  coll_cmd->add_flag("--submit", coll_submit, "with --resubmit: submit it with sbatch and print the job id")->needs(coll_resub);
+  auto* coll_part = coll_cmd->add_option("--partition", coll_partition, "with --resubmit: the partition (default: the plan's)")->needs(coll_resub);
+  auto* coll_t = coll_cmd->add_option("--time", coll_time, "with --resubmit: wall-time limit of one task (default: the plan's)")->needs(coll_resub);
+  auto* coll_c = coll_cmd->add_option("--cpus-per-task", coll_cpus, "with --resubmit: CPUs (threads) of a task (default: the plan's)")
+                     ->check(CLI::Range(1, 256))
+                     ->needs(coll_resub);
+  auto* coll_m = coll_cmd->add_option("--max-running", coll_max, "with --resubmit: at most M tasks at once (default: the plan's)")
+                     ->check(CLI::Range(1, 100000))
+                     ->needs(coll_resub);
 
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
@@ -173,7 +216,19 @@ int main(int argc, char** argv) {
       ens.readings = ens_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{ens_reading};
       ens.out = ens_out;
       ens.progress = !ens_no_progress;
+      ens.cache = ens_cache;
+      if (!ens_plan.empty() || !ens_slurm.empty()) ens.plan_only = true, ens.out = ens_plan.empty() ? ens_slurm : ens_plan;
+      if (!ens_slurm.empty()) ens.slurm = ens_sl;
       return ensemble_command(ens);
+    }
+    if (*task_cmd) return task_command(task_dir, task_index, task_threads);
+    if (*coll_cmd) {
+      SlurmOverrides over;
+      if (coll_part->count()) over.partition = coll_partition;
+      if (coll_t->count()) over.time = coll_time;
+      if (coll_c->count()) over.cpus_per_task = coll_cpus;
+      if (coll_m->count()) over.max_running = coll_max;
+      return collect_command(coll_dir, coll_resubmit, coll_submit, over);
     }
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
