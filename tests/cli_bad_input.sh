@@ -41,6 +41,25 @@ printf 'base = "run01"\n[contacts]\nreading = "literal"\n[integration]\nwall_sch
 check 3 "largest stable dt = 2.52" run "$tmp/lit.toml" --out "$tmp/out6"
 check 3 "largest stable dt = 2.52" check "$tmp/lit.toml"
 nothing "$tmp/out6" "$tmp/afile/sub"
+# plans, tasks and collect (README "On a cluster"): the flag or file and the accepted range, nothing written
+check 2 "--max-running: Value 0 not in range 1 to 100000" ensemble run01 --seeds 2 --slurm "$tmp/s1" --max-running 0
+check 2 "--time \"2h\" is not a Slurm time" ensemble run01 --seeds 2 --slurm "$tmp/s2" --time 2h
+check 2 "--partition requires --slurm" ensemble run01 --seeds 2 --partition short --out "$tmp/s3"
+check 2 "neither an embedded scene" ensemble run99 --seeds 2 --plan "$tmp/s4"
+check 2 "contains whitespace" ensemble run01 --seeds 2 --slurm "$tmp/s 5"
+nothing "$tmp/s1" "$tmp/s2" "$tmp/s3" "$tmp/s4" "$tmp/s 5"
+check 2 "plan.json: no such file" task "$tmp" 0
+check 2 "plan.json: no such file" collect "$tmp"
+"$bin" ensemble run01 --seeds 2 --plan "$tmp/plan" > /dev/null 2>&1 || { echo "FAIL: ensemble --plan"; fail=1; }
+check 2 "task index 2 is out of range: $tmp/plan/plan.json has 2 task(s); accepted range: 0 <= index <= 1" task "$tmp/plan" 2
+check 2 "accepted range: 0 <= index <= 1" task "$tmp/plan" -1
+nothing "$tmp/plan/tasks" "$tmp/plan/runs" "$tmp/plan/cache"
+head -c 200 "$tmp/plan/plan.json" > "$tmp/plan/cut" && mv "$tmp/plan/cut" "$tmp/plan/plan.json"
+check 2 "plan.json: not valid JSON" task "$tmp/plan" 0
+check 2 "plan.json: not valid JSON" collect "$tmp/plan"
+printf '{"format": "millviz ensemble plan", "format_version": 1, "cache": "cache", "threads": 0}\n' > "$tmp/plan/plan.json"
+check 2 "plan.json: field threads: 0 is out of range; accepted range: integer 1 <= value <= 256" task "$tmp/plan" 0
+nothing "$tmp/plan/tasks" "$tmp/plan/runs" "$tmp/plan/cache"
 # a reaction that never ignites (no powder to compress) says so, with exit status 5
 printf 'base = "run01"\n[charge]\nparticle_count = 0\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\n' > "$tmp/empty.toml"
 check 5 "never ignited" run "$tmp/empty.toml" --out "$tmp/out7" --no-progress

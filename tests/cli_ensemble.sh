@@ -1,7 +1,8 @@
 #!/bin/sh
 # millviz ensemble (README "Ensembles"): two runs sharing a trajectory, three seeds, two workers. A run
 # killed halfway and resumed gives the same outputs, bit for bit, as one in one go; the seeds give other
-# realisations; finished trajectories leave the cache. Usage: cli_ensemble.sh <millviz> <scratch folder>
+# realisations; finished trajectories leave the cache; the same ensemble as a plan (--plan), its tasks run
+# with millviz task and merged with millviz collect, gives the same files. Usage: cli_ensemble.sh <millviz> <scratch folder>
 set -eu
 bin=$1; tmp=$2
 rm -rf "$tmp"; mkdir -p "$tmp"; cd "$tmp"
@@ -35,4 +36,24 @@ if cmp -s a/runs/design/seed1/run01-small/impacts.csv a/runs/design/seed2/run01-
 fi
 left=$(find cache-a -name '*.traj' | wc -l)
 [ "$left" -eq 0 ] || { echo "FAIL: $left trajectories left in the cache after their runs were written"; exit 1; }
-echo "ok: resumed ensemble identical to the uninterrupted one; seeds differ; cache emptied"
+# the same ensemble as a plan, its tasks run one by one with millviz task, then collected: the same files
+"$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --plan p > p.log 2>&1 || { cat p.log; echo "FAIL: ensemble --plan"; exit 1; }
+[ -e p/runs ] && { echo "FAIL: ensemble --plan ran something"; exit 1; }
+grep -q '"cache": "cache"' p/plan.json || { echo "FAIL: the plan's cache is not DIR/cache"; exit 1; }
+"$bin" collect p > c0.log 2>&1 && { echo "FAIL: collect of a plan with no task run exited 0"; exit 1; }
+n=$(grep -c '"index"' p/plan.json)
+[ "$n" -eq 3 ] || { echo "FAIL: $n tasks in the plan, expected 3 (one per seed)"; exit 1; }
+for i in 2 0 1; do "$bin" task p $i > t$i.log 2>&1 || { cat t$i.log; echo "FAIL: millviz task p $i"; exit 1; }; done
+"$bin" task p 1 > t1b.log 2>&1 && grep -q "already done" t1b.log || { cat t1b.log; echo "FAIL: a finished task ran again"; exit 1; }
+"$bin" collect p > c1.log 2>&1 || { cat c1.log; echo "FAIL: millviz collect p"; exit 1; }
+for f in ensemble_runs.csv ensemble_summary.csv ensemble_pooled.csv ensemble.md; do
+  cmp a/$f p/$f || { echo "FAIL: $f of the collected plan differs from the local ensemble's"; exit 1; }
+done
+for d in $(cd a/runs && find . -name manifest.json | xargs -n1 dirname); do
+  for f in $(cd "a/runs/$d" && ls | grep -v manifest.json); do
+    cmp "a/runs/$d/$f" "p/runs/$d/$f" || { echo "FAIL: $d/$f differs between the local ensemble and the plan's tasks"; exit 1; }
+  done
+done
+left=$(find p/cache -name '*.traj' | wc -l)
+[ "$left" -eq 0 ] || { echo "FAIL: $left trajectories left in the plan's cache"; exit 1; }
+echo "ok: resumed ensemble identical to the uninterrupted one; seeds differ; cache emptied; plan, tasks and collect give the same files"
