@@ -48,3 +48,8 @@ set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
 # (tests/fuzz/run.sh builds them with clang in build-fuzz/)
 add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
 set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800)
+
+# An ensemble through a real one-node Slurm cluster on localhost, started and stopped by the test (root,
+# slurm-wlm and munge from scripts/install-deps.sh); about 30 s
+add_test(NAME cli_cluster COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_cluster.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/cluster_scratch)
+set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT 300)
