@@ -112,6 +112,7 @@ struct TaskState {
   bool done = false;
   int status = 0;      // recorded exit status of a finished task
   std::string reason;  // why it is not done: its failure, the last lines of its log, or that it has no result
+  std::string build;   // millviz version and git revision that ran a finished task
 };
 std::vector<TaskState> task_states(const EnsemblePlan& plan);
 // Merges the finished tasks into ensemble_runs.csv, ensemble_summary.csv, ensemble_pooled.csv and

@@ -506,6 +506,7 @@ std::vector<TaskState> task_states(const EnsemblePlan& p) {
     if (auto d = read_marker(done_file, t)) {
       s.done = true;
       s.status = (*d)["status"].get<int>();
+      s.build = d->value("millviz_version", std::string("?")) + " (" + d->value("git_revision", std::string("?")) + ")";
       for (const auto& m : t.members)
         if (s.done && !finished(m.out)) s.done = false, why = m.out.string() + " has no finished manifest (removed after the task was done?)";
     } else if (fs::exists(done_file)) {
@@ -530,11 +531,19 @@ std::vector<TaskState> task_states(const EnsemblePlan& p) {
 
 Collected collect_plan(const EnsemblePlan& p) {
   Collected c;
+  std::set<std::string> builds;
   for (auto& s : task_states(p)) {
     if (!s.done) c.missing.push_back(s);
     else if (s.status != kOk) c.status = s.status;
+    if (s.done) builds.insert(s.build);
   }
   if (!c.missing.empty()) return c;
+  if (builds.size() > 1) {  // the bits are those of one binary (README "Trajectory cache"); say so, do not refuse
+    std::string list;
+    for (const auto& b : builds) list += (list.empty() ? "" : ", ") + b;
+    std::fprintf(stderr, "millviz: note: the tasks of %s ran on %zu millviz builds (%s); bit-for-bit equality with a local run holds for one build only\n",
+                 (p.dir / "plan.json").string().c_str(), builds.size(), list.c_str());
+  }
   std::vector<EnsembleRow> rows;
   for (const auto& t : p.tasks)
     for (const auto& m : t.members) {
