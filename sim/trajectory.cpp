@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 namespace millviz {
 
@@ -189,6 +190,8 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   const std::string data = read_checked_file(p, kTrajectoryMagic);
   ByteReader r(data, p.string());
   if (r.str() != mechanical_input_hash(scene)) r.fail("it belongs to other mechanical inputs");
+  // Every field is read and bounded first; the engine (and its cell grid) is built only for a file that
+  // parses to its end, so that a corrupt file costs no more than its size.
   TrajectoryNeeds n;
   n.energy = r.pod<std::uint8_t>() != 0;
   n.compactness = r.pod<std::uint8_t>() != 0;
@@ -197,48 +200,56 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   n.frame_every = r.pod<long>();
   n.frame_steps = r.vec<long>();
   n.snapshot_steps = r.vec<long>();
-  auto t = std::unique_ptr<Trajectory>(new Trajectory(scene, n, threads));
-  t->candidates_.clear();
-  t->frames_.clear();
-  t->snapshots_.clear();
-  t->rows_.clear();
   const long step = r.pod<long>();
   const auto state = r.vec<double>();
-  try {
-    t->sim_->load_state(step, state);
-  } catch (const std::exception& e) {
-    r.fail(e.what());
-  }
-  t->impacts_.load(r);
+  ImpactLog impacts(scene.impact_gap_m);
+  impacts.load(r);
+  std::vector<CandidateRecord> candidates;
   const auto nc = r.pod<std::uint64_t>();
   for (std::uint64_t k = 0; k < nc; ++k) {
     CandidateRecord c;
     c.step = r.pod<long>(), c.wall = r.pod<int>(), c.speed_m_s = r.pod<double>(), c.ids = r.vec<int>();
-    t->candidates_.push_back(std::move(c));
+    candidates.push_back(std::move(c));
   }
-  t->prox_.reset();
-  t->prox_start_ = r.pod<long>();
-  t->loop_.retrigger(t->prox_observer_, t->prox_start_ >= 0 ? Trigger::from_step(t->prox_start_) : Trigger::never());
-  if (t->prox_start_ >= 0) {
-    t->prox_ = ProximityRecorder::for_scene(n.thresholds_m, scene);
-    t->prox_->load(r);
+  const long prox_start = r.pod<long>();
+  std::unique_ptr<ProximityRecorder> prox;
+  if (prox_start >= 0) {
+    prox = ProximityRecorder::for_scene(n.thresholds_m, scene);
+    prox->load(r);
   }
+  std::map<long, FrameRecord> frames;
   const auto nf = r.pod<std::uint64_t>();
   for (std::uint64_t k = 0; k < nf; ++k) {
     FrameRecord f;
     f.step = r.pod<long>(), f.xyz = r.vec<float>(), f.ball = r.pod<std::array<float, 3>>();
-    t->frames_[f.step] = std::move(f);
+    frames[f.step] = std::move(f);
   }
+  std::map<long, SnapshotRecord> snapshots;
   const auto ns = r.pod<std::uint64_t>();
   for (std::uint64_t k = 0; k < ns; ++k) {
     SnapshotRecord s;
     s.step = r.pod<long>(), s.t_s = r.pod<double>();
     for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz}) *v = r.vec<double>();
     s.ball_x = r.pod<Vec3>(), s.ball_v = r.pod<Vec3>();
-    t->snapshots_[s.step] = std::move(s);
+    snapshots[s.step] = std::move(s);
   }
-  t->rows_ = r.vec<IndicatorRow>();
+  auto rows = r.vec<IndicatorRow>();
   if (!r.at_end()) r.fail("trailing data");
+
+  auto t = std::unique_ptr<Trajectory>(new Trajectory(scene, n, threads));
+  try {
+    t->sim_->load_state(step, state);
+  } catch (const std::exception& e) {
+    r.fail(e.what());
+  }
+  t->impacts_ = std::move(impacts);
+  t->candidates_ = std::move(candidates);
+  t->prox_ = std::move(prox);
+  t->prox_start_ = prox_start;
+  t->loop_.retrigger(t->prox_observer_, prox_start >= 0 ? Trigger::from_step(prox_start) : Trigger::never());
+  t->frames_ = std::move(frames);
+  t->snapshots_ = std::move(snapshots);
+  t->rows_ = std::move(rows);
   t->check_loaded(r, step);
   return t;
 }
