@@ -14,6 +14,7 @@
 #include "io.h"
 #include "kinematics.h"
 #include "pipeline.h"
+#include "progress.h"
 #include "run.h"
 #include "run_folder.h"
 #include "simulation.h"
@@ -85,7 +86,7 @@ std::vector<std::pair<std::string, Scene>> sharing_order(const std::vector<std::
 }
 }  // namespace
 
-int table1_command(int threads, const std::string& out_dir, bool no_cache) {
+int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress) {
   // Sixteen runs over three trajectories (one per frequency). With --no-cache, a private cache folder under
   // the output folder still lets the runs of one frequency share their trajectory.
   const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
@@ -99,6 +100,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache) {
   std::vector<RunSummary> sums;
   std::set<std::string> trajectories;
   const auto t0 = Clock::now();
+  CommandProgress cp("table1", runs.size(), progress);
   for (const auto& [n, s] : runs) {
     RunRequest r;
     r.scene_arg = n;
@@ -107,9 +109,12 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache) {
     r.verbose = false;
     r.keep_trajectory = true;
     r.store = &store;
-    std::fprintf(stderr, "table1: %s (nu = %g Hz, k = %g 1/s, d_ig = %g m, alpha_min = %g)\n", n.c_str(),
-                 s.frequency_hz, s.rate_constant_per_s, s.ignition_gap_m, s.alpha_min);
+    r.progress = progress;
+    r.command = &cp;
+    cp.start(n, "(nu = " + fmt_sig(s.frequency_hz) + " Hz, k = " + fmt_sig(s.rate_constant_per_s) + " 1/s, d_ig = " +
+                    fmt_sig(s.ignition_gap_m) + " m, alpha_min = " + fmt_sig(s.alpha_min) + ")");
     sums.push_back(run_scene(r));
+    cp.finish();
     trajectories.insert(mechanical_input_hash(s));
   }
   std::sort(sums.begin(), sums.end(), [](const auto& a, const auto& b) { return a.scene < b.scene; });
@@ -176,9 +181,11 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
     if (want.count(r.number) && r.number != 2) e.scenes.insert(e.scenes.end(), r.runs.begin(), r.runs.end());
   if (e.scenes.empty()) throw SceneError("figure 2 has no seed bands; ask for 3, 4, 5, 6 or all with --seeds");
   e.seeds = req.seeds, e.readings = req.readings, e.jobs = req.jobs, e.threads = req.threads;
+  e.progress = req.progress;
   e.out = req.ensemble.empty() ? fs::path("out") / "ensemble" : req.ensemble;
   const auto t0 = Clock::now();
   const EnsembleResult res = run_ensemble(e);
+  CommandProgress cp("figures", req.readings.size() * (want.size() - want.count(2)), req.progress);
   for (const auto& reading : req.readings) {
     std::map<std::string, std::vector<RunData>> runs;
     for (const auto& m : res.members)
@@ -191,8 +198,9 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
         << reading << "/.\n\n";
     for (int n : want) {
       if (n == 2) continue;
-      std::fprintf(stderr, "figures: figure %d over %d seeds (%s)\n", n, req.seeds, reading.c_str());
+      cp.start("figure " + std::to_string(n), "over " + std::to_string(req.seeds) + " seeds (" + reading + ")");
       const FigureOutput o = make_band_figure(n, runs, dir);
+      cp.finish();
       idx << "## Figure " << n << "\n\n![Figure " << n << "](" << o.files[0] << ")\n\n" << o.caption << "\n\nFiles:";
       for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
       idx << "\n\n";
@@ -203,7 +211,7 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
   return res.status;
 }
 
-int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads) {
+int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads, bool progress) {
   const std::set<int> want = parse_figures(which);
   const fs::path out = out_dir.empty() ? fs::path("out") / "figures" : fs::path(out_dir);
   ensure_writable_dir(out);
@@ -216,6 +224,8 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   TrajectoryStore store(TrajectoryStore::default_dir());
   std::map<std::string, RunData> data;
   std::ostringstream runs_md;
+  // progress over the runs and then the figures (a figure takes seconds; a run up to minutes)
+  CommandProgress cp("figures", runs.size() + want.size(), progress);
   for (const auto& [n, s] : runs) {
     RunRequest r;
     r.scene_arg = n;
@@ -224,8 +234,11 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
     r.verbose = false;
     r.keep_trajectory = true;
     r.store = &store;
-    std::fprintf(stderr, "figures: run %s\n", n.c_str());
+    r.progress = progress;
+    r.command = &cp;
+    cp.start("run " + n);
     const RunSummary sum = run_scene(r);
+    cp.finish();
     if (sum.status != kOk) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
     data.emplace(n, load_run(n, r.out_dir));
     runs_md << "| " << n << " | " << s.frequency_hz << " | " << s.rate_constant_per_s << " | " << s.ignition_gap_m << " | "
@@ -235,8 +248,9 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   idx << "# millviz figures\n\nmillviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION "). Paper: Cincotti et al., Figures 2-6. "
          "Each figure has a PNG, an SVG and the CSV of exactly the plotted data.\n\n";
   for (int n : want) {
-    std::fprintf(stderr, "figures: figure %d\n", n);
+    cp.start("figure " + std::to_string(n));
     const auto o = make_figure(n, data, out);
+    cp.finish();
     idx << "## Figure " << n << "\n\n![Figure " << n << "](fig" << n << ".png)\n\n" << o.caption << "\n\nFiles:";
     for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
     idx << "\n\n";

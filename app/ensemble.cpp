@@ -21,6 +21,7 @@
 #include "ensemble.h"
 #include "io.h"
 #include "pipeline.h"
+#include "progress.h"
 #include "run_folder.h"
 
 namespace millviz {
@@ -168,7 +169,7 @@ int run_all(const EnsembleRequest& req, const std::vector<Group>& groups) {
     }
     kids.push_back(pid);
   }
-  const auto t0 = Clock::now();
+  CommandProgress cp("ensemble", all.size(), req.progress);
   int worst = kOk;
   std::size_t running = kids.size();
   while (running > 0) {
@@ -181,14 +182,10 @@ int run_all(const EnsembleRequest& req, const std::vector<Group>& groups) {
         pid = 0, --running;
       }
     }
-    const long n = done();
-    const double el = seconds_since(t0), rate = n > done0 ? (n - done0) / el : 0;
-    if (req.progress)
-      std::fprintf(stderr, "\rensemble: %ld of %zu runs done, %.0f s, ETA %s   ", n, all.size(), el,
-                   rate > 0 ? (std::to_string(std::lround((all.size() - n) / rate)) + " s").c_str() : "-");
+    cp.set_done(static_cast<std::size_t>(done()), static_cast<std::size_t>(done0));
     if (running > 0) sleep(1);
   }
-  if (req.progress) std::fprintf(stderr, "\n");
+  cp.end_line();
   return worst;
 }
 

@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
   fig_cmd->add_option("which", fig_which, "figure numbers (2 3 4 5 6) or all (default all)");
   fig_cmd->add_option("--out", fig_out, "output folder (default out/figures)");
   fig_cmd->add_option("--threads", fig_threads, "worker threads")->check(CLI::Range(1, 256));
+  bool fig_no_progress = false;
+  fig_cmd->add_flag("--no-progress", fig_no_progress, "no progress lines on stderr");
   FiguresSeedsRequest fig_seeds;
   fig_seeds.seeds = 1;
   std::string fig_reading = "design", fig_ensemble;
@@ -94,6 +96,8 @@ int main(int argc, char** argv) {
   table_cmd->add_option("--threads", table_threads, "worker threads")->check(CLI::Range(1, 256));
   table_cmd->add_option("--out", table_out, "output folder (default out/; one folder per run)");
   table_cmd->add_flag("--no-cache", table_no_cache, "do not reuse cached trajectories from earlier commands");
+  bool table_no_progress = false;
+  table_cmd->add_flag("--no-progress", table_no_progress, "no progress lines on stderr");
 
   EnsembleRequest ens;
   std::string ens_reading = "design", ens_out;
@@ -164,11 +168,12 @@ int main(int argc, char** argv) {
     if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
     if (*fig_cmd && fig_seeds.seeds > 1) {
       fig_seeds.which = fig_which, fig_seeds.out = fig_out, fig_seeds.ensemble = fig_ensemble, fig_seeds.threads = fig_threads;
+      fig_seeds.progress = !fig_no_progress;
       fig_seeds.readings = fig_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{fig_reading};
       return figures_seeds_command(fig_seeds);
     }
-    if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads);
-    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
+    if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads, !fig_no_progress);
+    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache, !table_no_progress);
     if (*ens_cmd) {
       ens.readings = ens_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{ens_reading};
       ens.out = ens_out;

@@ -11,6 +11,7 @@
 #include "initial_state.h"
 #include "io.h"
 #include "observers.h"
+#include "progress.h"
 #include "simulation.h"
 
 #ifndef MILLVIZ_VERSION
@@ -25,30 +26,46 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 namespace {
 
-// Progress line on stderr, refreshed at most every 0.5 s, only on a terminal.
+// Progress line on stderr, refreshed at most every 0.5 s, only on a terminal. Inside a command of several
+// runs (`command`), it names the run ("[4/16 run09]") and gives the whole command's ETA too.
 class Progress {
  public:
-  Progress(bool enabled, long total_steps, double dt)
-      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), t0_(Clock::now()), last_(t0_) {}
+  Progress(bool enabled, long total_steps, double dt, const CommandProgress* command)
+      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), command_(command), t0_(Clock::now()),
+        last_(t0_) {}
   void update(long step) {
     if (!on_) return;
+    if (first_ < 0) first_ = step, t0_ = Clock::now(), last_ = t0_;  // a run extending a cached trajectory starts there
     auto now = Clock::now();
     if (std::chrono::duration<double>(now - last_).count() < 0.5 && step < total_) return;
     last_ = now;
     const double el = seconds_since(t0_);
-    const double rate = el > 0 ? step / el : 0;
-    const double eta = rate > 0 ? (total_ - step) / rate : 0;
-    std::fprintf(stderr, "\r  t = %.4f / %.4f s   %.0f steps/s   ETA %.0f s   ", step * dt_, total_ * dt_, rate, eta);
+    const double rate = el > 0 ? (step - first_) / el : 0;
+    const double eta = rate > 0 ? (total_ - step) / rate : -1;
+    std::string line = "\r  " + (command_ ? command_->prefix() : std::string()) + "t = " + fixed4(step * dt_) +
+                       " / " + fixed4(total_ * dt_) + " s   " + fmt_sig(rate, 3) + " steps/s   ETA " +
+                       (eta >= 0 ? fmt_duration(eta) : std::string("-"));
+    if (command_) {
+      const double all = command_->eta_s(eta);
+      line += "   all: " + (all >= 0 ? fmt_duration(all) : std::string("-"));
+    }
+    std::fprintf(stderr, "%s   ", line.c_str());
     std::fflush(stderr);
   }
+  static std::string fixed4(double t_s) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4f", t_s);
+    return b;
+  }
   void done() {
-    if (on_) std::fprintf(stderr, "\n");
+    if (on_ && last_ != t0_) std::fprintf(stderr, "\n");
   }
 
  private:
   bool on_;
-  long total_;
+  long total_, first_ = -1;
   double dt_;
+  const CommandProgress* command_;
   Clock::time_point t0_, last_;
 };
 
@@ -148,7 +165,7 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
       if (it->first % p.frame_every == 0) video->push(it->second, rr);
     video_done = std::max(video_done, upto);
   };
-  Progress progress(req.progress, p.total_steps, p.scene.dt_s);
+  Progress progress(req.progress, p.total_steps, p.scene.dt_s, req.command);
   const auto t0 = Clock::now();
   auto last_save = Clock::now();
   const long chunk = std::max(1L, std::lround(0.02 / p.scene.dt_s));
@@ -216,7 +233,7 @@ namespace {
 std::string reaction_end_reason(const RunPlan& p, const Advance& a, const ReactionResult& rr, const AlphaCumCurve& c,
                                 bool all_ignited) {
   if (!rr.ignited())
-    return "no ball-base impact compressed a particle after relaxation (t >= " + fmt(p.params.t_relax_s) +
+    return "no ball-base impact compressed a particle after relaxation (t >= " + fmt_sig(p.params.t_relax_s, 4) +
            " s): the reaction never ignited";
   if (c.t_complete_s >= 0) return "alpha_cum reached 1 - 1e-6";
   if (all_ignited) return "horizon reached before alpha_cum reached 1 - 1e-6 (every particle ignited)";

@@ -81,8 +81,8 @@ RunSummary run_scene(const RunRequest& req) {
   sum.source = m["trajectory"]["source"];
   if (req.verbose)
     std::cout << "wrote " << plan.out.string() << "/ (" << outputs.size() << " files): " << adv.end << " steps, "
-              << fmt(static_cast<double>(adv.end) * scene.dt_s) << " s simulated; trajectory: " << sum.source << "; "
-              << fmt(std::round(sum.wall_s * 100) / 100) << " s\n";
+              << fmt_sig(static_cast<double>(adv.end) * scene.dt_s, 6) << " s simulated; trajectory: " << sum.source << "; "
+              << fmt_sig(sum.wall_s, 3) << " s\n";
   return sum;
 }
 

@@ -11,6 +11,7 @@
 namespace millviz {
 
 class TrajectoryStore;
+class CommandProgress;
 
 struct RunRequest {
   std::string scene_arg;           // name or path
@@ -24,6 +25,7 @@ struct RunRequest {
   TrajectoryStore* store = nullptr;  // run_scene: the trajectory store (null: none; checkpoints go to the output folder)
   double checkpoint_every_s = 60;  // wall seconds between checkpoints of the trajectory (0: after every chunk)
   std::vector<double> thresholds_m;  // proximity thresholds (empty: every d_ig of the scenes sharing the trajectory)
+  const CommandProgress* command = nullptr;  // the command of several runs this one belongs to (its progress line names it)
   bool verbose = true;             // summary lines on stdout
   bool keep_trajectory = false;    // hold the trajectory in the store's memory for the next run of this process
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
@@ -48,16 +50,17 @@ int check_command(const std::string& scene_arg, double dt_override);
 int list_command();
 int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
                         double h_long, double h_short, int threads, const std::string& out_dir);
-int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads);
+int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads, bool progress = true);
 // Figures 3, 4(b), 5 and 6 with the median and a 5-95 % band over seeds, from an ensemble (run or resumed).
 struct FiguresSeedsRequest {
   std::vector<std::string> which;
   int seeds = 8, jobs = 1, threads = 1;
   std::vector<std::string> readings = {"design"};
   std::filesystem::path out, ensemble;  // defaults out/figures, out/ensemble
+  bool progress = true;
 };
 int figures_seeds_command(const FiguresSeedsRequest& req);
-int table1_command(int threads, const std::string& out_dir, bool no_cache);
+int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress = true);
 // mode: "step" (DEM throughput), "proximity" (the same with the proximity log recorded: its overhead),
 // "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
 // `trajectory_file` (replay mode): a trajectory file to replay on instead of the scene's cache entry.

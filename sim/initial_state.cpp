@@ -33,13 +33,13 @@ void check_array(const Scene& s, const InitialState& st, std::vector<std::string
   const double H = s.half_length_m(), R = s.vial_radius_m, r = s.particle_radius_m();
   const double xmax = st.x[n - 1];
   if (s.block_x_min_m < -H + r - 1e-12 || xmax > H - r + 1e-12 || s.block_radius_m > R - r + 1e-12)
-    notes.push_back("initial array touches or crosses a wall (x from " + fmt(s.block_x_min_m) + " to " + fmt(xmax) +
+    notes.push_back("initial array touches or crosses a wall (x from " + fmt(s.block_x_min_m) + " to " + fmt_sig(xmax, 6) +
                     " m, disc radius " + fmt(s.block_radius_m) + " m)");
   if (s.lattice_spacing_m < s.particle_diameter_m)
     notes.push_back("initial array overlaps: lattice_spacing_m = " + fmt(s.lattice_spacing_m) + " < particle diameter");
   if (xmax > H + r || s.block_radius_m > R + r)
     throw SceneError(s.source + ": the initial array of " + std::to_string(n) +
-                     " particles does not fit the vial (last layer at x = " + fmt(xmax) + " m; bases at +-" + fmt(H) +
+                     " particles does not fit the vial (last layer at x = " + fmt_sig(xmax, 6) + " m; bases at +-" + fmt_sig(H, 6) +
                      " m); lower [charge] particle_count or [initial] lattice_spacing_m");
 }
 

@@ -3,7 +3,8 @@ include(GoogleTest)
 
 add_executable(millviz_unit_tests test_kinematics.cpp test_contacts.cpp test_energy.cpp test_frames.cpp
                                   test_stiff.cpp test_determinism.cpp test_scenes.cpp test_reaction.cpp
-                                  test_replay.cpp test_engine_parts.cpp test_proximity.cpp test_ignition.cpp)
+                                  test_replay.cpp test_engine_parts.cpp test_proximity.cpp test_ignition.cpp
+                                  test_format.cpp)
 target_link_libraries(millviz_unit_tests PRIVATE millviz_output millviz_sim GTest::gtest_main)
 target_compile_definitions(millviz_unit_tests PRIVATE MILLVIZ_TEST_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 gtest_discover_tests(millviz_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -48,3 +49,4 @@ set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
 # (tests/fuzz/run.sh builds them with clang in build-fuzz/)
 add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
 set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800)
+

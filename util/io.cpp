@@ -5,7 +5,10 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -76,6 +79,45 @@ std::string fmt(double v) {
   char buf[64];
   auto r = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, r.ptr);
+}
+
+std::string fmt_sig(double v, int digits) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  digits = std::max(1, std::min(17, digits));
+  char buf[64];
+  const double a = std::fabs(v);
+  if (a >= std::pow(10.0, digits) && a < 1e15) {  // a large value: the integer, not 1.235e+04
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);  // %g drops trailing zeros
+  std::string s = buf;
+  // "2e-05" -> "2e-5", "1e+20" -> "1e20"
+  if (const auto e = s.find('e'); e != std::string::npos) {
+    std::string mant = s.substr(0, e), ex = s.substr(e + 1);
+    const bool neg = !ex.empty() && ex[0] == '-';
+    if (!ex.empty() && (ex[0] == '-' || ex[0] == '+')) ex.erase(0, 1);
+    while (ex.size() > 1 && ex[0] == '0') ex.erase(0, 1);
+    s = mant + "e" + (neg ? "-" : "") + ex;
+  }
+  return s;
+}
+
+std::string fmt_duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "-";
+  char buf[64];
+  if (seconds < 9.95) {
+    std::snprintf(buf, sizeof buf, "%.1f s", seconds);
+  } else if (seconds < 59.5) {
+    std::snprintf(buf, sizeof buf, "%.0f s", seconds);
+  } else if (seconds < 3600 - 0.5) {
+    const long s = std::lround(seconds);
+    std::snprintf(buf, sizeof buf, "%ld min %02ld s", s / 60, s % 60);
+  } else {
+    const long m = std::lround(seconds / 60);
+    std::snprintf(buf, sizeof buf, "%ld h %02ld min", m / 60, m % 60);
+  }
+  return buf;
 }
 
 }  // namespace millviz

@@ -30,7 +30,14 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
 // Reads a whole file; throws OutputError naming the file when it cannot be read.
 std::string read_file(const std::filesystem::path& path);
 
-// Formats a double with the shortest text that reads back to the same value.
+// Formats a double with the shortest text that reads back to the same value (data files: exact).
 std::string fmt(double v);
+
+// Formats a double for messages: `digits` significant digits, trailing zeros dropped, an exponent only
+// for very small or very large magnitudes ("0.30054", "553.2", "2e-5", "12346"); "nan", "inf" as such.
+std::string fmt_sig(double v, int digits = 4);
+
+// Formats a duration for messages, from seconds [s]: "0.4 s", "42 s", "3 min 20 s", "2 h 05 min".
+std::string fmt_duration(double seconds);
 
 }  // namespace millviz
