@@ -213,12 +213,17 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
   const double t_last = static_cast<double>(a.end) * scene.dt_s;
   if (scene.impact_log) folder.write(run_files::kImpacts, impacts_csv(traj.impacts(), t_last));
   if (scene.energy_balance) folder.write(run_files::kEnergy, energy_csv(traj.indicators(), a.end, scene.dt_s));
+  std::vector<std::pair<double, std::string>> series;  // (simulated time [s], .vtp file relative to snapshots/)
   for (long st : p.snapshot_steps) {
     if (st > a.end || !traj.snapshots().count(st)) continue;
     std::vector<double> alpha;
     if (rr) alpha = rr->alphas(static_cast<double>(st) * scene.dt_s);  // Eq. (2) per particle
-    folder.write(run_files::snapshot(st), vtk_snapshot(scene, traj.snapshots().at(st), rr ? &alpha : nullptr));
+    const SnapshotRecord& snap = traj.snapshots().at(st);
+    folder.write(run_files::snapshot(st), vtk_snapshot(scene, snap, rr ? &alpha : nullptr));
+    folder.write(run_files::snapshot_xml(st), vtp_snapshot(scene, snap, rr ? &alpha : nullptr));
+    series.emplace_back(snap.t_s, fs::path(run_files::snapshot_xml(st)).filename().string());
   }
+  if (!series.empty()) folder.write(run_files::kSnapshotSeries, pvd_collection(series));
   if (!scene.histogram_times_s.empty()) {
     std::vector<Histogram> hists;
     for (long st : p.histogram_steps)

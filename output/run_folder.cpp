@@ -21,6 +21,10 @@ std::string snapshot(long step) {
   std::snprintf(name, sizeof name, "snap_%09ld.vtk", step);
   return std::string(kSnapshotDir) + "/" + name;
 }
+std::string snapshot_xml(long step) {
+  std::string s = snapshot(step);
+  return s.replace(s.size() - 4, 4, ".vtp");
+}
 std::string still(double t_s) {
   char name[64];
   std::snprintf(name, sizeof name, "still_t%.6f.png", t_s);
@@ -118,6 +122,56 @@ std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& r, const std:
   o << "VECTORS velocity double\n";
   for (int i = 0; i < n; ++i) o << r.vx[i] << ' ' << r.vy[i] << ' ' << r.vz[i] << '\n';
   o << bv.x << ' ' << bv.y << ' ' << bv.z << '\n';
+  return o.str();
+}
+
+std::string vtp_snapshot(const Scene& scene, const SnapshotRecord& r, const std::vector<double>* alpha) {
+  const int n = static_cast<int>(r.x.size());
+  std::ostringstream o;
+  o.precision(9);  // as the legacy file: positions to 1e-9 relative, well below a particle's 1.5e-4 m radius
+  o << "<?xml version=\"1.0\"?>\n"
+    << "<!-- millviz snapshot scene=" << scene.name << " t_s=" << fmt(r.t_s) << " step=" << r.step
+    << " (vial frame, SI units) -->\n"
+    << "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n"
+    << "<FieldData>\n<DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">"
+    << fmt(r.t_s) << "</DataArray>\n</FieldData>\n"
+    << "<Piece NumberOfPoints=\"" << n + 1 << "\" NumberOfVerts=\"" << n + 1
+    << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  o << "<PointData Scalars=\"" << (alpha ? "alpha" : "kind") << "\" Vectors=\"velocity\">\n";
+  o << "<DataArray type=\"Int32\" Name=\"id\" format=\"ascii\">\n";
+  for (int i = 0; i <= n; ++i) o << i << '\n';
+  o << "</DataArray>\n<DataArray type=\"Int32\" Name=\"kind\" format=\"ascii\">\n";
+  for (int i = 0; i <= n; ++i) o << (i == n ? 1 : 0) << '\n';
+  o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";  // [m]
+  for (int i = 0; i < n; ++i) o << scene.particle_radius_m() << '\n';
+  o << scene.ball_radius_m() << "\n</DataArray>\n";
+  if (alpha) {
+    o << "<DataArray type=\"Float64\" Name=\"alpha\" format=\"ascii\">\n";
+    for (int i = 0; i < n; ++i) o << (*alpha)[i] << '\n';
+    o << "0\n</DataArray>\n";
+  }
+  o << "<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";  // [m/s]
+  for (int i = 0; i < n; ++i) o << r.vx[i] << ' ' << r.vy[i] << ' ' << r.vz[i] << '\n';
+  o << r.ball_v.x << ' ' << r.ball_v.y << ' ' << r.ball_v.z << "\n</DataArray>\n</PointData>\n";
+  o << "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";  // [m]
+  for (int i = 0; i < n; ++i) o << r.x[i] << ' ' << r.y[i] << ' ' << r.z[i] << '\n';
+  o << r.ball_x.x << ' ' << r.ball_x.y << ' ' << r.ball_x.z << "\n</DataArray>\n</Points>\n";
+  // one vertex cell per point
+  o << "<Verts>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (int i = 0; i <= n; ++i) o << i << '\n';
+  o << "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n";
+  for (int i = 0; i <= n; ++i) o << i + 1 << '\n';
+  o << "</DataArray>\n</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  return o.str();
+}
+
+std::string pvd_collection(const std::vector<std::pair<double, std::string>>& time_file) {
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\"?>\n<!-- millviz snapshots: timestep = simulated time [s] -->\n"
+       "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n";
+  for (const auto& [t, f] : time_file)
+    o << "<DataSet timestep=\"" << fmt(t) << "\" group=\"\" part=\"0\" file=\"" << f << "\"/>\n";
+  o << "</Collection>\n</VTKFile>\n";
   return o.str();
 }
 

@@ -24,7 +24,9 @@ inline constexpr const char* kIgnition = "ignition.csv";
 inline constexpr const char* kSnapshotDir = "snapshots";
 inline constexpr const char* kCheckpoint = "checkpoint.traj";           // --no-cache: the resumable state
 inline constexpr const char* kNonFiniteCheckpoint = "nonfinite-checkpoint.traj";  // state at a non-finite step
-std::string snapshot(long step);          // "snapshots/snap_<step, 9 digits>.vtk"
+std::string snapshot(long step);          // "snapshots/snap_<step, 9 digits>.vtk" (legacy VTK)
+std::string snapshot_xml(long step);      // "snapshots/snap_<step, 9 digits>.vtp" (VTK XML, listed in the .pvd)
+inline constexpr const char* kSnapshotSeries = "snapshots/snapshots.pvd";  // ParaView time series of the .vtp files
 std::string still(double t_s);            // "still_t<t, 6 decimals>.png"
 std::string video(const std::string& scene_name);  // "<scene>.mp4"
 }  // namespace run_files

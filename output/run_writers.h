@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "alpha_cum.h"
@@ -21,5 +22,11 @@ std::string ignition_csv(const ReactionResult& r);
 // Legacy VTK PolyData of the powder and the ball (ParaView, OVITO): point data id, kind (0 particle,
 // 1 ball), radius [m], optional alpha, velocity [m/s].
 std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
+// The same snapshot as VTK XML PolyData (ASCII), the format ParaView's .pvd reader takes (its collection
+// reader has no legacy .vtk reader): the same points and point data as vtk_snapshot.
+std::string vtp_snapshot(const Scene& scene, const SnapshotRecord& snap, const std::vector<double>* alpha = nullptr);
+// A ParaView collection (.pvd) of the snapshots: one DataSet per (simulated time [s], file relative to the
+// .pvd), in time order, so that ParaView's time slider shows the simulated time in seconds.
+std::string pvd_collection(const std::vector<std::pair<double, std::string>>& time_file);
 
 }  // namespace millviz

@@ -50,3 +50,23 @@ set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
 add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
 set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800)
 
+# The snapshots and snapshots.pvd of a small real run read with VTK's own readers (vtkPolyDataReader,
+# vtkXMLPolyDataReader), from Debian's python3-vtk9, which installs for the system's python3.
+find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH DOC "the system python3, for which Debian installs python3-vtk9 and python3-websockets")
+if(NOT MILLVIZ_SYSTEM_PYTHON)
+  find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 REQUIRED)
+endif()
+add_test(NAME vtk_snapshots COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_snapshots.py $<TARGET_FILE:millviz>
+                                    ${CMAKE_CURRENT_BINARY_DIR}/vtk_scratch)
+set_tests_properties(vtk_snapshots PROPERTIES LABELS unit TIMEOUT 300)
+
+# ParaView's pvpython opens snapshots.pvd and reports the time values (Debian paraview, about 440 MB
+# installed: not in CI). Only with -DMILLVIZ_PARAVIEW_TESTS=ON and pvpython found; label paraview.
+option(MILLVIZ_PARAVIEW_TESTS "add the test that opens the snapshots' .pvd in ParaView's pvpython" OFF)
+if(MILLVIZ_PARAVIEW_TESTS)
+  find_program(MILLVIZ_PVPYTHON pvpython REQUIRED)
+  add_test(NAME paraview_pvd COMMAND ${MILLVIZ_PVPYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/paraview_pvd.py $<TARGET_FILE:millviz>
+                                     ${CMAKE_CURRENT_BINARY_DIR}/paraview_scratch)
+  set_tests_properties(paraview_pvd PROPERTIES LABELS paraview TIMEOUT 300)
+endif()
+

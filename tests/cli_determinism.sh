@@ -10,7 +10,7 @@ for t in 1 2; do
   "$bin" run "$tmp/small.toml" --t-end 0.08 --threads $t --out "$tmp/t$t" --no-progress --no-cache --video --at 0.06 > /dev/null || { echo "FAIL: run with $t threads"; exit 1; }
 done
 fail=0
-for f in impacts.csv energy.csv x_histograms.csv alpha_cum.csv ignition.csv snapshots/snap_000004000.vtk snapshots/snap_000010000.vtk small.mp4 still_t0.060000.png; do
+for f in impacts.csv energy.csv x_histograms.csv alpha_cum.csv ignition.csv snapshots/snap_000004000.vtk snapshots/snap_000010000.vtk snapshots/snap_000004000.vtp snapshots/snap_000010000.vtp snapshots/snapshots.pvd small.mp4 still_t0.060000.png; do
   cmp -s "$tmp/t1/$f" "$tmp/t2/$f" || { echo "FAIL: $f differs between 1 and 2 threads"; fail=1; }
 done
 strip() { grep -v -E '"(wall_time_s|dem_wall_time_s|replay_ms|peak_memory_bytes|particle_steps_per_s|threads|render_ms_per_frame|encode_ms_per_frame|png_ms_per_frame)"' "$1"; }
