@@ -246,7 +246,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   }
   std::ostringstream idx;
   idx << "# millviz figures\n\nmillviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION "). Paper: Cincotti et al., Figures 2-6. "
-         "Each figure has a PNG, an SVG and the CSV of exactly the plotted data.\n\n";
+         "Each figure has a PNG, an SVG, a PDF and the CSV of exactly the plotted data.\n\n";
   for (int n : want) {
     cp.start("figure " + std::to_string(n));
     const auto o = make_figure(n, data, out);

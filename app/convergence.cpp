@@ -282,7 +282,7 @@ int convergence_command(const std::string& scene_arg, std::vector<double> dts, s
   write_file_atomic(out / "convergence.csv", convergence_csv(rows, ref_short, ref_long, pts, wp));
   write_orders(pts, out);
   write_work_precision(wp, st, dts, dt_ref, h_short, h_long, out);
-  std::printf("wrote %s/ (convergence.csv, orders.csv, work_precision.png, work_precision.svg)\n", out.string().c_str());
+  std::printf("wrote %s/ (convergence.csv, orders.csv, work_precision.png, .svg, .pdf)\n", out.string().c_str());
   return kOk;
 }
 

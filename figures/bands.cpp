@@ -231,7 +231,7 @@ FigureOutput make_band_figure(int number, const std::map<std::string, std::vecto
   FigureOutput o;
   o.number = number;
   o.caption = caption;
-  o.files = {stem + "_seeds.png", stem + "_seeds.svg", stem + "_seeds.csv"};
+  o.files = {stem + "_seeds.png", stem + "_seeds.svg", stem + "_seeds.pdf", stem + "_seeds.csv"};
   return o;
 }
 

@@ -327,7 +327,7 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
   d.figure.caption = d.output.caption;
   write_figure(d.figure, out / d.stem);
   write_file_atomic(out / (d.stem + ".csv"), d.csv.str());
-  d.output.files.insert(d.output.files.begin(), {d.stem + ".png", d.stem + ".svg", d.stem + ".csv"});
+  d.output.files.insert(d.output.files.begin(), {d.stem + ".png", d.stem + ".svg", d.stem + ".pdf", d.stem + ".csv"});
   return d.output;
 }
 

@@ -32,7 +32,7 @@ struct FigureOutput {
 FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs, const std::filesystem::path& out);
 
 // Figures 3, 4(b), 5 and 6 over seeds: the median and the 5-95 % band of the seeds of each run
-// (`runs`: run name -> its seeds). Writes fig<N>_seeds.png/.svg/.csv (fig4b_seeds for Figure 4).
+// (`runs`: run name -> its seeds). Writes fig<N>_seeds.png/.svg/.pdf/.csv (fig4b_seeds for Figure 4).
 FigureOutput make_band_figure(int number, const std::map<std::string, std::vector<RunData>>& runs,
                               const std::filesystem::path& out);
 

@@ -2,6 +2,7 @@
 #include "constants.h"
 
 #include <cairo-ft.h>
+#include <cairo-pdf.h>
 #include <cairo-svg.h>
 #include <cairo.h>
 #include <ft2build.h>
@@ -351,9 +352,25 @@ void write_figure(const Figure& f, const fs::path& stem) {
     cairo_surface_finish(s);
     cairo_surface_destroy(s);
   }
-  fs::path p = stem, q = stem;
+  // PDF, one page of width_px x height_px points (as the SVG, whose units cairo writes in points), the same
+  // font embedded as a subset. A fixed creation date, so that the bytes do not depend on the day.
+  std::string pdf;
+  {
+    cairo_surface_t* s = cairo_pdf_surface_create_for_stream(append, &pdf, f.width_px, f.height_px);
+    cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_CREATOR, "millviz");
+    cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_CREATE_DATE, "2020-01-01T00:00:00Z");
+    cairo_t* cr = cairo_create(s);
+    draw(cr, f);
+    cairo_destroy(cr);
+    cairo_surface_finish(s);
+    const cairo_status_t st = cairo_surface_status(s);
+    cairo_surface_destroy(s);
+    if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(stem.string() + ".pdf: cairo: " + cairo_status_to_string(st));
+  }
+  fs::path p = stem, q = stem, r = stem;
   write_file_atomic(p.replace_extension(".png"), png);
   write_file_atomic(q.replace_extension(".svg"), svg);
+  write_file_atomic(r.replace_extension(".pdf"), pdf);
 }
 
 }  // namespace millviz

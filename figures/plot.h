@@ -1,5 +1,5 @@
 // Plots with cairo (README "Figures"): panels with axes, "nice" ticks (linear or log), labels with units,
-// legends, vertical marker lines, or an embedded image; written as PNG and SVG. Text uses DejaVu Sans
+// legends, vertical marker lines, or an embedded image; written as PNG, SVG and PDF. Text uses DejaVu Sans
 // loaded by path through cairo-ft with fixed font options (grey antialiasing, no hinting), so the bytes do
 // not depend on the machine's font configuration.
 #pragma once
@@ -40,7 +40,7 @@ struct Figure {
 
 // Font file used for every figure; throws when it is missing (package fonts-dejavu-core).
 const std::filesystem::path& figure_font_path();
-// Writes <stem>.png and <stem>.svg atomically.
+// Writes <stem>.png, <stem>.svg and <stem>.pdf (one page, width_px x height_px points) atomically.
 void write_figure(const Figure& f, const std::filesystem::path& stem);
 
 }  // namespace millviz

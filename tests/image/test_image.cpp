@@ -193,6 +193,38 @@ FrameData one_sphere(float a) {
 }
 
 // Same lighting as the renderer's shader: ambient 0.32 + 0.68 Lambert + Blinn-Phong (exponent 40, 0.25).
+// A figure's PDF (figures/plot.cpp): a PDF file of one page whose size in points is the PNG's in pixels,
+// with the figure font (DejaVu Sans) embedded; pdfinfo (poppler-utils), when installed, must agree.
+void check_pdf(const fs::path& pdf, int width, int height) {
+  ASSERT_TRUE(fs::exists(pdf)) << pdf << " was not written";
+  std::ifstream in(pdf, std::ios::binary);
+  const std::string b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(b.rfind("%PDF-1.", 0), 0u) << pdf << " does not start with %PDF-1.";
+  EXPECT_NE(b.find("%%EOF", b.size() > 16 ? b.size() - 16 : 0), std::string::npos) << pdf << " has no %%EOF at its end";
+  std::size_t pages = 0;
+  for (std::size_t at = b.find("/Type /Page"); at != std::string::npos; at = b.find("/Type /Page", at + 1))
+    pages += b.compare(at, 12, "/Type /Pages") != 0;
+  EXPECT_EQ(pages, 1u) << pdf;
+  const std::string box = "/MediaBox [ 0 0 " + std::to_string(width) + " " + std::to_string(height) + " ]";
+  EXPECT_NE(b.find(box), std::string::npos) << pdf << ": no " << box;
+  EXPECT_NE(b.find("DejaVuSans"), std::string::npos) << pdf << ": the figure font DejaVu Sans is not embedded";
+  if (std::system("command -v pdfinfo > /dev/null 2>&1") == 0) {
+    const fs::path info = pdf.string() + ".info";
+    ASSERT_EQ(std::system(("pdfinfo '" + pdf.string() + "' > '" + info.string() + "' 2>&1").c_str()), 0) << pdf;
+    std::ifstream ii(info);
+    const std::string t((std::istreambuf_iterator<char>(ii)), std::istreambuf_iterator<char>());
+    auto field = [&](const std::string& key) {  // "Key:   value" -> "value"
+      const auto at = t.find("\n" + key + ":");
+      if (at == std::string::npos) return std::string();
+      const auto v = t.find_first_not_of(' ', at + key.size() + 2), e = t.find('\n', at + 1);
+      return t.substr(v, e - v);
+    };
+    EXPECT_EQ(field("Pages"), "1") << t;
+    EXPECT_EQ(field("Page size"), std::to_string(width) + " x " + std::to_string(height) + " pts") << t;
+    fs::remove(info);
+  }
+}
+
 glm::vec3 shade(glm::vec3 base, glm::vec3 n, glm::vec3 d) {
   const glm::vec3 l = glm::normalize(glm::vec3(-0.35f, 0.55f, 0.75f));
   const glm::vec3 h = glm::normalize(l - d);
@@ -382,7 +414,9 @@ TEST(Image, FigureChecksumsOnASmallRun) {
   const std::string cairo = cairo_version_string();
   for (int f = 2; f <= 6; ++f) {
     SCOPED_TRACE("figure " + std::to_string(f));
-    make_figure(f, runs, dir);
+    const FigureOutput out = make_figure(f, runs, dir);
+    const std::string pdf_name = "fig" + std::to_string(f) + ".pdf";
+    EXPECT_NE(std::find(out.files.begin(), out.files.end(), pdf_name), out.files.end()) << pdf_name << " not listed";
     const fs::path png = dir / ("fig" + std::to_string(f) + ".png"), csv = dir / ("fig" + std::to_string(f) + ".csv");
     std::ifstream c(csv, std::ios::binary);
     const std::string csv_text((std::istreambuf_iterator<char>(c)), std::istreambuf_iterator<char>());
@@ -399,6 +433,17 @@ TEST(Image, FigureChecksumsOnASmallRun) {
     // the PNG: same renderer and cairo as the baseline -> checksum of the pixels, else tolerance
     Image img = read_png(png);
     check_baseline("figure" + std::to_string(f), img, "cairo " + cairo);
+    check_pdf(dir / pdf_name, img.width, img.height);
+  }
+  {  // the PDF's bytes do not depend on the day (a fixed creation date) nor on the run (two writes, same bytes)
+    auto bytes = [&] {
+      std::ifstream in(dir / "fig3.pdf", std::ios::binary);
+      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    };
+    const std::string first = bytes();
+    EXPECT_NE(first.find("/CreationDate (20200101000000"), std::string::npos) << "fig3.pdf: not the fixed creation date";
+    make_figure(3, runs, dir);
+    EXPECT_EQ(sha256_hex(bytes()), sha256_hex(first)) << "fig3.pdf differs between two writes";
   }
   // Figure 6 over three seeds (seed k: every ignition delayed by k * 10 ms): the band's median is the
   // middle seed's alpha_cum (Eq. 3 from its ignition times), and q05 <= median <= q95 on every row.
@@ -410,6 +455,8 @@ TEST(Image, FigureChecksumsOnASmallRun) {
       seeds[n].push_back(v);
     }
   make_band_figure(6, seeds, dir);
+  const Image band = read_png(dir / "fig6_seeds.png");
+  check_pdf(dir / "fig6_seeds.pdf", band.width, band.height);
   std::ifstream bc(dir / "fig6_seeds.csv");
   std::string line;
   std::getline(bc, line);
