@@ -19,7 +19,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "convergence", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "convergence", "list", "check", "bench", "report", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
@@ -113,6 +113,10 @@ int main(int argc, char** argv) {
   ens_cmd->add_flag("--keep-logs", ens.keep_logs, "keep each trajectory in the cache after all its runs are written");
   ens_cmd->add_flag("--no-progress", ens_no_progress, "no progress line on stderr");
 
+  std::string report_out;
+  auto* report_cmd = app.add_subcommand("report", "an HTML page over the outputs folder: DIR/report/index.html (offline)");
+  report_cmd->add_option("--out", report_out, "the outputs folder of table1, figures, ensemble and run01 (default out)");
+
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
   std::string check_scene;
@@ -180,6 +184,7 @@ int main(int argc, char** argv) {
       ens.progress = !ens_no_progress;
       return ensemble_command(ens);
     }
+    if (*report_cmd) return report_command(report_out);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
     if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file,

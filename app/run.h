@@ -61,6 +61,9 @@ struct FiguresSeedsRequest {
 };
 int figures_seeds_command(const FiguresSeedsRequest& req);
 int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress = true);
+// DIR/report/index.html over the outputs folder DIR (default out): Table 1, Figures 2-6, run01's video,
+// the checks against the paper, the ensemble, each run's provenance; what is missing, with its command.
+int report_command(const std::string& out_dir);
 // mode: "step" (DEM throughput), "proximity" (the same with the proximity log recorded: its overhead),
 // "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
 // `trajectory_file` (replay mode): a trajectory file to replay on instead of the scene's cache entry.

@@ -70,3 +70,8 @@ if(MILLVIZ_PARAVIEW_TESTS)
   set_tests_properties(paraview_pvd PROPERTIES LABELS paraview TIMEOUT 300)
 endif()
 
+# The report (millviz report) of a small real run in Debian's chromium, headless, over the DevTools
+# protocol (python3-websockets); keeps browser_scratch/report.png. Label browser; in CI's default run.
+add_test(NAME browser_report COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser_report.py $<TARGET_FILE:millviz>
+                                     ${CMAKE_CURRENT_BINARY_DIR}/browser_scratch)
+set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT 300)
