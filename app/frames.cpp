@@ -91,7 +91,8 @@ void VideoPipe::push(const FrameRecord& f, const ReactionResult* reaction) {
 
 void VideoPipe::work() {
   try {
-    auto ctx = create_osmesa_context();  // the GL context belongs to this thread
+    auto ctx = create_gl_context();  // the GL context belongs to this thread
+    gl_ = std::string(gl_backend_name(ctx->backend())) + ": " + ctx->renderer() + ", " + ctx->version();  // read after join
     Renderer r(*ctx, render_settings(scene_));
     std::vector<std::uint8_t> px;
     for (;;) {
@@ -131,6 +132,7 @@ DrawTimes VideoPipe::finish() {
   writer_->finish();
   encode_ms_ += ms_since(t0);
   DrawTimes t;
+  t.gl = gl_;
   t.frames = frames_;
   if (frames_ > 0) {
     t.render_ms_per_frame = render_ms_ / frames_;
@@ -142,7 +144,8 @@ DrawTimes VideoPipe::finish() {
 std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRecord>& frames,
                                       const ReactionResult* reaction, const std::filesystem::path& dir,
                                       DrawTimes* times) {
-  auto ctx = create_osmesa_context();
+  auto ctx = create_gl_context();
+  if (times) times->gl = std::string(gl_backend_name(ctx->backend())) + ": " + ctx->renderer() + ", " + ctx->version();
   Renderer r(*ctx, render_settings(s));
   std::vector<std::string> names;
   double render_ms = 0, png_ms = 0;

@@ -19,6 +19,7 @@
 namespace millviz {
 
 struct DrawTimes {
+  std::string gl;  // "<back end>: GL_RENDERER, GL_VERSION" of the context that drew
   double render_ms_per_frame = 0, png_ms_per_frame = 0, encode_ms_per_frame = 0;
   long frames = 0;
 };
@@ -54,6 +55,7 @@ class VideoPipe {
   std::exception_ptr failure_;
   double render_ms_ = 0, encode_ms_ = 0;
   long frames_ = 0;
+  std::string gl_;  // the drawing thread's context: back end, renderer, version
   std::thread thread_;
 };
 

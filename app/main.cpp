@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ensemble.h"
+#include "gl_context.h"
 #include "io.h"
 #include "run.h"
 #include "scene.h"
@@ -27,6 +28,13 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(MILLVIZ_VERSION));
 
+  // --gl on every command that draws with OpenGL (run, render, figures): the back end (render/gl_context.h)
+  std::string gl_name = "auto";
+  auto add_gl = [&](CLI::App* c) {
+    c->add_option("--gl", gl_name, "OpenGL back end for images and video: auto (OSMesa if it loads, else EGL), osmesa, egl")
+        ->check(CLI::IsMember({"auto", "osmesa", "egl"}));
+  };
+
   RunRequest run;
   std::string out_dir;
   auto* run_cmd = app.add_subcommand("run", "simulate a scene and write its outputs to out/<scene>/");
@@ -38,6 +46,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", out_dir, "output folder (default out/<scene>)");
   bool no_progress = false;
   run_cmd->add_flag("--no-progress", no_progress, "no progress line on stderr");
+  add_gl(run_cmd);
   run_cmd->add_flag("--video", run.video, "also write out/<scene>/<scene>.mp4 (H.264, scene keys [render], [video])");
   run_cmd->add_option("--at", run.still_times_s, "also write PNG stills at these times [s]")->check(CLI::Range(0.0, 1e4));
   run_cmd->add_flag("--no-cache", run.no_cache, "neither read nor write the trajectory cache");
@@ -56,6 +65,7 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--threads", still.threads, "worker threads")->check(CLI::Range(1, 256));
   render_cmd->add_option("--out", still_out, "output folder (default out/<scene>)");
   render_cmd->add_flag("--no-cache", still.no_cache, "neither read nor write the trajectory cache");
+  add_gl(render_cmd);
 
   std::vector<std::string> fig_which;
   std::string fig_out;
@@ -64,6 +74,7 @@ int main(int argc, char** argv) {
   fig_cmd->add_option("which", fig_which, "figure numbers (2 3 4 5 6) or all (default all)");
   fig_cmd->add_option("--out", fig_out, "output folder (default out/figures)");
   fig_cmd->add_option("--threads", fig_threads, "worker threads")->check(CLI::Range(1, 256));
+  add_gl(fig_cmd);
   bool fig_no_progress = false;
   fig_cmd->add_flag("--no-progress", fig_no_progress, "no progress lines on stderr");
   FiguresSeedsRequest fig_seeds;
@@ -157,6 +168,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kBadInput;
   }
   try {
+    set_default_gl_backend(gl_backend_from_name(gl_name));
     if (*run_cmd) {
       run.out_dir = out_dir;
       run.progress = !no_progress;

@@ -290,7 +290,7 @@ nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, con
       if (auto it = traj.frames().find(st); it != traj.frames().end()) stills.push_back(it->second);
     DrawTimes d;
     for (auto& n : write_stills(p.scene, stills, rr, folder.dir(), &d)) folder.record(n);
-    vj["stills"] = {{"frames", d.frames}, {"render_ms_per_frame", d.render_ms_per_frame},
+    vj["stills"] = {{"frames", d.frames}, {"gl", d.gl}, {"render_ms_per_frame", d.render_ms_per_frame},
                     {"png_ms_per_frame", d.png_ms_per_frame}};
   }
   if (req.video && video) {
@@ -302,7 +302,7 @@ nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, con
                                             : (cached_steps > 0 ? "cached trajectory, extended by this run" : "recorded by this run");
     vj["video"] = {{"file", name}, {"frames", d.frames}, {"frame_interval_s", p.frame_every * p.scene.dt_s},
                    {"frame_rate_hz", p.scene.frame_rate_hz}, {"duration_s", double(d.frames) / p.scene.frame_rate_hz},
-                   {"frames_source", src}, {"render_ms_per_frame", d.render_ms_per_frame},
+                   {"frames_source", src}, {"gl", d.gl}, {"render_ms_per_frame", d.render_ms_per_frame},
                    {"encode_ms_per_frame", d.encode_ms_per_frame}, {"wall_time_s", seconds_since(t0v)}};
   }
   return vj;

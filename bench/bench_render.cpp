@@ -34,7 +34,7 @@ FrameData synthetic_frame(int n, unsigned seed) {
 }
 
 struct Fixture {
-  std::unique_ptr<GlContext> ctx = create_osmesa_context();
+  std::unique_ptr<GlContext> ctx = create_gl_context();
   RenderSettings s;
   std::unique_ptr<Renderer> r = std::make_unique<Renderer>(*ctx, s);
   FrameData f = synthetic_frame(5000, 42);

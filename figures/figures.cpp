@@ -83,7 +83,7 @@ void draw_figure2(const Runs& runs, FigureDraft& d) {
     if (std::abs(t - 0.2) < std::abs(tb - 0.2) && t > ts.front()) tb = t;
   const long s0 = std::lround(ts.front() / s.dt_s), s1 = std::lround(tb / s.dt_s);
   const SnapshotFile a = r.snapshot(s0), b = r.snapshot(s1);
-  auto ctx = create_osmesa_context();
+  auto ctx = create_gl_context();
   RenderSettings rs;
   rs.width_px = 960, rs.height_px = 540;
   Renderer ren(*ctx, rs);

@@ -1,6 +1,8 @@
-# millviz_render: OSMesa context, sphere-impostor renderer, colour map, PNG (stb), video (libav).
-# Takes plain frame data; does not depend on sim/.
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# millviz_render: GL context (OSMesa or EGL surfaceless, both opened at run time), sphere-impostor
+# renderer, colour map, PNG (stb), video (libav). Takes plain frame data; does not depend on sim/.
+# The OSMesa and EGL headers give types and constants only: nothing links to libOSMesa or libEGL.
+pkg_check_modules(OSMESA REQUIRED osmesa)
+pkg_check_modules(EGL REQUIRED egl)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(LIBAV IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 find_package(glm REQUIRED)
@@ -13,7 +15,8 @@ else()
 endif()
 add_library(millviz_render STATIC colormap.cpp gl_context.cpp renderer.cpp image.cpp ${video_source})
 target_include_directories(millviz_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(millviz_render PUBLIC millviz_util PkgConfig::STB PRIVATE PkgConfig::OSMESA glm::glm)
+target_include_directories(millviz_render PRIVATE ${OSMESA_INCLUDE_DIRS} ${EGL_INCLUDE_DIRS})
+target_link_libraries(millviz_render PUBLIC millviz_util PkgConfig::STB PRIVATE glm::glm ${CMAKE_DL_LIBS})
 if(LIBAV_FOUND)
   target_link_libraries(millviz_render PRIVATE PkgConfig::LIBAV)
 endif()

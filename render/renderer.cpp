@@ -1,9 +1,7 @@
 #include "renderer.h"
 #include "constants.h"
 
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/gl.h>
-#include <GL/glext.h>
+#include "gl_api.h"  // every gl* call goes through the current context's table
 #include <stb_easy_font.h>
 
 #include <cmath>

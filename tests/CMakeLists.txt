@@ -22,7 +22,10 @@ pkg_check_modules(CAIRO_T REQUIRED IMPORTED_TARGET cairo)
 add_executable(millviz_image_tests image/test_image.cpp)
 target_link_libraries(millviz_image_tests PRIVATE millviz_figures millviz_render millviz_sim glm::glm PkgConfig::CAIRO_T nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(millviz_image_tests PRIVATE MILLVIZ_IMAGE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/image")
-gtest_discover_tests(millviz_image_tests PROPERTIES LABELS image DISCOVERY_TIMEOUT 60)
+# Every image test on both GL back ends (render/gl_context.h): OSMesa, and EGL on the surfaceless platform
+# (test names prefixed egl.), against the same baselines.
+gtest_discover_tests(millviz_image_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS image ENVIRONMENT MILLVIZ_TEST_GL=osmesa)
+gtest_discover_tests(millviz_image_tests TEST_PREFIX egl. DISCOVERY_TIMEOUT 60 PROPERTIES LABELS image ENVIRONMENT MILLVIZ_TEST_GL=egl)
 
 add_test(NAME cli_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/resume_scratch)
 set_tests_properties(cli_resume PROPERTIES LABELS unit)

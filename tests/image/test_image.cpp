@@ -123,7 +123,16 @@ GlContext& context() {
     setenv("LP_NATIVE_VECTOR_WIDTH", "128", 1);
     setenv("LP_NUM_THREADS", "1", 1);
     setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
-    return create_osmesa_context();
+    // The back end under test: MILLVIZ_TEST_GL = osmesa (default) or egl; CTest runs every image test on
+    // both (tests/CMakeLists.txt). No fallback: the one asked for must work. Figure 2's own context too.
+    const char* env = std::getenv("MILLVIZ_TEST_GL");
+    const GlBackend b = gl_backend_from_name(env && *env ? env : "osmesa");
+    if (b == GlBackend::Auto) throw RenderError("MILLVIZ_TEST_GL must name a back end: osmesa or egl");
+    set_default_gl_backend(b);
+    auto c = create_gl_context(b);
+    if (c->backend() != b) throw RenderError(std::string("asked for ") + gl_backend_name(b) + ", got " + gl_backend_name(c->backend()));
+    std::cout << "GL back end " << gl_backend_name(b) << ": " << c->renderer() << ", " << c->version() << "\n";
+    return c;
   }();
   return *ctx;
 }
