@@ -7,7 +7,7 @@ PACKAGES="
   libeigen3-dev libglm-dev libstb-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libosmesa6-dev
+  libosmesa6-dev libegl-dev libegl-mesa0
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   libcairo2-dev fonts-dejavu-core
   libssl-dev
