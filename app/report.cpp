@@ -427,7 +427,7 @@ class Report {
          ".missing{background:#fff4e0;border-left:4px solid #e0a030;padding:4px 8px}.note{color:#555}.small{font-size:0.85em}\n"
          "code{background:#f4f4f4;padding:0 2px}\n</style>\n</head>\n<body>\n";
     o << "<h1>millviz report</h1>\n<p class=\"note\">millviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION
-         "), from the outputs folder this page sits in (report/ inside it). Paper: Cincotti, Traversari, Pia and Delogu, "
+         "), over the outputs folder that holds this page's report/ folder. Paper: Cincotti, Traversari, Pia and Delogu, "
          "<i>Adv. Mater. Sci. Eng.</i> 2020, 8032985.</p>\n"
          "<nav><a href=\"#table1\">Table 1</a><a href=\"#figures\">Figures</a><a href=\"#video\">Video</a>"
          "<a href=\"#validation\">Checks</a><a href=\"#ensemble\">Seeds</a><a href=\"#provenance\">Provenance</a></nav>\n";
