@@ -78,3 +78,6 @@ endif()
 add_test(NAME browser_report COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser_report.py $<TARGET_FILE:millviz>
                                      ${CMAKE_CURRENT_BINARY_DIR}/browser_scratch)
 set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT 300)
+
+add_test(NAME cli_progress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_progress.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/progress_scratch)
+set_tests_properties(cli_progress PROPERTIES LABELS unit)
