@@ -182,6 +182,27 @@ class Markdown {
   int shift_;
 };
 
+// The rows of a CSV file after its header; fields in double quotes may hold commas ("" is a quote).
+std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
+  std::istringstream in(read_file(p));
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> r(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') r.back() += '"', ++i;
+      else if (c == '"') quoted = !quoted;
+      else if (c == ',' && !quoted) r.emplace_back();
+      else r.back() += c;
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
 nlohmann::json read_json(const fs::path& p) {
   try {
     return nlohmann::json::parse(read_file(p));
@@ -238,10 +259,10 @@ class Report {
       body_ << "</section>\n";
       return;
     }
-    const auto rows = read_csv_rows(csv);
+    const auto rows = csv_rows(csv);
     body_ << "<p>From <a href=\"" << esc(url(csv, dir_)) << "\">table1.csv</a>: the sixteen runs of the paper's Table 1, "
              "seed 1 (times [s] at which alpha_cum reaches 0.1, 0.5, 0.9; – where it does not).</p>\n"
-             "<div class=\"scroll\"><table>\n<tr><th>run</th><th>ν [Hz]</th><th>k [1/s]</th><th>d<sub>ig</sub> [m]</th>"
+             "<div class=\"scroll\"><table id=\"t1\">\n<tr><th>run</th><th>ν [Hz]</th><th>k [1/s]</th><th>d<sub>ig</sub> [m]</th>"
              "<th>α<sub>min</sub></th><th>t(α<sub>cum</sub> = 0.1) [s]</th><th>t(0.5) [s]</th><th>t(0.9) [s]</th>"
              "<th>final α<sub>cum</sub></th><th>ignited</th><th>wall [s]</th><th>trajectory</th><th>end</th></tr>\n";
     auto num = [](const std::string& v, const char* f) {
@@ -257,7 +278,7 @@ class Report {
       body_ << "<tr><td>" << run << "</td><td>" << esc(r[1]) << "</td><td>" << esc(r[2]) << "</td><td>" << esc(num(r[3], "%.0e"))
             << "</td><td>" << esc(r[4]) << "</td><td>" << num(r[5], "%.4f") << "</td><td>" << num(r[6], "%.4f") << "</td><td>"
             << num(r[7], "%.4f") << "</td><td>" << num(r[8], "%.4f") << "</td><td>" << esc(r[9]) << "</td><td>"
-            << num(r[10], "%.1f") << "</td><td>" << esc(unquote(r[11])) << "</td><td class=\"small\">" << esc(unquote(r[12]))
+            << num(r[10], "%.1f") << "</td><td>" << esc(r[11]) << "</td><td class=\"small\">" << esc(r[12])
             << "</td></tr>\n";
     }
     body_ << "</table></div>\n</section>\n";
@@ -425,7 +446,7 @@ class Report {
          "text-align:left;vertical-align:top}th{background:#f2f2f2}.scroll{overflow-x:auto}\n"
          "img,video{max-width:100%;height:auto}figure{margin:1em 0}figcaption{font-size:0.9em;color:#444}\n"
          ".missing{background:#fff4e0;border-left:4px solid #e0a030;padding:4px 8px}.note{color:#555}.small{font-size:0.85em}\n"
-         "code{background:#f4f4f4;padding:0 2px}\n</style>\n</head>\n<body>\n";
+         "code{background:#f4f4f4;padding:0 2px}#t1 td:not(.small){white-space:nowrap}\n</style>\n</head>\n<body>\n";
     o << "<h1>millviz report</h1>\n<p class=\"note\">millviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION
          "), over the outputs folder that holds this page's report/ folder. Paper: Cincotti, Traversari, Pia and Delogu, "
          "<i>Adv. Mater. Sci. Eng.</i> 2020, 8032985.</p>\n"
