@@ -75,8 +75,10 @@ endif()
 
 # The report (millviz report) of a small real run in Debian's chromium, headless, over the DevTools
 # protocol (python3-websockets); keeps browser_scratch/report.png. Label browser; in CI's default run.
+add_executable(millviz_report_fixture report_fixture.cpp)
+target_link_libraries(millviz_report_fixture PRIVATE millviz_figures millviz_output millviz_util)
 add_test(NAME browser_report COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser_report.py $<TARGET_FILE:millviz>
-                                     ${CMAKE_CURRENT_BINARY_DIR}/browser_scratch)
+                                     ${CMAKE_CURRENT_BINARY_DIR}/browser_scratch $<TARGET_FILE:millviz_report_fixture>)
 set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT 300)
 
 add_test(NAME cli_progress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_progress.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/progress_scratch)

@@ -5,7 +5,7 @@ to load, any <img> with naturalWidth 0, a <video> whose duration is not the MP4'
 a file that does not exist or an anchor that is not on the page. Keeps a screenshot (report.png, and a
 small report_small.png) in the scratch folder.
 
-Usage: browser_report.py <millviz> <scratch folder>             (makes the outputs, then checks)
+Usage: browser_report.py <millviz> <scratch folder> <millviz_report_fixture>   (makes the outputs, then checks)
        browser_report.py --check <outputs folder> <scratch>     (checks the report of existing outputs)
 """
 import asyncio
@@ -40,18 +40,21 @@ def run(cmd, env=None):
     return r.returncode
 
 
-def make_outputs(binary, out, tmp):
-    """A small real run01 with its video, and a two-seed ensemble of a small scene: partial outputs (no
-    Table 1, no figures), so the page also has to say what is missing."""
+def make_outputs(binary, out, tmp, fixture):
+    """A small real run01 with its video, Figures 2-6 drawn from that one run (the fixture program stands it
+    in for every run the recipes name), and a two-seed ensemble of a small scene: partial outputs (no
+    Table 1, no figures over seeds), so the page also has to say what is missing."""
     env = dict(os.environ, MILLVIZ_CACHE_DIR=os.path.join(tmp, "cache"))
     scene = os.path.join(tmp, "run01.toml")  # named run01 so that it is the report's run 1
     with open(scene, "w") as f:
-        f.write('base = "run01"\n[charge]\nparticle_count = 300\n[reaction]\nrelaxation_periods = 0.5\n'
-                "rate_constant_per_s = 2000\nalpha_min = 0.05\nmax_time_s = 0.06\n[output]\n"
-                "snapshot_times_s = [0.0, 0.06]\nhistogram_times_s = []\n[render]\nwidth_px = 320\nheight_px = 180\n"
-                "[video]\nframe_interval_s = 0.002\n")
+        f.write('base = "run01"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\n'
+                "rate_constant_per_s = 2000\nalpha_min = 0.05\nmax_time_s = 0.1\n[output]\n"
+                "snapshot_times_s = [0.0, 0.1]\nhistogram_times_s = [0.05, 0.06, 0.07]\n[render]\nwidth_px = 320\n"
+                "height_px = 180\n[video]\nframe_interval_s = 0.002\n")
     if run([binary, "run", scene, "--out", os.path.join(out, "run01"), "--video", "--no-progress"], env) != 0:
         fail("millviz run (the small run01 with --video) failed")
+    if run([fixture, scene, os.path.join(out, "run01"), os.path.join(out, "figures")], env) != 0:
+        fail("the figures fixture failed")
     small = os.path.join(tmp, "small.toml")
     with open(small, "w") as f:
         f.write('base = "run01"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.2\n[output]\n'
@@ -234,6 +237,8 @@ def check(out, tmp, expect_missing):
                 fail("the video has no poster frame")
             elif not v["posterWidth"]:
                 fail("the poster frame %s did not load (naturalWidth 0)" % v["poster"])
+    if expect_missing and len(state["images"]) < 5:
+        fail("%d images on the page, expected Figures 2-6" % len(state["images"]))
     if expect_missing and not state["missing"]:
         fail("partial outputs, yet the page says nothing is missing")
     for text in state["missing"]:
@@ -250,11 +255,11 @@ def main():
         os.makedirs(tmp, exist_ok=True)
         check(out, tmp, expect_missing=False)
     else:
-        binary, tmp = sys.argv[1], sys.argv[2]
+        binary, tmp, fixture = sys.argv[1], sys.argv[2], sys.argv[3]
         shutil.rmtree(tmp, ignore_errors=True)
         os.makedirs(tmp)
         out = os.path.join(tmp, "out")
-        make_outputs(binary, out, tmp)
+        make_outputs(binary, out, tmp, fixture)
         if run([binary, "report", "--out", out]) != 0:
             fail("millviz report failed")
         elif not errors:

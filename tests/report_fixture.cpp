@@ -1,0 +1,54 @@
+// Test fixture of the browser test (tests/browser_report.py): Figures 2-6 and validate.md drawn from ONE
+// small real run folder (written by `millviz run`), standing in for every run the figure recipes name,
+// as the image test does. So the report's figure section (images, SVG, PDF, CSV links) is checked in the
+// browser without the minutes that `millviz figures all` takes. Not a millviz command: the figures of a
+// real report come from `millviz figures`.
+// Usage: millviz_report_fixture <scene file of the run> <run folder> <figures folder>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "figures.h"
+#include "io.h"
+#include "run_folder.h"
+
+int main(int argc, char** argv) {
+  using namespace millviz;
+  namespace fs = std::filesystem;
+  if (argc != 4) {
+    std::fprintf(stderr, "usage: %s <scene file of the run> <run folder> <figures folder>\n", argv[0]);
+    return 2;
+  }
+  try {
+    const fs::path run = argv[2], out = argv[3];
+    ensure_writable_dir(out);
+    const RunData d = load_run(argv[1], run);  // the scene of the run, not the embedded run01
+    std::map<std::string, RunData> runs;
+    for (const auto& r : figure_recipes())
+      for (const auto& n : r.runs) {
+        runs[n] = d;
+        runs[n].name = n;
+      }
+    std::ostringstream idx;
+    idx << "# millviz figures (test fixture: one small run stands for every run)\n\n";
+    for (const auto& r : figure_recipes()) {
+      const FigureOutput o = make_figure(r.number, runs, out);
+      idx << "## Figure " << r.number << "\n\n![Figure " << r.number << "](fig" << r.number << ".png)\n\n" << o.caption << "\n\nFiles:";
+      for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
+      idx << "\n\n";
+    }
+    write_file_atomic(out / "index.md", idx.str());
+    std::ostringstream v;
+    v << "# Checks against the paper\n\nTest fixture: one small run.\n\n| claim | paper | millviz | verdict |\n|---|---|---|---|\n";
+    for (const auto& c : claims(runs)) v << "| " << c.claim << " | " << c.paper << " | " << c.measured << " | " << c.verdict << " |\n";
+    write_file_atomic(out / "validate.md", v.str());
+    std::printf("wrote %s (Figures 2-6, index.md, validate.md from %s)\n", out.string().c_str(), run.string().c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "report_fixture: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
