@@ -83,3 +83,6 @@ set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT 300)
 
 add_test(NAME cli_progress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_progress.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/progress_scratch)
 set_tests_properties(cli_progress PROPERTIES LABELS unit)
+
+add_test(NAME cli_gl_backends COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_gl_backends.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/gl_backends_scratch)
+set_tests_properties(cli_gl_backends PROPERTIES LABELS image)
