@@ -500,7 +500,7 @@ class Report {
       else absent.push_back(stem + ext);
     }
     body_ << "</figcaption>\n";
-    for (const auto& a : absent) missing(a + " (written by a newer millviz than the other files)", cmd_.with(command, sub));
+    for (const auto& a : absent) missing(a + " (the figure was drawn by an older millviz, which did not write it)", cmd_.with(command, sub));
   }
   void ensemble_provenance() {
     const fs::path runs = out_ / "ensemble" / "runs";
