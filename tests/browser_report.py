@@ -237,8 +237,8 @@ def check(out, tmp, expect_missing):
                 fail("the video has no poster frame")
             elif not v["posterWidth"]:
                 fail("the poster frame %s did not load (naturalWidth 0)" % v["poster"])
-    if expect_missing and len(state["images"]) < 5:
-        fail("%d images on the page, expected Figures 2-6" % len(state["images"]))
+    if expect_missing and len(state["images"]) < 9:
+        fail("%d images on the page, expected Figures 2-6 and 3-6 over seeds" % len(state["images"]))
     if expect_missing and not state["missing"]:
         fail("partial outputs, yet the page says nothing is missing")
     for text in state["missing"]:

@@ -1,4 +1,5 @@
-// Test fixture of the browser test (tests/browser_report.py): Figures 2-6 and validate.md drawn from ONE
+// Test fixture of the browser test (tests/browser_report.py): Figures 2-6, validate.md and the figures over
+// seeds (figures/seeds-design/, two identical "seeds") drawn from ONE
 // small real run folder (written by `millviz run`), standing in for every run the figure recipes name,
 // as the image test does. So the report's figure section (images, SVG, PDF, CSV links) is checked in the
 // browser without the minutes that `millviz figures all` takes. Not a millviz command: the figures of a
@@ -10,6 +11,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "figures.h"
 #include "io.h"
@@ -45,6 +47,18 @@ int main(int argc, char** argv) {
     v << "# Checks against the paper\n\nTest fixture: one small run.\n\n| claim | paper | millviz | verdict |\n|---|---|---|---|\n";
     for (const auto& c : claims(runs)) v << "| " << c.claim << " | " << c.paper << " | " << c.measured << " | " << c.verdict << " |\n";
     write_file_atomic(out / "validate.md", v.str());
+    // the figures over seeds (figures/seeds-design/): two "seeds", the run and a copy of it
+    std::map<std::string, std::vector<RunData>> seeds;
+    for (const auto& [n, r] : runs) seeds[n] = {r, r};
+    const fs::path sd = out / "seeds-design";
+    ensure_writable_dir(sd);
+    std::ostringstream si;
+    si << "# millviz figures over 2 seeds, design reading (test fixture)\n\n";
+    for (int n : {3, 4, 5, 6}) {
+      const FigureOutput o = make_band_figure(n, seeds, sd);
+      si << "## Figure " << n << "\n\n![Figure " << n << "](" << o.files[0] << ")\n\n" << o.caption << "\n\n";
+    }
+    write_file_atomic(sd / "index.md", si.str());
     std::printf("wrote %s (Figures 2-6, index.md, validate.md from %s)\n", out.string().c_str(), run.string().c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "report_fixture: %s\n", e.what());
