@@ -16,6 +16,7 @@
 #include "ensemble.h"
 #include "io.h"
 #include "pipeline.h"
+#include "progress.h"
 #include "run_folder.h"
 
 namespace millviz {
@@ -65,7 +66,7 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
     }
     kids.push_back(pid);
   }
-  const auto t0 = Clock::now();
+  CommandProgress cp("ensemble", all, progress);
   int worst = kOk;
   std::size_t running = kids.size();
   while (running > 0) {
@@ -78,14 +79,10 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
         pid = 0, --running;
       }
     }
-    const long n = finished_runs(plan);
-    const double el = seconds_since(t0), rate = n > done0 ? (n - done0) / el : 0;
-    if (progress)
-      std::fprintf(stderr, "\rensemble: %ld of %zu runs done, %.0f s, ETA %s   ", n, all, el,
-                   rate > 0 ? (std::to_string(std::lround((all - n) / rate)) + " s").c_str() : "-");
+    cp.set_done(static_cast<std::size_t>(finished_runs(plan)), static_cast<std::size_t>(done0));
     if (running > 0) sleep(1);
   }
-  if (progress) std::fprintf(stderr, "\n");
+  cp.end_line();
   return worst;
 }
 

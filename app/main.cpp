@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ensemble.h"
+#include "gl_context.h"
 #include "io.h"
 #include "run.h"
 #include "scene.h"
@@ -19,13 +20,20 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "task", "collect", "convergence", "list", "check", "bench", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "task", "collect", "convergence", "list", "check", "bench", "report", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
                "self-sustaining reaction (Cincotti et al. 2020)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(MILLVIZ_VERSION));
+
+  // --gl on every command that draws with OpenGL (run, render, figures): the back end (render/gl_context.h)
+  std::string gl_name = "auto";
+  auto add_gl = [&](CLI::App* c) {
+    c->add_option("--gl", gl_name, "OpenGL back end for images and video: auto (OSMesa if it loads, else EGL), osmesa, egl")
+        ->check(CLI::IsMember({"auto", "osmesa", "egl"}));
+  };
 
   RunRequest run;
   std::string out_dir;
@@ -38,6 +46,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", out_dir, "output folder (default out/<scene>)");
   bool no_progress = false;
   run_cmd->add_flag("--no-progress", no_progress, "no progress line on stderr");
+  add_gl(run_cmd);
   run_cmd->add_flag("--video", run.video, "also write out/<scene>/<scene>.mp4 (H.264, scene keys [render], [video])");
   run_cmd->add_option("--at", run.still_times_s, "also write PNG stills at these times [s]")->check(CLI::Range(0.0, 1e4));
   run_cmd->add_flag("--no-cache", run.no_cache, "neither read nor write the trajectory cache");
@@ -56,6 +65,7 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--threads", still.threads, "worker threads")->check(CLI::Range(1, 256));
   render_cmd->add_option("--out", still_out, "output folder (default out/<scene>)");
   render_cmd->add_flag("--no-cache", still.no_cache, "neither read nor write the trajectory cache");
+  add_gl(render_cmd);
 
   std::vector<std::string> fig_which;
   std::string fig_out;
@@ -64,6 +74,9 @@ int main(int argc, char** argv) {
   fig_cmd->add_option("which", fig_which, "figure numbers (2 3 4 5 6) or all (default all)");
   fig_cmd->add_option("--out", fig_out, "output folder (default out/figures)");
   fig_cmd->add_option("--threads", fig_threads, "worker threads")->check(CLI::Range(1, 256));
+  add_gl(fig_cmd);
+  bool fig_no_progress = false;
+  fig_cmd->add_flag("--no-progress", fig_no_progress, "no progress lines on stderr");
   FiguresSeedsRequest fig_seeds;
   fig_seeds.seeds = 1;
   std::string fig_reading = "design", fig_ensemble;
@@ -94,6 +107,8 @@ int main(int argc, char** argv) {
   table_cmd->add_option("--threads", table_threads, "worker threads")->check(CLI::Range(1, 256));
   table_cmd->add_option("--out", table_out, "output folder (default out/; one folder per run)");
   table_cmd->add_flag("--no-cache", table_no_cache, "do not reuse cached trajectories from earlier commands");
+  bool table_no_progress = false;
+  table_cmd->add_flag("--no-progress", table_no_progress, "no progress lines on stderr");
 
   EnsembleRequest ens;
   std::string ens_reading = "design", ens_out;
@@ -152,6 +167,10 @@ int main(int argc, char** argv) {
                      ->check(CLI::Range(1, 100000))
                      ->needs(coll_resub);
 
+  std::string report_out;
+  auto* report_cmd = app.add_subcommand("report", "an HTML page over the outputs folder: DIR/report/index.html (offline)");
+  report_cmd->add_option("--out", report_out, "the outputs folder of table1, figures, ensemble and run01 (default out)");
+
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
   std::string check_scene;
@@ -192,6 +211,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kBadInput;
   }
   try {
+    set_default_gl_backend(gl_backend_from_name(gl_name));
     if (*run_cmd) {
       run.out_dir = out_dir;
       run.progress = !no_progress;
@@ -207,11 +227,12 @@ int main(int argc, char** argv) {
     if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
     if (*fig_cmd && fig_seeds.seeds > 1) {
       fig_seeds.which = fig_which, fig_seeds.out = fig_out, fig_seeds.ensemble = fig_ensemble, fig_seeds.threads = fig_threads;
+      fig_seeds.progress = !fig_no_progress;
       fig_seeds.readings = fig_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{fig_reading};
       return figures_seeds_command(fig_seeds);
     }
-    if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads);
-    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache);
+    if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads, !fig_no_progress);
+    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache, !table_no_progress);
     if (*ens_cmd) {
       ens.readings = ens_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{ens_reading};
       ens.out = ens_out;
@@ -230,6 +251,7 @@ int main(int argc, char** argv) {
       if (coll_m->count()) over.max_running = coll_max;
       return collect_command(coll_dir, coll_resubmit, coll_submit, over);
     }
+    if (*report_cmd) return report_command(report_out);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
     if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file,

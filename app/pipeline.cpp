@@ -11,6 +11,7 @@
 #include "initial_state.h"
 #include "io.h"
 #include "observers.h"
+#include "progress.h"
 #include "simulation.h"
 
 #ifndef MILLVIZ_VERSION
@@ -25,30 +26,46 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 namespace {
 
-// Progress line on stderr, refreshed at most every 0.5 s, only on a terminal.
+// Progress line on stderr, refreshed at most every 0.5 s, only on a terminal. Inside a command of several
+// runs (`command`), it names the run ("[4/16 run09]") and gives the whole command's ETA too.
 class Progress {
  public:
-  Progress(bool enabled, long total_steps, double dt)
-      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), t0_(Clock::now()), last_(t0_) {}
+  Progress(bool enabled, long total_steps, double dt, const CommandProgress* command)
+      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), command_(command), t0_(Clock::now()),
+        last_(t0_) {}
   void update(long step) {
     if (!on_) return;
+    if (first_ < 0) first_ = step, t0_ = Clock::now(), last_ = t0_;  // a run extending a cached trajectory starts there
     auto now = Clock::now();
     if (std::chrono::duration<double>(now - last_).count() < 0.5 && step < total_) return;
     last_ = now;
     const double el = seconds_since(t0_);
-    const double rate = el > 0 ? step / el : 0;
-    const double eta = rate > 0 ? (total_ - step) / rate : 0;
-    std::fprintf(stderr, "\r  t = %.4f / %.4f s   %.0f steps/s   ETA %.0f s   ", step * dt_, total_ * dt_, rate, eta);
+    const double rate = el > 0 ? (step - first_) / el : 0;
+    const double eta = rate > 0 ? (total_ - step) / rate : -1;
+    std::string line = "\r  " + (command_ ? command_->prefix() : std::string()) + "t = " + fixed4(step * dt_) +
+                       " / " + fixed4(total_ * dt_) + " s   " + fmt_sig(rate, 3) + " steps/s   ETA " +
+                       (eta >= 0 ? fmt_duration(eta) : std::string("-"));
+    if (command_) {
+      const double all = command_->eta_s(eta);
+      line += "   all: " + (all >= 0 ? fmt_duration(all) : std::string("-"));
+    }
+    std::fprintf(stderr, "%s   ", line.c_str());
     std::fflush(stderr);
   }
+  static std::string fixed4(double t_s) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4f", t_s);
+    return b;
+  }
   void done() {
-    if (on_) std::fprintf(stderr, "\n");
+    if (on_ && last_ != t0_) std::fprintf(stderr, "\n");
   }
 
  private:
   bool on_;
-  long total_;
+  long total_, first_ = -1;
   double dt_;
+  const CommandProgress* command_;
   Clock::time_point t0_, last_;
 };
 
@@ -149,7 +166,7 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
       if (it->first % p.frame_every == 0) video->push(it->second, rr);
     video_done = std::max(video_done, upto);
   };
-  Progress progress(req.progress, p.total_steps, p.scene.dt_s);
+  Progress progress(req.progress, p.total_steps, p.scene.dt_s, req.command);
   const auto t0 = Clock::now();
   auto last_save = Clock::now();
   const long chunk = std::max(1L, std::lround(0.02 / p.scene.dt_s));
@@ -198,12 +215,17 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
   if (scene.impact_log) folder.write(run_files::kImpacts, impacts_csv(traj.impacts(), t_last));
   if (scene.energy_balance) folder.write(run_files::kEnergy, energy_csv(traj.indicators(), a.end, scene.dt_s));
   if (scene.compactness_log) folder.write(run_files::kCompactness, compactness_csv(traj.indicators(), a.end, scene.dt_s));
+  std::vector<std::pair<double, std::string>> series;  // (simulated time [s], .vtp file relative to snapshots/)
   for (long st : p.snapshot_steps) {
     if (st > a.end || !traj.snapshots().count(st)) continue;
     std::vector<double> alpha;
     if (rr) alpha = rr->alphas(static_cast<double>(st) * scene.dt_s);  // Eq. (2) per particle
-    folder.write(run_files::snapshot(st), vtk_snapshot(scene, traj.snapshots().at(st), rr ? &alpha : nullptr));
+    const SnapshotRecord& snap = traj.snapshots().at(st);
+    folder.write(run_files::snapshot(st), vtk_snapshot(scene, snap, rr ? &alpha : nullptr));
+    folder.write(run_files::snapshot_xml(st), vtp_snapshot(scene, snap, rr ? &alpha : nullptr));
+    series.emplace_back(snap.t_s, fs::path(run_files::snapshot_xml(st)).filename().string());
   }
+  if (!series.empty()) folder.write(run_files::kSnapshotSeries, pvd_collection(series));
   if (!scene.histogram_times_s.empty()) {
     std::vector<Histogram> hists;
     for (long st : p.histogram_steps)
@@ -218,7 +240,7 @@ namespace {
 std::string reaction_end_reason(const RunPlan& p, const Advance& a, const ReactionResult& rr, const AlphaCumCurve& c,
                                 bool all_ignited) {
   if (!rr.ignited())
-    return "no ball-base impact compressed a particle after relaxation (t >= " + fmt(p.params.t_relax_s) +
+    return "no ball-base impact compressed a particle after relaxation (t >= " + fmt_sig(p.params.t_relax_s, 4) +
            " s): the reaction never ignited";
   if (c.t_complete_s >= 0) return "alpha_cum reached 1 - 1e-6";
   if (all_ignited) return "horizon reached before alpha_cum reached 1 - 1e-6 (every particle ignited)";
@@ -270,7 +292,7 @@ nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, con
       if (auto it = traj.frames().find(st); it != traj.frames().end()) stills.push_back(it->second);
     DrawTimes d;
     for (auto& n : write_stills(p.scene, stills, rr, folder.dir(), &d)) folder.record(n);
-    vj["stills"] = {{"frames", d.frames}, {"render_ms_per_frame", d.render_ms_per_frame},
+    vj["stills"] = {{"frames", d.frames}, {"gl", d.gl}, {"render_ms_per_frame", d.render_ms_per_frame},
                     {"png_ms_per_frame", d.png_ms_per_frame}};
   }
   if (req.video && video) {
@@ -282,7 +304,7 @@ nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& p, con
                                             : (cached_steps > 0 ? "cached trajectory, extended by this run" : "recorded by this run");
     vj["video"] = {{"file", name}, {"frames", d.frames}, {"frame_interval_s", p.frame_every * p.scene.dt_s},
                    {"frame_rate_hz", p.scene.frame_rate_hz}, {"duration_s", double(d.frames) / p.scene.frame_rate_hz},
-                   {"frames_source", src}, {"render_ms_per_frame", d.render_ms_per_frame},
+                   {"frames_source", src}, {"gl", d.gl}, {"render_ms_per_frame", d.render_ms_per_frame},
                    {"encode_ms_per_frame", d.encode_ms_per_frame}, {"wall_time_s", seconds_since(t0v)}};
   }
   return vj;

@@ -7,11 +7,12 @@ PACKAGES="
   libeigen3-dev libglm-dev libstb-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libosmesa6-dev
+  libosmesa6-dev libegl-dev libegl-mesa0
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   libcairo2-dev fonts-dejavu-core
   libssl-dev
-  python3
+  python3 python3-vtk9 python3-websockets
+  chromium poppler-utils
   clang libclang-rt-14-dev libomp-dev
   slurm-wlm munge
 "

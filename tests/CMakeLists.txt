@@ -3,7 +3,8 @@ include(GoogleTest)
 
 add_executable(millviz_unit_tests test_kinematics.cpp test_contacts.cpp test_energy.cpp test_frames.cpp
                                   test_stiff.cpp test_determinism.cpp test_scenes.cpp test_reaction.cpp
-                                  test_replay.cpp test_engine_parts.cpp test_proximity.cpp test_ignition.cpp)
+                                  test_replay.cpp test_engine_parts.cpp test_proximity.cpp test_ignition.cpp
+                                  test_format.cpp)
 target_link_libraries(millviz_unit_tests PRIVATE millviz_output millviz_sim GTest::gtest_main)
 target_compile_definitions(millviz_unit_tests PRIVATE MILLVIZ_TEST_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 gtest_discover_tests(millviz_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -21,7 +22,10 @@ pkg_check_modules(CAIRO_T REQUIRED IMPORTED_TARGET cairo)
 add_executable(millviz_image_tests image/test_image.cpp)
 target_link_libraries(millviz_image_tests PRIVATE millviz_figures millviz_render millviz_sim glm::glm PkgConfig::CAIRO_T nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(millviz_image_tests PRIVATE MILLVIZ_IMAGE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/image")
-gtest_discover_tests(millviz_image_tests PROPERTIES LABELS image DISCOVERY_TIMEOUT 60)
+# Every image test on both GL back ends (render/gl_context.h): OSMesa, and EGL on the surfaceless platform
+# (test names prefixed egl.), against the same baselines.
+gtest_discover_tests(millviz_image_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS image ENVIRONMENT MILLVIZ_TEST_GL=osmesa)
+gtest_discover_tests(millviz_image_tests TEST_PREFIX egl. DISCOVERY_TIMEOUT 60 PROPERTIES LABELS image ENVIRONMENT MILLVIZ_TEST_GL=egl)
 
 add_test(NAME cli_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/resume_scratch)
 set_tests_properties(cli_resume PROPERTIES LABELS unit)
@@ -59,3 +63,37 @@ set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800)
 # slurm-wlm and munge from scripts/install-deps.sh); about 30 s
 add_test(NAME cli_cluster COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_cluster.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/cluster_scratch)
 set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT 300)
+
+# The snapshots and snapshots.pvd of a small real run read with VTK's own readers (vtkPolyDataReader,
+# vtkXMLPolyDataReader), from Debian's python3-vtk9, which installs for the system's python3.
+find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH DOC "the system python3, for which Debian installs python3-vtk9 and python3-websockets")
+if(NOT MILLVIZ_SYSTEM_PYTHON)
+  find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 REQUIRED)
+endif()
+add_test(NAME vtk_snapshots COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_snapshots.py $<TARGET_FILE:millviz>
+                                    ${CMAKE_CURRENT_BINARY_DIR}/vtk_scratch)
+set_tests_properties(vtk_snapshots PROPERTIES LABELS unit TIMEOUT 300)
+
+# ParaView's pvpython opens snapshots.pvd and reports the time values (Debian paraview, about 440 MB
+# installed: not in CI). Only with -DMILLVIZ_PARAVIEW_TESTS=ON and pvpython found; label paraview.
+option(MILLVIZ_PARAVIEW_TESTS "add the test that opens the snapshots' .pvd in ParaView's pvpython" OFF)
+if(MILLVIZ_PARAVIEW_TESTS)
+  find_program(MILLVIZ_PVPYTHON pvpython REQUIRED)
+  add_test(NAME paraview_pvd COMMAND ${MILLVIZ_PVPYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/paraview_pvd.py $<TARGET_FILE:millviz>
+                                     ${CMAKE_CURRENT_BINARY_DIR}/paraview_scratch)
+  set_tests_properties(paraview_pvd PROPERTIES LABELS paraview TIMEOUT 300)
+endif()
+
+# The report (millviz report) of a small real run in Debian's chromium, headless, over the DevTools
+# protocol (python3-websockets); keeps browser_scratch/report.png. Label browser; in CI's default run.
+add_executable(millviz_report_fixture report_fixture.cpp)
+target_link_libraries(millviz_report_fixture PRIVATE millviz_figures millviz_output millviz_util)
+add_test(NAME browser_report COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser_report.py $<TARGET_FILE:millviz>
+                                     ${CMAKE_CURRENT_BINARY_DIR}/browser_scratch $<TARGET_FILE:millviz_report_fixture>)
+set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT 300)
+
+add_test(NAME cli_progress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_progress.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/progress_scratch)
+set_tests_properties(cli_progress PROPERTIES LABELS unit)
+
+add_test(NAME cli_gl_backends COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_gl_backends.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/gl_backends_scratch)
+set_tests_properties(cli_gl_backends PROPERTIES LABELS image)

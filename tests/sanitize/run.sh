@@ -14,4 +14,4 @@ cmake --build "$build" -j "$(nproc)" > "$build.build.log" 2>&1 || { tail -30 "$b
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-ctest --test-dir "$build" --output-on-failure -LE 'sanitize|fuzz'
+ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -LE 'sanitize|fuzz'
