@@ -292,7 +292,7 @@ void quad(std::vector<OverlayVertex>& v, float x0, float y0, float x1, float y1,
 
 // Text through stb_easy_font (quads of 4 vertices), scaled by `scale` about (x, y).
 void text(std::vector<OverlayVertex>& v, float x, float y, float scale, const std::string& s, std::array<float, 4> c) {
-  static char buf[60000];
+  thread_local char buf[60000];  // per thread: the video thread and the stills draw at the same time
   std::string t = s;
   unsigned char col[4] = {255, 255, 255, 255};
   const int quads = stb_easy_font_print(0, 0, t.data(), col, buf, sizeof buf);
