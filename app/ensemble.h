@@ -49,7 +49,7 @@ struct EnsembleMember {
 struct EnsembleRow {
   std::string run, reading, end_reason;
   int seed = 1;
-  double nu_hz = 0, k_per_s = 0, d_ig_m = 0, alpha_min = 0, period_s = 0;
+  double nu_hz = 0, k_per_s = 0, d_ig_m = 0, alpha_min = 0, period_s = 0, avrami_n = 0;
   double t01_s, t05_s, t09_s;        // [s] NaN: not reached
   double alpha_cum_final = 0;
   int ignited = 0, first_candidates = 0;

@@ -12,6 +12,7 @@
 
 #include "ensemble.h"
 #include "io.h"
+#include "jmak.h"
 #include "run_folder.h"
 #include "figures.h"
 #include "stats.h"
@@ -50,6 +51,7 @@ EnsembleRow read_member(const Scene& s, const std::string& run, const std::strin
   r.end_reason = m.value("end_reason", "");
   r.simulated_s = m.value("simulated_time_s", 0.0);
   r.nu_hz = s.frequency_hz, r.k_per_s = s.rate_constant_per_s, r.d_ig_m = s.ignition_gap_m, r.alpha_min = s.alpha_min;
+  r.avrami_n = s.avrami_exponent;
   r.period_s = s.period_s();
   r.dir = dir, r.dt_s = s.dt_s, r.lattice_spacing_m = s.lattice_spacing_m, r.vial_length_m = s.vial_length_m;
   r.snapshot_times_s = s.snapshot_times_s, r.histogram_times_s = s.histogram_times_s;
@@ -341,12 +343,19 @@ std::string claims_md(const std::vector<EnsembleRow>& rows) {
                   std::isfinite(r14) && std::isfinite(r21) ? (r14 < 0.25 && r21 < 0.25 ? "agrees" : "stronger than slightly") : "not shown");
     c[6].by_reading[rd] = b;
     mechanics_claims(longest, c, rd);
-    c[11].by_reading[rd] = "alpha = 0.99 at 0.048 s after ignition (k = 684.5 1/s, n = 3); by construction";
+    // Eq. (2) inverted at alpha = 0.99 for run 1's k and n: what "complete in about 6e-2 s" follows from
+    c[11].by_reading[rd] = "not shown (no run01 in the ensemble)";
+    for (const auto& r : rows)
+      if (r.reading == rd && r.run == "run01") {
+        std::snprintf(b, sizeof b, "alpha = 0.99 at %.3f s after ignition (k = %g 1/s, n = %g); by construction",
+                      jmak_time(r.k_per_s, r.avrami_n, 0.99), r.k_per_s, r.avrami_n);
+        c[11].by_reading[rd] = b;
+        break;
+      }
   }
   std::ostringstream o;
   o << "\n## The paper's claims over the seeds\n\nComputed from the ensemble's runs (ensemble_runs.csv); each verdict follows "
-       "the rule in its row. Completion of a single particle in about 6e-2 s follows from Eq. 2 by construction "
-       "(alpha = 0.99 at 0.048 s for k = 684.5 1/s) and is not a measurement.\n\n| claim | paper | rule |";
+       "the rule in its row.\n\n| claim | paper | rule |";
   for (const auto& rd : readings) o << ' ' << rd << " reading |";
   o << "\n|---|---|---|";
   for (std::size_t k = 0; k < readings.size(); ++k) o << "---|";
