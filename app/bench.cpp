@@ -91,8 +91,8 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
     std::printf("rep %d: %ld steps in %.3f s, %.4g particle-steps/s, %ld neighbour builds, %zu pairs in list", r + 1,
                 steps, el, rate, sim.neighbour_builds() - b0, sim.neighbour_pairs());
     if (prox)
-      std::printf(", proximity: %ld candidate builds, %ld re-anchorings, %zu candidate pairs, %.4g pair checks per step, %zu intervals",
-                  prox->builds(), prox->anchors(), prox->candidate_pairs(), static_cast<double>(prox->pair_checks()) / ((r + 1) * steps),
+      std::printf(", proximity: %ld candidate builds, %ld re-anchorings, %ld pairs dropped, %zu candidate pairs, %.4g exact pair checks per step, %zu intervals",
+                  prox->builds(), prox->anchors(), prox->drops(), prox->candidate_pairs(), static_cast<double>(prox->pair_checks()) / ((r + 1) * steps),
                   prox->interval_count());
     std::printf("\n");
     std::fflush(stdout);

@@ -3,8 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <unordered_map>
 
 namespace millviz {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr long kMaxAnchorCells = 1L << 22;  // anchor-grid cells beyond which the cells grow
+}  // namespace
 
 ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r, int n, double hx, double hr,
                                      double skin)
@@ -12,149 +19,225 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
   std::sort(d_.begin(), d_.end());
   d_.erase(std::unique(d_.begin(), d_.end()), d_.end());
   if (d_.empty() || d_.size() > 16) throw std::invalid_argument("proximity log needs 1..16 thresholds");
-  closed_.resize(d_.size());
+  if (!(skin_ > 0)) throw std::invalid_argument("proximity log needs a positive skin");
+  const std::size_t K = d_.size();
+  closed_.resize(K);
+  // Squared-distance bounds a relative 1e-9 inside each threshold's centre distance 2 r + d_k [m^2]: far
+  // above rounding, so a squared distance strictly between them decides "in range" as the exact gap
+  // expression does.
+  const double two_r = 2 * r_;
+  in2_.resize(K), out2_.resize(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    const double c = two_r + d_[k];  // [m]
+    out2_[k] = c * c * (1 + 1e-9);
+    in2_[k] = c > 0 ? c * c * (1 - 1e-9) : -1.0;
+  }
+  // Level k (in range of thresholds k..K-1 only) holds for sure while out2[k-1] < s^2 < in2[k].
+  band_lo_.resize(K + 1), band_hi_.resize(K + 1);
+  for (std::size_t k = 0; k <= K; ++k) {
+    band_lo_[k] = k > 0 ? out2_[k - 1] : -kInf;
+    band_hi_[k] = k < K ? in2_[k] : kInf;
+  }
   px_.resize(n_), py_.resize(n_), pz_.resize(n_);
-  qx_.resize(n_), qy_.resize(n_), qz_.resize(n_);
-  is_moved_.assign(n_, 0);
+  ax_.resize(n_), ay_.resize(n_), az_.resize(n_);
   mark_.assign(n_, 0);
   pairs_of_.resize(n_);
-  max_moved_ = static_cast<std::size_t>(std::max(64, n_ / 4));
-  const double reach = 2 * r_ + d_.back() + skin_;  // [m] candidate centre distance
-  grid_ = CellGrid::covering({-hx_ - reach, -hr_ - reach, -hr_ - reach}, {hx_ + reach, hr_ + reach, hr_ + reach}, reach,
-                             std::max(4096L, 8L * n_));
+  // Anchor grid over twice the vial's extent plus the search radius: cells of half the largest search
+  // radius, 2 r + d_max + 2 skin [m] (a re-anchored body's reach 2 r + d_max + 1.5 skin plus the half skin
+  // the others may be from their anchors); a search visits only the cells that meet its ball.
+  const double search = two_r + d_.back() + 2.0 * skin_;  // [m]
+  std::array<double, 3> half = {2 * hx_ + search, 2 * hr_ + search, 2 * hr_ + search};
+  const double volume = 8.0 * half[0] * half[1] * half[2];
+  const double cell = std::max(search, std::cbrt(volume / kMaxAnchorCells));
+  gcell_ = cell, ginv_ = 1.0 / cell;
+  for (int a = 0; a < 3; ++a) {
+    glo_[a] = -half[a];
+    gn_[a] = std::max(1, static_cast<int>(std::ceil(2 * half[a] / cell)));
+  }
+  head_.assign(static_cast<std::size_t>(gn_[0]) * gn_[1] * gn_[2], -1);
+  next_.assign(n_, -1), prev_.assign(n_, -1), gcell_of_.assign(n_, -1);
 }
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
+int ProximityRecorder::cell_of(double x, double y, double z) const {
+  // clamped into the grid: two points less than a cell apart stay in cells at most one apart per axis
+  int c[3];
+  const double v[3] = {x, y, z};
+  for (int a = 0; a < 3; ++a) c[a] = static_cast<int>(std::clamp((v[a] - glo_[a]) * ginv_, 0.0, gn_[a] - 1e-9));
+  return (c[2] * gn_[1] + c[1]) * gn_[0] + c[0];
 }
 
-void ProximityRecorder::full_build(long step) {
-  // Candidate pairs: centre distance <= 2 r + d_max + skin [m], from cells at least that size over the
-  // vial's bounding box (particles outside fall in its edge cells), each row sorted by j.
-  const double reach = 2 * r_ + d_.back() + skin_;
-  const double reach2 = reach * reach;
-  cell_of_.resize(n_);
-  for (int id = 0; id < n_; ++id) cell_of_[id] = grid_.cell_at(px_[id], py_[id], pz_[id]);
-  grid_.sort(cell_of_);
-  std::vector<std::int32_t> ni, nj;
-  ni.reserve(ci_.size() + 1024), nj.reserve(ci_.size() + 1024);
-  std::vector<std::int32_t> row;
-  for (int i = 0; i < n_; ++i) {
-    row.clear();
-    grid_.for_each_near(cell_of_[i], [&](int j) {
-      if (j <= i) return;
-      const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-      if (ex * ex + ey * ey + ez * ez <= reach2) row.push_back(j);
-    });
-    std::sort(row.begin(), row.end());
-    for (int j : row) ni.push_back(i), nj.push_back(j);
+void ProximityRecorder::grid_insert(int id, int cell) {
+  gcell_of_[id] = cell;
+  prev_[id] = -1;
+  next_[id] = head_[cell];
+  if (head_[cell] >= 0) prev_[head_[cell]] = id;
+  head_[cell] = id;
+}
+
+void ProximityRecorder::grid_remove(int id) {
+  const int c = gcell_of_[id];
+  if (c < 0) return;
+  if (prev_[id] >= 0) next_[prev_[id]] = next_[id];
+  else head_[c] = next_[id];
+  if (next_[id] >= 0) prev_[next_[id]] = prev_[id];
+  gcell_of_[id] = -1;
+}
+
+template <class F>
+void ProximityRecorder::for_each_anchor_within(double x, double y, double z, double radius, F&& f) const {
+  // The cells that meet the ball of `radius` [m] around (x, y, z), mean-relative: per axis, the distance
+  // to a cell's interval, the first and last cells extending to infinity (they hold the clamped bodies),
+  // so a skipped cell holds no anchor within the radius.
+  const double p[3] = {x, y, z};
+  int c0[3], c1[3];
+  for (int a = 0; a < 3; ++a) {
+    const double lo = (p[a] - radius - glo_[a]) * ginv_, hi = (p[a] + radius - glo_[a]) * ginv_;
+    c0[a] = static_cast<int>(std::clamp(std::floor(lo), 0.0, gn_[a] - 1.0));
+    c1[a] = static_cast<int>(std::clamp(std::floor(hi), 0.0, gn_[a] - 1.0));
   }
-  // carry the open intervals over (every pair in range is within reach, so it is in the new list)
-  std::vector<std::size_t> old(ci_.size());
-  for (std::size_t o = 0; o < old.size(); ++o) old[o] = o;
-  std::sort(old.begin(), old.end(), [&](std::size_t a, std::size_t b) {
-    return ci_[a] < ci_[b] || (ci_[a] == ci_[b] && cj_[a] < cj_[b]);
-  });
-  const std::size_t K = d_.size();
-  std::vector<std::uint8_t> nk(ni.size(), static_cast<std::uint8_t>(K));
-  std::vector<std::int64_t> ns(ni.size() * K, 0);
-  std::size_t o = 0;
-  std::vector<char> kept(old.size(), 0);
-  for (std::size_t p = 0; p < ni.size() && o < old.size(); ++p) {
-    while (o < old.size() && (ci_[old[o]] < ni[p] || (ci_[old[o]] == ni[p] && cj_[old[o]] < nj[p]))) ++o;
-    if (o < old.size() && ci_[old[o]] == ni[p] && cj_[old[o]] == nj[p]) {
-      nk[p] = k0_[old[o]];
-      std::copy(start_.begin() + old[o] * K, start_.begin() + (old[o] + 1) * K, ns.begin() + p * K);
-      kept[o] = 1;
+  auto dist = [&](int a, int c) {  // [m] from p to cell c's interval along axis a
+    const double lo = c == 0 ? -kInf : glo_[a] + c * gcell_, hi = c == gn_[a] - 1 ? kInf : glo_[a] + (c + 1) * gcell_;
+    return std::max({0.0, lo - p[a], p[a] - hi});
+  };
+  const double r2 = radius * radius;
+  for (int cz = c0[2]; cz <= c1[2]; ++cz) {
+    const double dz = dist(2, cz);
+    for (int cy = c0[1]; cy <= c1[1]; ++cy) {
+      const double dy = dist(1, cy), ryz = dz * dz + dy * dy;
+      if (ryz > r2) continue;
+      const int row = (cz * gn_[1] + cy) * gn_[0];
+      for (int cx = c0[0]; cx <= c1[0]; ++cx) {
+        const double dx = dist(0, cx);
+        if (ryz + dx * dx > r2) continue;
+        for (int j = head_[row + cx]; j >= 0; j = next_[j]) f(j);
+      }
     }
   }
-  // an open pair now beyond the reach (it jumped out of range within one step) stays until the sweep
-  // below closes its intervals
-  for (std::size_t q = 0; q < old.size(); ++q)
-    if (!kept[q] && k0_[old[q]] < K) {
-      ni.push_back(ci_[old[q]]), nj.push_back(cj_[old[q]]), nk.push_back(k0_[old[q]]);
-      ns.insert(ns.end(), start_.begin() + old[q] * K, start_.begin() + (old[q] + 1) * K);
-    }
-  ci_.swap(ni), cj_.swap(nj), k0_.swap(nk), start_.swap(ns);
-  build_shift_ = shift_;
-  ax_.resize(n_), ay_.resize(n_), az_.resize(n_);
-  for (int id = 0; id < n_; ++id) ax_[id] = px_[id] - shift_[0], ay_[id] = py_[id] - shift_[1], az_[id] = pz_[id] - shift_[2];
-  path_.assign(n_, 0.0);
-  for (int id : moved_) is_moved_[id] = 0;
-  moved_.clear();
-  for (auto& v : pairs_of_) v.clear();
-  for (std::size_t p = 0; p < ci_.size(); ++p) {
-    pairs_of_[ci_[p]].push_back(static_cast<std::int32_t>(p));
-    pairs_of_[cj_[p]].push_back(static_cast<std::int32_t>(p));
-  }
-  wake_.assign(ci_.size(), 0.0);
-  for (std::size_t p = 0; p < ci_.size(); ++p) wake_[p] = check_pair(p, step);  // path_ is 0 here  // every pair, exactly, at this step
-  built_ = true;
-  ++builds_;
 }
 
 void ProximityRecorder::add_pair(int a, int b) {
   const auto p = static_cast<std::int32_t>(ci_.size());
   ci_.push_back(std::min(a, b)), cj_.push_back(std::max(a, b));
-  k0_.push_back(static_cast<std::uint8_t>(d_.size()));
+  k0_.push_back(static_cast<std::uint8_t>(d_.size()));  // out of range at the previous step
   start_.insert(start_.end(), d_.size(), 0);
   pairs_of_[a].push_back(p);
   pairs_of_[b].push_back(p);
-  wake_.push_back(-kInf);  // checked at this step
 }
 
-void ProximityRecorder::reanchor(const std::vector<int>& fast, long step) {
-  (void)step;
-  for (int i : fast) {
-    ax_[i] = px_[i] - shift_[0], ay_[i] = py_[i] - shift_[1], az_[i] = pz_[i] - shift_[2];
-    if (!is_moved_[i]) is_moved_[i] = 1, moved_.push_back(i);
-    ++anchors_;
+void ProximityRecorder::remove_pair(std::size_t p) {
+  auto erase = [&](int body, std::size_t idx) {
+    auto& v = pairs_of_[body];
+    auto it = std::find(v.begin(), v.end(), static_cast<std::int32_t>(idx));
+    *it = v.back();
+    v.pop_back();
+  };
+  auto rename = [&](int body, std::size_t from, std::size_t to) {
+    auto& v = pairs_of_[body];
+    *std::find(v.begin(), v.end(), static_cast<std::int32_t>(from)) = static_cast<std::int32_t>(to);
+  };
+  erase(ci_[p], p), erase(cj_[p], p);
+  const std::size_t last = ci_.size() - 1, K = d_.size();
+  if (p != last) {  // the last pair takes the freed slot
+    rename(ci_[last], last, p), rename(cj_[last], last, p);
+    ci_[p] = ci_[last], cj_[p] = cj_[last], k0_[p] = k0_[last];
+    std::copy(start_.begin() + last * K, start_.begin() + (last + 1) * K, start_.begin() + p * K);
   }
-  // Every body now within 2 r + d_max + 1.5 skin of a re-anchored one becomes its candidate: then a pair
-  // left out cannot come within 2 r + d_max before one of the two moves half a skin from its anchor. A
-  // body not re-anchored is within half a skin of its grid position (relative to the mean position),
-  // so the grid, searched around the point shifted by the mean's motion since the build, finds it within
-  // one more half skin; the re-anchored ones are searched directly.
-  const double sx = shift_[0] - build_shift_[0], sy = shift_[1] - build_shift_[1], sz = shift_[2] - build_shift_[2];
-  const double rs = 2 * r_ + d_.back() + 1.5 * skin_, rs2 = rs * rs;
-  const int rings = static_cast<int>(std::ceil((rs + 0.5 * skin_) / grid_.cell_m()));
-  for (int i : fast) {
-    ++stamp_;
-    mark_[i] = stamp_;
-    for (std::int32_t p : pairs_of_[i]) mark_[ci_[p] == i ? cj_[p] : ci_[p]] = stamp_;
-    auto consider = [&](int j) {
-      if (mark_[j] == stamp_) return;
+  ci_.pop_back(), cj_.pop_back(), k0_.pop_back();
+  start_.resize(last * K);
+}
+
+void ProximityRecorder::full_build(long step) {
+  // Candidate pairs: centre distance <= 2 r + d_max + skin [m]; every anchor at its body's position.
+  const double reach = 2 * r_ + d_.back() + skin_, reach2 = reach * reach;
+  const std::size_t K = d_.size();
+  std::fill(head_.begin(), head_.end(), -1);
+  for (int id = 0; id < n_; ++id) {
+    ax_[id] = px_[id] - shift_[0], ay_[id] = py_[id] - shift_[1], az_[id] = pz_[id] - shift_[2];
+    grid_insert(id, cell_of(ax_[id], ay_[id], az_[id]));
+  }
+  // the open state carried over from a checkpoint, by pair
+  std::unordered_map<std::uint64_t, std::size_t> loaded;
+  for (std::size_t q = 0; q < load_i_.size(); ++q)
+    loaded.emplace((static_cast<std::uint64_t>(load_i_[q]) << 32) | static_cast<std::uint32_t>(load_j_[q]), q);
+  std::vector<char> carried(load_i_.size(), 0);
+  ci_.clear(), cj_.clear(), k0_.clear(), start_.clear();
+  for (auto& v : pairs_of_) v.clear();
+  auto take_loaded = [&](std::size_t q) {
+    k0_.back() = load_k0_[q];
+    std::copy(load_start_.begin() + q * K, load_start_.begin() + (q + 1) * K, start_.end() - K);
+    carried[q] = 1;
+  };
+  for (int i = 0; i < n_; ++i) {
+    // anchors are the positions here, so the anchors within reach (and a hair) hold every pair
+    for_each_anchor_within(ax_[i], ay_[i], az_[i], reach * (1 + 1e-9) + 1e-12, [&](int j) {
+      if (j <= i) return;
       const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-      if (ex * ex + ey * ey + ez * ez > rs2) return;
-      mark_[j] = stamp_;
+      if (!(ex * ex + ey * ey + ez * ez <= reach2)) return;
       add_pair(i, j);
-    };
-    grid_.for_each_within(grid_.cell_at(px_[i] - sx, py_[i] - sy, pz_[i] - sz), rings, [&](int j) {
-      if (!is_moved_[j]) consider(j);
+      if (!loaded.empty()) {
+        auto it = loaded.find((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(j));
+        if (it != loaded.end()) take_loaded(it->second);
+      }
     });
-    for (int j : moved_) consider(j);
   }
+  // a loaded open pair now beyond the reach (it jumped out of range within one step) stays until the
+  // check below closes its intervals
+  for (std::size_t q = 0; q < load_i_.size(); ++q)
+    if (!carried[q]) add_pair(load_i_[q], load_j_[q]), take_loaded(q);
+  load_i_.clear(), load_j_.clear(), load_k0_.clear(), load_start_.clear();
+  for (std::size_t p = 0; p < ci_.size(); ++p) check_pair(p, step);  // every pair, exactly, at this step
+  built_ = true;
+  ++builds_;
 }
 
-double ProximityRecorder::check_pair(std::size_t p, long st) {
+void ProximityRecorder::reanchor(int i) {
+  // Body i is anchored where it is now. Its pairs beyond rs = 2 r + d_max + 1.5 skin are dropped and every
+  // body within rs added: then a pair left out cannot come within 2 r + d_max before one of the two moves
+  // half a skin from its anchor (the other is within half a skin of its anchor, and was at the last
+  // re-anchoring of i). Anchors are within half a skin of their bodies, so the anchors within rs + half a
+  // skin of i hold every body within rs; a body not yet re-anchored this step may be farther from its
+  // anchor, but its own re-anchoring finds i.
+  const double rs = 2 * r_ + d_.back() + 1.5 * skin_ + 1e-9, rs2 = rs * rs;  // [m], 1 nm above rounding
+  const std::size_t K = d_.size();
+  ax_[i] = px_[i] - shift_[0], ay_[i] = py_[i] - shift_[1], az_[i] = pz_[i] - shift_[2];
+  const int c = cell_of(ax_[i], ay_[i], az_[i]);
+  if (c != gcell_of_[i]) grid_remove(i), grid_insert(i, c);
+  ++anchors_;
+  ++stamp_;
+  mark_[i] = stamp_;
+  auto dist2 = [&](int j) {
+    const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
+    return ex * ex + ey * ey + ez * ez;
+  };
+  std::vector<std::size_t>& drop = drop_scratch_;
+  drop.clear();
+  for (std::int32_t p : pairs_of_[i]) {
+    const int j = ci_[p] == i ? cj_[p] : ci_[p];
+    mark_[j] = stamp_;
+    if (k0_[p] == K && dist2(j) > rs2) drop.push_back(static_cast<std::size_t>(p));  // out of range, far
+  }
+  std::sort(drop.begin(), drop.end(), std::greater<>());  // highest first: the slots moved are never pending
+  for (std::size_t p : drop) remove_pair(p);
+  drops_ += static_cast<long>(drop.size());
+  for_each_anchor_within(ax_[i], ay_[i], az_[i], (rs + 0.5 * skin_) * (1 + 1e-9), [&](int j) {
+    if (mark_[j] != stamp_ && dist2(j) <= rs2) add_pair(i, j);
+  });
+}
+
+void ProximityRecorder::check_pair(std::size_t p, long st) {
   ++pair_checks_;
   const std::size_t K = d_.size();
   const double two_r = 2 * r_;
-  // Squared-distance bounds that decide most pairs without the square root; pairs between them take the
-  // online check's exact expression, so the decision is the same bit for bit.
-  const double out2 = (two_r + d_.back()) * (two_r + d_.back()) * (1 + 1e-9);
-  const double in2 = d_.front() + two_r > 0 ? (two_r + d_.front()) * (two_r + d_.front()) * (1 - 1e-9) : -1.0;
   const int i = ci_[p], j = cj_[p];
   const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-  const double s2 = ex * ex + ey * ey + ez * ez;
-  const double s = std::sqrt(s2);  // centre distance [m]
+  const double s2 = ex * ex + ey * ey + ez * ez;  // [m^2]
   std::size_t k;
-  if (s2 > out2) {
+  if (s2 > out2_[K - 1]) {
     k = K;
-  } else if (s2 < in2) {
+  } else if (s2 < in2_[0]) {
     k = 0;
   } else {
-    const double gap = s - two_r;  // surface gap [m], as the online check computes it
+    const double gap = std::sqrt(s2) - two_r;  // surface gap [m], as the online check computes it
     k = 0;
     while (k < K && !(gap <= d_[k])) ++k;
   }
@@ -165,51 +248,58 @@ double ProximityRecorder::check_pair(std::size_t p, long st) {
     for (std::size_t q = old; q < k; ++q) closed_[q].push_back({i, j, start_[p * K + q], st - 1});
   }
   k0_[p] = static_cast<std::uint8_t>(k);
-  // Safe margin: the centre distance to the nearest threshold, less a slack far above rounding.
-  double m = kInf;
-  for (std::size_t q = 0; q < K; ++q) m = std::min(m, std::abs(s - (two_r + d_[q])));
-  return std::max(0.0, m * (1 - 1e-9) - 1e-13);
 }
 
 void ProximityRecorder::after_step(const Simulation& sim) {
   const long st = sim.step_index();
   const auto X = sim.x(), Y = sim.y(), Z = sim.z();
-  for (int id = 0; id < n_; ++id) px_[id] = X[id], py_[id] = Y[id], pz_[id] = Z[id];
-  // The powder's mean position: pair distances do not change under a common translation, and the
-  // granular body travels between the bases as a whole, so motion is measured relative to it.
+  for (int id = 0; id < n_; ++id) px_[id] = X[id];
+  for (int id = 0; id < n_; ++id) py_[id] = Y[id];
+  for (int id = 0; id < n_; ++id) pz_[id] = Z[id];
+  // The powder's mean position [m]: pair distances do not change under a common translation, and the
+  // granular body travels between the bases as a whole, so anchors are relative to it.
   double tx = 0, ty = 0, tz = 0;
   for (int id = 0; id < n_; ++id) tx += px_[id], ty += py_[id], tz += pz_[id];
   shift_ = {tx / n_, ty / n_, tz / n_};
   if (!built_) {
     full_build(st);
-    for (int id = 0; id < n_; ++id) qx_[id] = px_[id] - shift_[0], qy_[id] = py_[id] - shift_[1], qz_[id] = pz_[id] - shift_[2];
     return;
   }
-  // Path lengths (L1 steps bound the Euclidean ones) and the bodies past half a skin from their anchor,
-  // both relative to the mean position [m].
-  const double lim2 = 0.25 * skin_ * skin_;
+  // Bodies past half a skin from their anchor (relative to the mean position) are re-anchored.
+  const double lim2 = 0.25 * skin_ * skin_;  // [m^2]
   std::vector<int>& fast = fast_scratch_;
   fast.clear();
   for (int id = 0; id < n_; ++id) {
-    const double rx = px_[id] - shift_[0], ry = py_[id] - shift_[1], rz = pz_[id] - shift_[2];
-    path_[id] += std::abs(rx - qx_[id]) + std::abs(ry - qy_[id]) + std::abs(rz - qz_[id]);
-    qx_[id] = rx, qy_[id] = ry, qz_[id] = rz;
-    const double ex = rx - ax_[id], ey = ry - ay_[id], ez = rz - az_[id];
-    if (ex * ex + ey * ey + ez * ez > lim2) fast.push_back(id);
+    const double ex = px_[id] - shift_[0] - ax_[id], ey = py_[id] - shift_[1] - ay_[id], ez = pz_[id] - shift_[2] - az_[id];
+    if (!(ex * ex + ey * ey + ez * ez <= lim2)) fast.push_back(id);  // NaN too: it is checked as out of range
   }
-  if (!fast.empty()) {
-    if (moved_.size() + fast.size() > max_moved_) {
-      full_build(st);  // too many bodies re-anchored: one full build is cheaper
-      return;
+  for (int id : fast) reanchor(id);
+  // Every candidate pair against the band of its level; only pairs outside it are checked exactly (a
+  // first pass over plain arrays collects them).
+  std::vector<std::uint32_t>& due = due_scratch_;
+  due.resize(ci_.size());
+  std::size_t nd = 0;
+  {
+    const std::size_t P = ci_.size();
+    const std::int32_t* __restrict ci = ci_.data();
+    const std::int32_t* __restrict cj = cj_.data();
+    const std::uint8_t* __restrict k0 = k0_.data();
+    const double* __restrict x = px_.data();
+    const double* __restrict y = py_.data();
+    const double* __restrict z = pz_.data();
+    const double* __restrict lo = band_lo_.data();
+    const double* __restrict hi = band_hi_.data();
+    std::uint32_t* __restrict out = due.data();
+    for (std::size_t p = 0; p < P; ++p) {
+      const int i = ci[p], j = cj[p];
+      const double ex = x[i] - x[j], ey = y[i] - y[j], ez = z[i] - z[j];
+      const double s2 = ex * ex + ey * ey + ez * ez;  // [m^2]
+      const int k = k0[p];
+      out[nd] = static_cast<std::uint32_t>(p);
+      nd += !(lo[k] < s2 && s2 < hi[k]);
     }
-    reanchor(fast, st);
   }
-  // A pair whose two path lengths together grew by its margin since its check may have crossed a
-  // threshold: only those are checked.
-  for (std::size_t p = 0; p < ci_.size(); ++p) {
-    const double sum = path_[ci_[p]] + path_[cj_[p]];
-    if (sum >= wake_[p]) wake_[p] = sum + check_pair(p, st);
-  }
+  for (std::size_t q = 0; q < nd; ++q) check_pair(due[q], st);
 }
 
 std::vector<ProximityInterval> ProximityRecorder::intervals(std::size_t k, long last_step) const {
@@ -222,6 +312,7 @@ std::size_t ProximityRecorder::interval_count() const {
   std::size_t n = 0;
   for (const auto& c : closed_) n += c.size();
   for (std::size_t p = 0; p < ci_.size(); ++p) n += d_.size() - k0_[p];
+  for (std::size_t q = 0; q < load_k0_.size(); ++q) n += d_.size() - load_k0_[q];
   return n;
 }
 
@@ -229,9 +320,9 @@ void ProximityRecorder::save(ByteWriter& w) const {
   w.vec(d_);
   for (const auto& c : closed_) w.vec(c);
   // open intervals as (i, j, k0, starts)
-  std::vector<std::int32_t> oi, oj;
-  std::vector<std::uint8_t> ok;
-  std::vector<std::int64_t> os;
+  std::vector<std::int32_t> oi = load_i_, oj = load_j_;
+  std::vector<std::uint8_t> ok = load_k0_;
+  std::vector<std::int64_t> os = load_start_;
   const std::size_t K = d_.size();
   for (std::size_t p = 0; p < ci_.size(); ++p) {
     if (k0_[p] == K) continue;
@@ -254,9 +345,10 @@ void ProximityRecorder::load(ByteReader& r) {
   const std::size_t K = d_.size();
   if (oj.size() != oi.size() || ok.size() != oi.size() || os.size() != oi.size() * K) r.fail("open proximity state");
   for (std::size_t p = 0; p < oi.size(); ++p)
-    if (oi[p] < 0 || oj[p] <= oi[p] || oj[p] >= n_ || ok[p] > K) r.fail("open proximity pair out of range");
-  // the open pairs become the candidate list; the first after_step rebuilds it around them
-  ci_ = std::move(oi), cj_ = std::move(oj), k0_ = std::move(ok), start_ = std::move(os);
+    if (oi[p] < 0 || oj[p] <= oi[p] || oj[p] >= n_ || ok[p] >= K) r.fail("open proximity pair out of range");
+  // the open pairs wait for the first after_step, whose full build merges them into the candidate list
+  ci_.clear(), cj_.clear(), k0_.clear(), start_.clear();
+  load_i_ = std::move(oi), load_j_ = std::move(oj), load_k0_ = std::move(ok), load_start_ = std::move(os);
   built_ = false;
 }
 

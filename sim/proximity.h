@@ -3,16 +3,19 @@
 // is <= d_k (overlap counts as within). The gap is computed with exactly the expression of the online
 // reaction, so the replay decides "in range" bit for bit as the online check does.
 //
-// What keeps it cheap (README "Speed"):
-// - A pair is checked only when it can have crossed a threshold: after its check with margin m (centre
-//   distance to the nearest threshold), its distance cannot change by m before the two bodies' path
-//   lengths together grow by m. A step checks exactly only the pairs past that mark, so the log is the
-//   one an every-step check of every pair gives.
-// - Candidate pairs (centre distance <= 2 r + d_max + skin at the build) are kept up to date per body:
-//   a body that moved more than half the skin since its anchor is re-anchored and its missing pairs
-//   within 2 r + d_max + 1.5 skin added, instead of rebuilding the whole list for the few fast bodies.
-// - Motion is measured relative to the powder's mean position: the granular body crosses the vial as a
-//   whole, and a common translation changes no pair distance.
+// How it stays cheap (README "Speed"):
+// - Candidate pairs: every pair that can be within 2 r + d_max is in a list, kept up to date per body.
+//   Each body has an anchor; a body past half a skin from its anchor is re-anchored where it is: its
+//   pairs now beyond 2 r + d_max + 1.5 skin are dropped and the bodies within that distance added,
+//   found in a grid of the anchors. A pair left out then cannot come within 2 r + d_max before one of
+//   its two bodies is re-anchored again, so the list never needs a full rebuild (only at the start and
+//   after a checkpoint is loaded).
+// - Every step, every candidate pair's squared centre distance is compared with the band of its
+//   current threshold level (bounds a relative 1e-9 inside the thresholds); only a pair outside its
+//   band is checked exactly, with the online expression. So the log is the one an every-step check of
+//   every pair gives.
+// - Anchors are relative to the powder's mean position: the granular body crosses the vial as a whole,
+//   and a common translation changes no pair distance.
 #pragma once
 
 #include <array>
@@ -20,7 +23,6 @@
 #include <memory>
 #include <vector>
 
-#include "cell_grid.h"
 #include "serial.h"
 #include "simulation.h"
 
@@ -33,8 +35,9 @@ struct ProximityInterval {
 
 class ProximityRecorder {
  public:
-  // thresholds_m ascending; `skin_m`: candidate-list margin (a body is re-anchored past half of it).
-  // The vial (half length along x, radius) bounds the cell grid; particles outside fall in its edge cells.
+  // thresholds_m ascending; `skin_m`: candidate-list margin [m] (a body is re-anchored past half of it).
+  // The vial (half length along x, radius) [m] bounds the anchor grid: positions relative to the mean lie
+  // within twice its extent; any beyond fall in its edge cells.
   ProximityRecorder(std::vector<double> thresholds_m, double particle_radius_m, int particle_count,
                     double vial_half_length_m, double vial_radius_m, double skin_m = 4.0e-4);
   // The recorder for a scene's powder and vial.
@@ -56,44 +59,55 @@ class ProximityRecorder {
       if (k0_[p] <= k) f(ProximityInterval{ci_[p], cj_[p], start_[p * d_.size() + k], last_step});
   }
   std::size_t candidate_pairs() const { return ci_.size(); }
-  long builds() const { return builds_; }            // full candidate builds
-  long anchors() const { return anchors_; }          // bodies re-anchored between builds
+  long builds() const { return builds_; }            // full candidate builds (the first step, after a load)
+  long anchors() const { return anchors_; }          // bodies re-anchored
+  long drops() const { return drops_; }              // candidate pairs dropped at re-anchorings
   long pair_checks() const { return pair_checks_; }  // exact pair checks
   void save(ByteWriter& w) const;  // closed intervals and the open state (the candidate list is rebuilt)
   void load(ByteReader& r);
 
  private:
   void full_build(long step);
-  void reanchor(const std::vector<int>& fast, long step);
+  void reanchor(int i);
   void add_pair(int a, int b);
-  // Exact check of pair p at `step` (intervals opened or closed); returns its safe margin [m].
-  double check_pair(std::size_t p, long step);
+  void remove_pair(std::size_t p);
+  void check_pair(std::size_t p, long step);  // exact check at `step`: intervals opened or closed
+  int cell_of(double x, double y, double z) const;  // anchor-grid cell of a mean-relative point
+  void grid_insert(int id, int cell);
+  void grid_remove(int id);
+  template <class F>
+  void for_each_anchor_within(double x, double y, double z, double radius, F&& f) const;
   std::vector<double> d_;
   double r_;
   int n_;
   double skin_;
+  std::vector<double> in2_, out2_;    // per threshold: (2 r + d_k)^2 (1 -/+ 1e-9) [m^2]
+  std::vector<double> band_lo_, band_hi_;  // per level k (0..K): a pair at level k stays there while lo < s^2 < hi [m^2]
   std::vector<double> px_, py_, pz_;  // by id, this step [m]
-  std::array<double, 3> shift_{}, build_shift_{};  // the powder's mean position now and at the full build [m]
-  std::vector<double> qx_, qy_, qz_;  // by id, the previous step, relative to the mean position [m]
-  std::vector<double> ax_, ay_, az_;  // by id, anchor (full build or last re-anchoring), relative to the mean [m]
-  std::vector<double> path_;          // by id: relative path length since the full build (sum of L1 steps) [m]
-  std::vector<double> wake_;          // per pair: check it once the two path lengths sum to this [m]
-  std::vector<int> moved_;            // bodies re-anchored since the full build
-  std::vector<char> is_moved_;
+  std::array<double, 3> shift_{};     // the powder's mean position this step [m]
+  std::vector<double> ax_, ay_, az_;  // by id, anchor relative to the mean position [m]
   std::vector<int> mark_;             // scratch: partner stamps while re-anchoring
   std::vector<int> fast_scratch_;     // scratch: bodies to re-anchor this step
-  std::size_t max_moved_ = 64;        // re-anchored bodies beyond which a full build is cheaper
+  std::vector<std::size_t> drop_scratch_;  // scratch: pairs to drop
+  std::vector<std::uint32_t> due_scratch_;  // scratch: pairs to check exactly this step
   int stamp_ = 0;
   bool built_ = false;
-  long builds_ = 0, anchors_ = 0, pair_checks_ = 0;
-  std::vector<std::int32_t> ci_, cj_;  // candidate pairs, i < j (sorted by (i, j) after a full build)
-  std::vector<std::uint8_t> k0_;       // first threshold index in range (size of d_: none)
+  long builds_ = 0, anchors_ = 0, drops_ = 0, pair_checks_ = 0;
+  std::vector<std::int32_t> ci_, cj_;  // candidate pairs, i < j
+  std::vector<std::uint8_t> k0_;       // per pair: first threshold index in range (K = size of d_: none)
   std::vector<std::int64_t> start_;    // per pair and threshold: first step of the open interval
   std::vector<std::vector<std::int32_t>> pairs_of_;  // per body: its candidate pair indices
   std::vector<std::vector<ProximityInterval>> closed_;
+  // open state loaded from a checkpoint, merged into the list by the next full build
+  std::vector<std::int32_t> load_i_, load_j_;
+  std::vector<std::uint8_t> load_k0_;
+  std::vector<std::int64_t> load_start_;
   double hx_, hr_;
-  CellGrid grid_;             // cells of the candidate reach over the vial
-  std::vector<int> cell_of_;  // per id at the full build
+  // anchor grid: cubic cells over the mean-relative positions, a doubly linked list of bodies per cell
+  std::array<double, 3> glo_{};       // [m]
+  double gcell_ = 1, ginv_ = 1;       // [m], [1/m]
+  std::array<int, 3> gn_{1, 1, 1};
+  std::vector<int> head_, next_, prev_, gcell_of_;
 };
 
 }  // namespace millviz

@@ -1,7 +1,6 @@
 // The proximity log (sim/proximity.h) against a brute-force log that checks every pair at every step:
-// the same intervals, for the default skin, for a small one (bodies re-anchored and the candidate list
-// rebuilt often) and a tiny one (rebuilt at every step, pairs jumping out of the reach within one step),
-// on a relaxed 300-particle charge.
+// the same intervals, for the default skin, a small one and a tiny one (most bodies re-anchored at every
+// step, pairs dropped and added all the time), on a relaxed 300-particle charge.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -104,14 +103,13 @@ TEST(Proximity, SameIntervalsAsCheckingEveryPairEveryStep) {
       total += b.size();
     }
     EXPECT_GT(total, 300u) << "too few intervals to test anything";
-    if (skin > 5e-5 && skin < 2e-4) {
-      EXPECT_GT(rec.anchors(), 100) << "the small skin did not exercise re-anchoring";
-      EXPECT_GT(rec.builds(), 10) << "the small skin did not exercise full builds";
-    }
+    EXPECT_EQ(rec.builds(), 1) << "only the first step builds the candidate list";
+    EXPECT_GT(rec.anchors(), 1000) << "re-anchoring was not exercised";
+    EXPECT_GT(rec.drops(), 100) << "dropping far pairs at re-anchorings was not exercised";
     if (skin < 5e-5) {
-      EXPECT_GE(rec.builds(), 2900) << "the tiny skin should rebuild at almost every step";
+      EXPECT_GT(rec.anchors(), 3000L * s.particle_count / 2) << "the tiny skin should re-anchor most bodies at every step";
     }
-    std::printf("skin %g m: %ld full builds, %ld re-anchorings, %zu candidate pairs, %.3g pair checks per step\n", skin,
-                rec.builds(), rec.anchors(), rec.candidate_pairs(), rec.pair_checks() / 3000.0);
+    std::printf("skin %g m: %ld full builds, %ld re-anchorings, %ld pairs dropped, %zu candidate pairs, %.3g exact pair checks per step\n",
+                skin, rec.builds(), rec.anchors(), rec.drops(), rec.candidate_pairs(), rec.pair_checks() / 3000.0);
   }
 }
