@@ -76,8 +76,9 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   StepLoop loop;
   loop.advance(sim, relax);
   std::unique_ptr<ProximityRecorder> prox;
-  if (mode == "proximity") {
+  if (mode == "proximity" || mode == "proximity-thread") {
     prox = ProximityRecorder::for_scene(shared_proximity_thresholds(s), s);
+    prox->set_own_thread(mode == "proximity-thread");
     loop.add(Trigger::always(), [&](const Simulation& sm) { prox->after_step(sm); });
   }
   std::vector<double> rates;
@@ -85,6 +86,7 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
     const long b0 = sim.neighbour_builds();
     const auto t0 = Clock::now();
     loop.advance(sim, sim.step_index() + steps);
+    if (prox) prox->candidate_pairs();  // waits for the log's thread to record every step
     const double el = seconds_since(t0);
     const double rate = (s.particle_count + 1.0) * steps / el;
     rates.push_back(rate);

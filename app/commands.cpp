@@ -108,6 +108,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
     r.out_dir = out / n;
     r.verbose = false;
     r.keep_trajectory = true;
+    r.log_thread = log_thread_default();
     r.store = &store;
     r.progress = progress;
     r.command = &cp;
@@ -239,6 +240,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
     r.out_dir = out / "runs" / n;
     r.verbose = false;
     r.keep_trajectory = true;
+    r.log_thread = log_thread_default();
     r.store = &store;
     r.progress = progress;
     r.command = &cp;

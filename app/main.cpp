@@ -194,9 +194,10 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--reps", bench_reps, "repetitions (the median is reported)")->check(CLI::Range(1, 101));
   std::string bench_mode = "step";
   bench_cmd->add_option("--mode", bench_mode,
-                        "step: DEM throughput; proximity: with the proximity log recorded (its overhead); replay: "
-                        "the scene's reaction replayed on its cached trajectory (run the scene first)")
-      ->check(CLI::IsMember({"step", "proximity", "replay"}));
+                        "step: DEM throughput; proximity: with the proximity log recorded (its overhead); "
+                        "proximity-thread: the log recorded on its own thread beside the engine (its wall-clock overhead "
+                        "given a second core); replay: the scene's reaction replayed on its cached trajectory (run the scene first)")
+      ->check(CLI::IsMember({"step", "proximity", "proximity-thread", "replay"}));
   std::string bench_file;
   bench_cmd->add_option("--trajectory", bench_file, "replay mode: trajectory file to replay on (default: the scene's cache entry)");
 

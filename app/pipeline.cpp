@@ -158,6 +158,7 @@ RunPlan plan_run(const RunRequest& req) {
 Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajectory& traj, const fs::path& store_file,
                               VideoPipe* video) {
   Advance a;
+  traj.set_log_thread(req.log_thread);
   long video_done = -1;  // last step whose frame went to the video
   auto feed_video = [&](long upto) {  // ignitions up to `upto` are final: the replay is causal
     if (!video) return;

@@ -1,5 +1,7 @@
 #include "run.h"
 
+#include <thread>
+
 #include <cmath>
 #include <iostream>
 
@@ -86,10 +88,13 @@ RunSummary run_scene(const RunRequest& req) {
   return sum;
 }
 
+bool log_thread_default() { return std::thread::hardware_concurrency() > 1; }
+
 int run_command(const RunRequest& req) {
   TrajectoryStore store(req.no_cache ? fs::path() : TrajectoryStore::default_dir());
   RunRequest r = req;
   r.store = &store;
+  r.log_thread = log_thread_default();
   return run_scene(r).status;
 }
 

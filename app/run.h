@@ -28,8 +28,12 @@ struct RunRequest {
   const CommandProgress* command = nullptr;  // the command of several runs this one belongs to (its progress line names it)
   bool verbose = true;             // summary lines on stdout
   bool keep_trajectory = false;    // hold the trajectory in the store's memory for the next run of this process
+  bool log_thread = false;         // record the proximity log on a thread of its own (commands of one process on a multi-core machine)
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
 };
+
+// True when a second core is there for the proximity log's thread (commands that run one process).
+bool log_thread_default();
 
 // Exit status of the CLI.
 enum ExitCode { kOk = 0, kRuntimeFailure = 1, kBadInput = 2, kRefused = 3, kNonFinite = 4, kNoIgnition = 5 };

@@ -1,6 +1,10 @@
 #include "proximity.h"
 
 #include <algorithm>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -250,12 +254,113 @@ void ProximityRecorder::check_pair(std::size_t p, long st) {
   k0_[p] = static_cast<std::uint8_t>(k);
 }
 
+// The worker thread and its queue of position sets (by id) [m].
+struct ProximityRecorder::Async {
+  struct Slot {
+    long step = 0;
+    std::vector<double> x, y, z;
+  };
+  std::vector<Slot> ring;
+  std::size_t produced = 0, consumed = 0;  // slots handed over and slots recorded (both ever increasing)
+  bool stop = false;
+  std::exception_ptr failure;
+  std::mutex mu;
+  std::condition_variable cv;
+  std::thread thread;
+};
+
+ProximityRecorder::~ProximityRecorder() {
+  if (!async_) return;
+  {
+    std::lock_guard<std::mutex> lk(async_->mu);
+    async_->stop = true;
+  }
+  async_->cv.notify_all();
+  async_->thread.join();
+}
+
+void ProximityRecorder::set_own_thread(bool on, std::size_t queue_steps) {
+  if (on == (async_ != nullptr)) return;
+  if (!on) {
+    drain();
+    {
+      std::lock_guard<std::mutex> lk(async_->mu);
+      async_->stop = true;
+    }
+    async_->cv.notify_all();
+    async_->thread.join();
+    async_.reset();
+    return;
+  }
+  async_ = std::make_unique<Async>();
+  async_->ring.resize(std::max<std::size_t>(2, queue_steps));
+  for (auto& sl : async_->ring) sl.x.resize(n_), sl.y.resize(n_), sl.z.resize(n_);
+  async_->thread = std::thread([this] {
+    Async& a = *async_;
+    for (;;) {
+      std::size_t k;
+      {
+        std::unique_lock<std::mutex> lk(a.mu);
+        a.cv.wait(lk, [&] { return a.consumed < a.produced || a.stop; });
+        if (a.consumed == a.produced) return;  // stopped with nothing queued
+        k = a.consumed % a.ring.size();
+      }
+      Async::Slot& sl = a.ring[k];
+      try {
+        px_.swap(sl.x), py_.swap(sl.y), pz_.swap(sl.z);  // the slot keeps the previous buffers
+        if (!a.failure) record(sl.step);  // (only this thread sets the failure)
+      } catch (...) {
+        std::lock_guard<std::mutex> lk(a.mu);
+        a.failure = std::current_exception();
+      }
+      {
+        std::lock_guard<std::mutex> lk(a.mu);
+        ++a.consumed;
+      }
+      a.cv.notify_all();
+    }
+  });
+}
+
+void ProximityRecorder::drain() const {
+  if (!async_) return;
+  Async& a = *async_;
+  std::unique_lock<std::mutex> lk(a.mu);
+  a.cv.wait(lk, [&] { return a.consumed == a.produced; });
+  if (a.failure) std::rethrow_exception(a.failure);
+}
+
 void ProximityRecorder::after_step(const Simulation& sim) {
   const long st = sim.step_index();
   const auto X = sim.x(), Y = sim.y(), Z = sim.z();
-  for (int id = 0; id < n_; ++id) px_[id] = X[id];
-  for (int id = 0; id < n_; ++id) py_[id] = Y[id];
-  for (int id = 0; id < n_; ++id) pz_[id] = Z[id];
+  if (!async_) {
+    for (int id = 0; id < n_; ++id) px_[id] = X[id];
+    for (int id = 0; id < n_; ++id) py_[id] = Y[id];
+    for (int id = 0; id < n_; ++id) pz_[id] = Z[id];
+    record(st);
+    return;
+  }
+  Async& a = *async_;
+  std::size_t k;
+  {
+    std::unique_lock<std::mutex> lk(a.mu);
+    a.cv.wait(lk, [&] { return a.produced - a.consumed < a.ring.size() || a.failure; });
+    if (a.failure) std::rethrow_exception(a.failure);
+    k = a.produced % a.ring.size();
+  }
+  Async::Slot& sl = a.ring[k];  // free: the worker is past it
+  sl.step = st;
+  for (int id = 0; id < n_; ++id) sl.x[id] = X[id];
+  for (int id = 0; id < n_; ++id) sl.y[id] = Y[id];
+  for (int id = 0; id < n_; ++id) sl.z[id] = Z[id];
+  {
+    std::lock_guard<std::mutex> lk(a.mu);
+    ++a.produced;
+  }
+  a.cv.notify_all();
+}
+
+void ProximityRecorder::record(long st) {
   // The powder's mean position [m]: pair distances do not change under a common translation, and the
   // granular body travels between the bases as a whole, so anchors are relative to it.
   double tx = 0, ty = 0, tz = 0;
@@ -309,6 +414,7 @@ std::vector<ProximityInterval> ProximityRecorder::intervals(std::size_t k, long 
 }
 
 std::size_t ProximityRecorder::interval_count() const {
+  drain();
   std::size_t n = 0;
   for (const auto& c : closed_) n += c.size();
   for (std::size_t p = 0; p < ci_.size(); ++p) n += d_.size() - k0_[p];
@@ -317,6 +423,7 @@ std::size_t ProximityRecorder::interval_count() const {
 }
 
 void ProximityRecorder::save(ByteWriter& w) const {
+  drain();
   w.vec(d_);
   for (const auto& c : closed_) w.vec(c);
   // open intervals as (i, j, k0, starts)
@@ -333,6 +440,7 @@ void ProximityRecorder::save(ByteWriter& w) const {
 }
 
 void ProximityRecorder::load(ByteReader& r) {
+  drain();
   if (r.vec<double>() != d_) r.fail("proximity thresholds differ");
   for (auto& c : closed_) {
     c = r.vec<ProximityInterval>();

@@ -45,7 +45,16 @@ class ProximityRecorder {
     return std::make_unique<ProximityRecorder>(thresholds_m, s.particle_radius_m(), s.particle_count, s.half_length_m(),
                                                s.vial_radius_m);
   }
+  ~ProximityRecorder();
+  ProximityRecorder(const ProximityRecorder&) = delete;
+  ProximityRecorder& operator=(const ProximityRecorder&) = delete;
+  // Records the step the simulation has just completed. With its own thread, only the positions are
+  // copied here and the recording runs on that thread, the same computation in the same order, so the
+  // log is the same bit for bit; every accessor below first waits until the queued steps are recorded.
   void after_step(const Simulation& sim);
+  // On: record on a worker thread beside the engine (a bounded queue of `queue_steps` position sets).
+  void set_own_thread(bool on, std::size_t queue_steps = 32);
+  bool own_thread() const { return async_ != nullptr; }
   const std::vector<double>& thresholds() const { return d_; }
   // Closed intervals of threshold k, plus the open ones as if they closed at `last_step` (the last step
   // recorded): the log of the trajectory so far.
@@ -54,19 +63,24 @@ class ProximityRecorder {
   // Calls f(interval) for every interval of threshold k (open ones end at last_step), without copying.
   template <class F>
   void for_each_interval(std::size_t k, long last_step, F&& f) const {
+    drain();
     for (const auto& v : closed_[k]) f(v);
     for (std::size_t p = 0; p < ci_.size(); ++p)
       if (k0_[p] <= k) f(ProximityInterval{ci_[p], cj_[p], start_[p * d_.size() + k], last_step});
   }
-  std::size_t candidate_pairs() const { return ci_.size(); }
-  long builds() const { return builds_; }            // full candidate builds (the first step, after a load)
-  long anchors() const { return anchors_; }          // bodies re-anchored
-  long drops() const { return drops_; }              // candidate pairs dropped at re-anchorings
-  long pair_checks() const { return pair_checks_; }  // exact pair checks
+  std::size_t candidate_pairs() const { return drain(), ci_.size(); }
+  long builds() const { return drain(), builds_; }            // full candidate builds (the first step, after a load)
+  long anchors() const { return drain(), anchors_; }          // bodies re-anchored
+  long drops() const { return drain(), drops_; }              // candidate pairs dropped at re-anchorings
+  long pair_checks() const { return drain(), pair_checks_; }  // exact pair checks
   void save(ByteWriter& w) const;  // closed intervals and the open state (the candidate list is rebuilt)
   void load(ByteReader& r);
 
  private:
+  struct Async;
+  void record(long step);  // one step from the positions in px_, py_, pz_
+  void drain() const;      // waits until every queued step is recorded; rethrows the thread's failure
+  std::unique_ptr<Async> async_;
   void full_build(long step);
   void reanchor(int i);
   void add_pair(int a, int b);

@@ -110,9 +110,15 @@ void Trajectory::start_proximity_if_due(const Simulation& sim) {
   if (!prox_ && sim.time_s() >= needs_.t_relax_s && !candidates_.empty() && candidates_.back().step == st) {
     // the earliest possible ignition: the log is needed from the next step on
     prox_ = ProximityRecorder::for_scene(needs_.thresholds_m, scene_);
+    prox_->set_own_thread(log_thread_);
     prox_start_ = st + 1;
     loop_.retrigger(prox_observer_, Trigger::from_step(prox_start_));
   }
+}
+
+void Trajectory::set_log_thread(bool on) {
+  log_thread_ = on;
+  if (prox_) prox_->set_own_thread(on);
 }
 
 void Trajectory::record_indicators(const Simulation& sim) {

@@ -87,6 +87,8 @@ class Trajectory {
   const ImpactLog& impact_log() const { return impacts_; }
   const Simulation& simulation() const { return *sim_; }
   long indicator_every() const { return row_every_; }
+  // Records the proximity log on a thread of its own beside the engine (the same log bit for bit).
+  void set_log_thread(bool on);
 
  private:
   // The observers of the recording, in this order: impacts, ignition candidates, proximity log (from
@@ -104,6 +106,7 @@ class Trajectory {
   ImpactLog impacts_;
   std::unique_ptr<ProximityRecorder> prox_;
   long prox_start_ = -1;
+  bool log_thread_ = false;
   long row_every_ = 1;
   long fault_step_ = -1;
   int fault_id_ = 0;

@@ -1,6 +1,7 @@
 // The proximity log (sim/proximity.h) against a brute-force log that checks every pair at every step:
 // the same intervals, for the default skin, a small one and a tiny one (most bodies re-anchored at every
-// step, pairs dropped and added all the time), on a relaxed 300-particle charge.
+// step, pairs dropped and added all the time), on a relaxed 300-particle charge; and the log recorded on
+// its own thread is the same, interval for interval and in the same order.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -81,9 +82,12 @@ TEST(Proximity, SameIntervalsAsCheckingEveryPairEveryStep) {
     StepLoop loop;
     loop.advance(sim, std::lround(2.0 * s.period_s() / s.dt_s));  // relaxed (two swings)
     ProximityRecorder rec(d, s.particle_radius_m(), s.particle_count, s.half_length_m(), s.vial_radius_m, skin);
+    ProximityRecorder threaded(d, s.particle_radius_m(), s.particle_count, s.half_length_m(), s.vial_radius_m, skin);
+    threaded.set_own_thread(true, 4);  // a short queue: the engine waits for the log's thread often
     BruteForceLog ref(d, s.particle_radius_m(), s.particle_count);
     loop.add(Trigger::always(), [&](const Simulation& sm) {
       rec.after_step(sm);
+      threaded.after_step(sm);
       ref.after_step(sm);
     });
     loop.advance(sim, sim.step_index() + 3000);
@@ -101,7 +105,14 @@ TEST(Proximity, SameIntervalsAsCheckingEveryPairEveryStep) {
       for (std::size_t k = 0; k < std::min<std::size_t>(4, only_b.size()); ++k)
         std::printf("  only brute force: %d %d %ld %ld\n", std::get<0>(only_b[k]), std::get<1>(only_b[k]), std::get<2>(only_b[k]), std::get<3>(only_b[k]));
       total += b.size();
+      // on its own thread: the same computation, so the same intervals in the same order
+      std::vector<Key> in_order, in_order_threaded;
+      rec.for_each_interval(q, last, [&](const ProximityInterval& x) { in_order.push_back({x.i, x.j, x.first, x.last}); });
+      threaded.for_each_interval(q, last, [&](const ProximityInterval& x) { in_order_threaded.push_back({x.i, x.j, x.first, x.last}); });
+      EXPECT_EQ(in_order, in_order_threaded) << "threshold " << d[q] << ": the log recorded on its own thread differs";
     }
+    EXPECT_EQ(threaded.anchors(), rec.anchors());
+    EXPECT_EQ(threaded.pair_checks(), rec.pair_checks());
     EXPECT_GT(total, 300u) << "too few intervals to test anything";
     EXPECT_EQ(rec.builds(), 1) << "only the first step builds the candidate list";
     EXPECT_GT(rec.anchors(), 1000) << "re-anchoring was not exercised";
