@@ -43,7 +43,7 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
     band_hi_[k] = k < K ? in2_[k] : kInf;
   }
   px_.resize(n_), py_.resize(n_), pz_.resize(n_);
-  ax_.resize(n_), ay_.resize(n_), az_.resize(n_);
+  node_.assign(n_, AnchorNode{});
   mark_.assign(n_, 0);
   pairs_of_.resize(n_);
   // Anchor grid over twice the vial's extent plus the search radius: cells of half the largest search
@@ -59,7 +59,7 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
     gn_[a] = std::max(1, static_cast<int>(std::ceil(2 * half[a] / cell)));
   }
   head_.assign(static_cast<std::size_t>(gn_[0]) * gn_[1] * gn_[2], -1);
-  next_.assign(n_, -1), prev_.assign(n_, -1), gcell_of_.assign(n_, -1);
+  gcell_of_.assign(n_, -1);
 }
 
 int ProximityRecorder::cell_of(double x, double y, double z) const {
@@ -72,51 +72,60 @@ int ProximityRecorder::cell_of(double x, double y, double z) const {
 
 void ProximityRecorder::grid_insert(int id, int cell) {
   gcell_of_[id] = cell;
-  prev_[id] = -1;
-  next_[id] = head_[cell];
-  if (head_[cell] >= 0) prev_[head_[cell]] = id;
+  AnchorNode& a = node_[id];
+  a.prev = -1;
+  a.next = head_[cell];
+  if (head_[cell] >= 0) node_[head_[cell]].prev = id;
   head_[cell] = id;
 }
 
 void ProximityRecorder::grid_remove(int id) {
   const int c = gcell_of_[id];
   if (c < 0) return;
-  if (prev_[id] >= 0) next_[prev_[id]] = next_[id];
-  else head_[c] = next_[id];
-  if (next_[id] >= 0) prev_[next_[id]] = prev_[id];
+  const AnchorNode& a = node_[id];
+  if (a.prev >= 0) node_[a.prev].next = a.next;
+  else head_[c] = a.next;
+  if (a.next >= 0) node_[a.next].prev = a.prev;
   gcell_of_[id] = -1;
 }
 
 template <class F>
 void ProximityRecorder::for_each_anchor_within(double x, double y, double z, double radius, F&& f) const {
-  // The cells that meet the ball of `radius` [m] around (x, y, z), mean-relative: per axis, the distance
-  // to a cell's interval, the first and last cells extending to infinity (they hold the clamped bodies),
-  // so a skipped cell holds no anchor within the radius.
+  // Calls f(j) for every body whose anchor lies within `radius` [m] of (x, y, z), mean-relative. Only the
+  // cells that meet that ball are visited: per axis, the distance to a cell's interval, the first and last
+  // cells extending to infinity (they hold the clamped anchors), so a skipped cell holds none.
   const double p[3] = {x, y, z};
-  int c0[3], c1[3];
+  int c0[3];
+  double d2[3][8];  // per axis: squared distance [m^2] to the visited cells (at most 8 per axis)
+  int nc[3];
   for (int a = 0; a < 3; ++a) {
     const double lo = (p[a] - radius - glo_[a]) * ginv_, hi = (p[a] + radius - glo_[a]) * ginv_;
     c0[a] = static_cast<int>(std::clamp(std::floor(lo), 0.0, gn_[a] - 1.0));
-    c1[a] = static_cast<int>(std::clamp(std::floor(hi), 0.0, gn_[a] - 1.0));
-  }
-  auto dist = [&](int a, int c) {  // [m] from p to cell c's interval along axis a
-    const double lo = c == 0 ? -kInf : glo_[a] + c * gcell_, hi = c == gn_[a] - 1 ? kInf : glo_[a] + (c + 1) * gcell_;
-    return std::max({0.0, lo - p[a], p[a] - hi});
-  };
-  const double r2 = radius * radius;
-  for (int cz = c0[2]; cz <= c1[2]; ++cz) {
-    const double dz = dist(2, cz);
-    for (int cy = c0[1]; cy <= c1[1]; ++cy) {
-      const double dy = dist(1, cy), ryz = dz * dz + dy * dy;
-      if (ryz > r2) continue;
-      const int row = (cz * gn_[1] + cy) * gn_[0];
-      for (int cx = c0[0]; cx <= c1[0]; ++cx) {
-        const double dx = dist(0, cx);
-        if (ryz + dx * dx > r2) continue;
-        for (int j = head_[row + cx]; j >= 0; j = next_[j]) f(j);
-      }
+    const int c1 = static_cast<int>(std::clamp(std::floor(hi), 0.0, gn_[a] - 1.0));
+    nc[a] = std::min(c1 - c0[a] + 1, 8);  // cells are at least half the largest radius: 3 or 4 per axis
+    for (int k = 0; k < nc[a]; ++k) {
+      const int c = c0[a] + k;
+      const double clo = c == 0 ? -kInf : glo_[a] + c * gcell_, chi = c == gn_[a] - 1 ? kInf : glo_[a] + (c + 1) * gcell_;
+      const double d = std::max({0.0, clo - p[a], p[a] - chi});
+      d2[a][k] = d * d;
     }
   }
+  const double r2 = radius * radius;
+  for (int kz = 0; kz < nc[2]; ++kz)
+    for (int ky = 0; ky < nc[1]; ++ky) {
+      const double ryz = d2[2][kz] + d2[1][ky];
+      if (ryz > r2) continue;
+      const int row = ((c0[2] + kz) * gn_[1] + c0[1] + ky) * gn_[0] + c0[0];
+      for (int kx = 0; kx < nc[0]; ++kx) {
+        if (ryz + d2[0][kx] > r2) continue;
+        for (int j = head_[row + kx]; j >= 0;) {
+          const AnchorNode& a = node_[j];
+          const double ex = a.x - x, ey = a.y - y, ez = a.z - z;
+          if (ex * ex + ey * ey + ez * ez <= r2) f(j);
+          j = a.next;
+        }
+      }
+    }
 }
 
 void ProximityRecorder::add_pair(int a, int b) {
@@ -156,8 +165,9 @@ void ProximityRecorder::full_build(long step) {
   const std::size_t K = d_.size();
   std::fill(head_.begin(), head_.end(), -1);
   for (int id = 0; id < n_; ++id) {
-    ax_[id] = px_[id] - shift_[0], ay_[id] = py_[id] - shift_[1], az_[id] = pz_[id] - shift_[2];
-    grid_insert(id, cell_of(ax_[id], ay_[id], az_[id]));
+    AnchorNode& a = node_[id];
+    a.x = px_[id] - shift_[0], a.y = py_[id] - shift_[1], a.z = pz_[id] - shift_[2];
+    grid_insert(id, cell_of(a.x, a.y, a.z));
   }
   // the open state carried over from a checkpoint, by pair
   std::unordered_map<std::uint64_t, std::size_t> loaded;
@@ -173,7 +183,7 @@ void ProximityRecorder::full_build(long step) {
   };
   for (int i = 0; i < n_; ++i) {
     // anchors are the positions here, so the anchors within reach (and a hair) hold every pair
-    for_each_anchor_within(ax_[i], ay_[i], az_[i], reach * (1 + 1e-9) + 1e-12, [&](int j) {
+    for_each_anchor_within(node_[i].x, node_[i].y, node_[i].z, reach * (1 + 1e-9) + 1e-12, [&](int j) {
       if (j <= i) return;
       const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
       if (!(ex * ex + ey * ey + ez * ez <= reach2)) return;
@@ -203,8 +213,9 @@ void ProximityRecorder::reanchor(int i) {
   // anchor, but its own re-anchoring finds i.
   const double rs = 2 * r_ + d_.back() + 1.5 * skin_ + 1e-9, rs2 = rs * rs;  // [m], 1 nm above rounding
   const std::size_t K = d_.size();
-  ax_[i] = px_[i] - shift_[0], ay_[i] = py_[i] - shift_[1], az_[i] = pz_[i] - shift_[2];
-  const int c = cell_of(ax_[i], ay_[i], az_[i]);
+  AnchorNode& an = node_[i];
+  an.x = px_[i] - shift_[0], an.y = py_[i] - shift_[1], an.z = pz_[i] - shift_[2];
+  const int c = cell_of(an.x, an.y, an.z);
   if (c != gcell_of_[i]) grid_remove(i), grid_insert(i, c);
   ++anchors_;
   ++stamp_;
@@ -223,7 +234,7 @@ void ProximityRecorder::reanchor(int i) {
   std::sort(drop.begin(), drop.end(), std::greater<>());  // highest first: the slots moved are never pending
   for (std::size_t p : drop) remove_pair(p);
   drops_ += static_cast<long>(drop.size());
-  for_each_anchor_within(ax_[i], ay_[i], az_[i], (rs + 0.5 * skin_) * (1 + 1e-9), [&](int j) {
+  for_each_anchor_within(an.x, an.y, an.z, (rs + 0.5 * skin_) * (1 + 1e-9), [&](int j) {
     if (mark_[j] != stamp_ && dist2(j) <= rs2) add_pair(i, j);
   });
 }
@@ -375,7 +386,8 @@ void ProximityRecorder::record(long st) {
   std::vector<int>& fast = fast_scratch_;
   fast.clear();
   for (int id = 0; id < n_; ++id) {
-    const double ex = px_[id] - shift_[0] - ax_[id], ey = py_[id] - shift_[1] - ay_[id], ez = pz_[id] - shift_[2] - az_[id];
+    const AnchorNode& a = node_[id];
+    const double ex = px_[id] - shift_[0] - a.x, ey = py_[id] - shift_[1] - a.y, ez = pz_[id] - shift_[2] - a.z;
     if (!(ex * ex + ey * ey + ez * ez <= lim2)) fast.push_back(id);  // NaN too: it is checked as out of range
   }
   for (int id : fast) reanchor(id);

@@ -99,7 +99,11 @@ class ProximityRecorder {
   std::vector<double> band_lo_, band_hi_;  // per level k (0..K): a pair at level k stays there while lo < s^2 < hi [m^2]
   std::vector<double> px_, py_, pz_;  // by id, this step [m]
   std::array<double, 3> shift_{};     // the powder's mean position this step [m]
-  std::vector<double> ax_, ay_, az_;  // by id, anchor relative to the mean position [m]
+  struct AnchorNode {  // by id: the anchor relative to the mean position [m], and its cell's list links
+    double x = 0, y = 0, z = 0;
+    int next = -1, prev = -1;
+  };
+  std::vector<AnchorNode> node_;
   std::vector<int> mark_;             // scratch: partner stamps while re-anchoring
   std::vector<int> fast_scratch_;     // scratch: bodies to re-anchor this step
   std::vector<std::size_t> drop_scratch_;  // scratch: pairs to drop
@@ -121,7 +125,7 @@ class ProximityRecorder {
   std::array<double, 3> glo_{};       // [m]
   double gcell_ = 1, ginv_ = 1;       // [m], [1/m]
   std::array<int, 3> gn_{1, 1, 1};
-  std::vector<int> head_, next_, prev_, gcell_of_;
+  std::vector<int> head_, gcell_of_;  // first body per cell; cell per body
 };
 
 }  // namespace millviz
