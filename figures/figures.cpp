@@ -51,6 +51,10 @@ std::vector<double> inversion_points(double period, double t_max) {
 
 double horizon(const RunData& r) { return r.ac_t.empty() ? 0 : r.ac_t.back(); }
 
+long ignited_count(const RunData& r) {
+  return std::count_if(r.t_ig.begin(), r.t_ig.end(), [](double t) { return std::isfinite(t); });
+}
+
 }  // namespace
 
 // A figure being drawn: the plot, the CSV of exactly its data, and what make_figure returns.
@@ -189,8 +193,14 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
       csv << "a,particle " << id << ',' << fmt(tt) << ',' << fmt(al.back()) << '\n';
     }
     char lab[96];
-    std::snprintf(lab, sizeof lab, "particle %d, t_ig = %.5f s", id, r.t_ig[id]);
+    if (std::isfinite(r.t_ig[id])) std::snprintf(lab, sizeof lab, "particle %d, t_ig = %.5f s", id, r.t_ig[id]);
+    else std::snprintf(lab, sizeof lab, "particle %d, never ignited", id);
     a.series.push_back(curve(lab, t, al, k));
+  }
+  const long ignited = ignited_count(r);
+  if (ignited < 10) {  // a degenerate panel says why
+    const std::string why = " run01 died out: " + std::to_string(ignited) + " ignited in this seed";
+    a.title += why, b.title += why;
   }
   a.ymin = -0.02, a.ymax = 1.02;
   b.series.push_back(curve("alpha_cum, run01", r.ac_t, r.ac, 0));
@@ -200,7 +210,8 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
   f.cols = 2, f.width_px = 1600, f.height_px = 650;
   f.panels = {a, b};
   o.caption = "Figure 4: (a) alpha(t) of three particles that are nearest neighbours in the initial lattice, (b) alpha_cum(t); run01 (" +
-              label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ").";
+              label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ", seed " + std::to_string(s.seed) + ")." +
+              (ignited < 10 ? " It died out in this seed: see --seeds N." : "");
 }
 
 // Figure 5: cumulative distribution of ignition times and its derivative, with the inversion points.
@@ -287,7 +298,9 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
       if (g == 0) std::snprintf(lab, sizeof lab, "%s: k = %g 1/s", n.c_str(), r.scene.rate_constant_per_s);
       else if (g == 1) std::snprintf(lab, sizeof lab, "%s: nu = %g Hz", n.c_str(), r.scene.frequency_hz);
       else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
-      p.series.push_back(curve(lab, r.ac_t, r.ac, c++));
+      std::string label = lab;
+      if (const long m = ignited_count(r); m < 10) label += " (died out: " + std::to_string(m) + " ignited)";
+      p.series.push_back(curve(label, r.ac_t, r.ac, c++));
       for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
       if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));
     }
