@@ -169,16 +169,24 @@ void ProximityRecorder::full_build(long step) {
     a.x = px_[id] - shift_[0], a.y = py_[id] - shift_[1], a.z = pz_[id] - shift_[2];
     grid_insert(id, cell_of(a.x, a.y, a.z));
   }
-  // the open state carried over from a checkpoint, by pair
-  std::unordered_map<std::uint64_t, std::size_t> loaded;
-  for (std::size_t q = 0; q < load_i_.size(); ++q)
-    loaded.emplace((static_cast<std::uint64_t>(load_i_[q]) << 32) | static_cast<std::uint32_t>(load_j_[q]), q);
-  std::vector<char> carried(load_i_.size(), 0);
+  // the open state carried over (the open pairs a checkpoint loaded), by pair
+  std::vector<std::int32_t> oi, oj;
+  std::vector<std::uint8_t> ok;
+  std::vector<std::int64_t> os;
+  for (std::size_t p = 0; p < ci_.size(); ++p) {
+    if (k0_[p] == K) continue;
+    oi.push_back(ci_[p]), oj.push_back(cj_[p]), ok.push_back(k0_[p]);
+    os.insert(os.end(), start_.begin() + p * K, start_.begin() + (p + 1) * K);
+  }
+  std::unordered_map<std::uint64_t, std::size_t> open;
+  for (std::size_t q = 0; q < oi.size(); ++q)
+    open.emplace((static_cast<std::uint64_t>(oi[q]) << 32) | static_cast<std::uint32_t>(oj[q]), q);
+  std::vector<char> carried(oi.size(), 0);
   ci_.clear(), cj_.clear(), k0_.clear(), start_.clear();
   for (auto& v : pairs_of_) v.clear();
-  auto take_loaded = [&](std::size_t q) {
-    k0_.back() = load_k0_[q];
-    std::copy(load_start_.begin() + q * K, load_start_.begin() + (q + 1) * K, start_.end() - K);
+  auto take_open = [&](std::size_t q) {
+    k0_.back() = ok[q];
+    std::copy(os.begin() + q * K, os.begin() + (q + 1) * K, start_.end() - K);
     carried[q] = 1;
   };
   for (int i = 0; i < n_; ++i) {
@@ -188,17 +196,16 @@ void ProximityRecorder::full_build(long step) {
       const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
       if (!(ex * ex + ey * ey + ez * ez <= reach2)) return;
       add_pair(i, j);
-      if (!loaded.empty()) {
-        auto it = loaded.find((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(j));
-        if (it != loaded.end()) take_loaded(it->second);
+      if (!open.empty()) {
+        auto it = open.find((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(j));
+        if (it != open.end()) take_open(it->second);
       }
     });
   }
-  // a loaded open pair now beyond the reach (it jumped out of range within one step) stays until the
-  // check below closes its intervals
-  for (std::size_t q = 0; q < load_i_.size(); ++q)
-    if (!carried[q]) add_pair(load_i_[q], load_j_[q]), take_loaded(q);
-  load_i_.clear(), load_j_.clear(), load_k0_.clear(), load_start_.clear();
+  // an open pair now beyond the reach (it jumped out of range within one step) stays until the check
+  // below closes its intervals
+  for (std::size_t q = 0; q < oi.size(); ++q)
+    if (!carried[q]) add_pair(oi[q], oj[q]), take_open(q);
   for (std::size_t p = 0; p < ci_.size(); ++p) check_pair(p, step);  // every pair, exactly, at this step
   built_ = true;
   ++builds_;
@@ -430,7 +437,6 @@ std::size_t ProximityRecorder::interval_count() const {
   std::size_t n = 0;
   for (const auto& c : closed_) n += c.size();
   for (std::size_t p = 0; p < ci_.size(); ++p) n += d_.size() - k0_[p];
-  for (std::size_t q = 0; q < load_k0_.size(); ++q) n += d_.size() - load_k0_[q];
   return n;
 }
 
@@ -439,9 +445,9 @@ void ProximityRecorder::save(ByteWriter& w) const {
   w.vec(d_);
   for (const auto& c : closed_) w.vec(c);
   // open intervals as (i, j, k0, starts)
-  std::vector<std::int32_t> oi = load_i_, oj = load_j_;
-  std::vector<std::uint8_t> ok = load_k0_;
-  std::vector<std::int64_t> os = load_start_;
+  std::vector<std::int32_t> oi, oj;
+  std::vector<std::uint8_t> ok;
+  std::vector<std::int64_t> os;
   const std::size_t K = d_.size();
   for (std::size_t p = 0; p < ci_.size(); ++p) {
     if (k0_[p] == K) continue;
@@ -466,9 +472,13 @@ void ProximityRecorder::load(ByteReader& r) {
   if (oj.size() != oi.size() || ok.size() != oi.size() || os.size() != oi.size() * K) r.fail("open proximity state");
   for (std::size_t p = 0; p < oi.size(); ++p)
     if (oi[p] < 0 || oj[p] <= oi[p] || oj[p] >= n_ || ok[p] >= K) r.fail("open proximity pair out of range");
-  // the open pairs wait for the first after_step, whose full build merges them into the candidate list
-  ci_.clear(), cj_.clear(), k0_.clear(), start_.clear();
-  load_i_ = std::move(oi), load_j_ = std::move(oj), load_k0_ = std::move(ok), load_start_ = std::move(os);
+  // the open pairs are the candidate list until the first step's full build merges them into a new one
+  ci_ = std::move(oi), cj_ = std::move(oj), k0_ = std::move(ok), start_ = std::move(os);
+  for (auto& v : pairs_of_) v.clear();
+  for (std::size_t p = 0; p < ci_.size(); ++p) {
+    pairs_of_[ci_[p]].push_back(static_cast<std::int32_t>(p));
+    pairs_of_[cj_[p]].push_back(static_cast<std::int32_t>(p));
+  }
   built_ = false;
 }
 

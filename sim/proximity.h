@@ -116,10 +116,6 @@ class ProximityRecorder {
   std::vector<std::int64_t> start_;    // per pair and threshold: first step of the open interval
   std::vector<std::vector<std::int32_t>> pairs_of_;  // per body: its candidate pair indices
   std::vector<std::vector<ProximityInterval>> closed_;
-  // open state loaded from a checkpoint, merged into the list by the next full build
-  std::vector<std::int32_t> load_i_, load_j_;
-  std::vector<std::uint8_t> load_k0_;
-  std::vector<std::int64_t> load_start_;
   double hx_, hr_;
   // anchor grid: cubic cells over the mean-relative positions, a doubly linked list of bodies per cell
   std::array<double, 3> glo_{};       // [m]

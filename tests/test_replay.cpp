@@ -86,14 +86,23 @@ TEST(Replay, SaveLoadExtendGivesTheSameLog) {
   const auto path = std::filesystem::temp_directory_path() / "millviz_replay_test.traj";
   first.save(path);
   auto resumed = Trajectory::load(path, scene, 1);
+  auto key = [](const ProximityInterval& v) { return std::tuple(v.i, v.j, v.first, v.last); };
+  auto less = [&](const ProximityInterval& x, const ProximityInterval& y) { return key(x) < key(y); };
+  for (double d : needs.thresholds_m) {  // loaded, before any step: the saved log, open intervals included
+    auto a = first.proximity(d), b = resumed->proximity(d);
+    std::sort(a.begin(), a.end(), less);
+    std::sort(b.begin(), b.end(), less);
+    ASSERT_EQ(a.size(), b.size()) << "d = " << d;
+    for (std::size_t k = 0; k < a.size(); ++k) ASSERT_EQ(key(a[k]), key(b[k]));
+    EXPECT_TRUE(std::any_of(a.begin(), a.end(), [&](const ProximityInterval& v) { return v.last == mid; }))
+        << "no interval open at the save: the check above tests nothing of the open state";
+  }
   resumed->extend(end);
   std::filesystem::remove(path);
   ASSERT_GE(whole.proximity_start_step(), 0);
   EXPECT_EQ(resumed->proximity_start_step(), whole.proximity_start_step());
   for (double d : needs.thresholds_m) {
     auto a = whole.proximity(d), b = resumed->proximity(d);
-    auto key = [](const ProximityInterval& v) { return std::tuple(v.i, v.j, v.first, v.last); };
-    auto less = [&](const ProximityInterval& x, const ProximityInterval& y) { return key(x) < key(y); };
     std::sort(a.begin(), a.end(), less);
     std::sort(b.begin(), b.end(), less);
     ASSERT_EQ(a.size(), b.size());
