@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <condition_variable>
 #include <exception>
+#include <functional>
 #include <mutex>
 #include <thread>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <unordered_map>
 
 namespace millviz {
@@ -102,7 +104,8 @@ void ProximityRecorder::for_each_anchor_within(double x, double y, double z, dou
     const double lo = (p[a] - radius - glo_[a]) * ginv_, hi = (p[a] + radius - glo_[a]) * ginv_;
     c0[a] = static_cast<int>(std::clamp(std::floor(lo), 0.0, gn_[a] - 1.0));
     const int c1 = static_cast<int>(std::clamp(std::floor(hi), 0.0, gn_[a] - 1.0));
-    nc[a] = std::min(c1 - c0[a] + 1, 8);  // cells are at least half the largest radius: 3 or 4 per axis
+    nc[a] = c1 - c0[a] + 1;  // cells are at least the largest radius: at most 3 (4 with rounding) per axis
+    if (nc[a] > 8) throw std::logic_error("proximity log: search radius above the anchor cells' edge");
     for (int k = 0; k < nc[a]; ++k) {
       const int c = c0[a] + k;
       const double clo = c == 0 ? -kInf : glo_[a] + c * gcell_, chi = c == gn_[a] - 1 ? kInf : glo_[a] + (c + 1) * gcell_;
@@ -300,7 +303,7 @@ ProximityRecorder::~ProximityRecorder() {
 void ProximityRecorder::set_own_thread(bool on, std::size_t queue_steps) {
   if (on == (async_ != nullptr)) return;
   if (!on) {
-    drain();
+    drain();  // rethrows a failure of the thread (which then stays, and stops with the recorder)
     {
       std::lock_guard<std::mutex> lk(async_->mu);
       async_->stop = true;
@@ -310,11 +313,12 @@ void ProximityRecorder::set_own_thread(bool on, std::size_t queue_steps) {
     async_.reset();
     return;
   }
-  async_ = std::make_unique<Async>();
-  async_->ring.resize(std::max<std::size_t>(2, queue_steps));
-  for (auto& sl : async_->ring) sl.x.resize(n_), sl.y.resize(n_), sl.z.resize(n_);
-  async_->thread = std::thread([this] {
-    Async& a = *async_;
+  auto made = std::make_unique<Async>();  // published only once its thread runs
+  made->ring.resize(std::max<std::size_t>(2, queue_steps));
+  for (auto& sl : made->ring) sl.x.resize(n_), sl.y.resize(n_), sl.z.resize(n_);
+  Async* ap = made.get();
+  made->thread = std::thread([this, ap] {
+    Async& a = *ap;
     for (;;) {
       std::size_t k;
       {
@@ -338,6 +342,7 @@ void ProximityRecorder::set_own_thread(bool on, std::size_t queue_steps) {
       a.cv.notify_all();
     }
   });
+  async_ = std::move(made);
 }
 
 void ProximityRecorder::drain() const {
@@ -384,6 +389,8 @@ void ProximityRecorder::record(long st) {
   double tx = 0, ty = 0, tz = 0;
   for (int id = 0; id < n_; ++id) tx += px_[id], ty += py_[id], tz += pz_[id];
   shift_ = {tx / n_, ty / n_, tz / n_};
+  if (!std::isfinite(shift_[0] + shift_[1] + shift_[2]))  // the engine stops on a non-finite state first
+    throw std::runtime_error("proximity log: a position is not finite at step " + std::to_string(st));
   if (!built_) {
     full_build(st);
     return;
@@ -395,7 +402,7 @@ void ProximityRecorder::record(long st) {
   for (int id = 0; id < n_; ++id) {
     const AnchorNode& a = node_[id];
     const double ex = px_[id] - shift_[0] - a.x, ey = py_[id] - shift_[1] - a.y, ez = pz_[id] - shift_[2] - a.z;
-    if (!(ex * ex + ey * ey + ez * ez <= lim2)) fast.push_back(id);  // NaN too: it is checked as out of range
+    if (!(ex * ex + ey * ey + ez * ez <= lim2)) fast.push_back(id);
   }
   for (int id : fast) reanchor(id);
   // Every candidate pair against the band of its level; only pairs outside it are checked exactly (a
@@ -452,7 +459,7 @@ void ProximityRecorder::save(ByteWriter& w) const {
   for (std::size_t p = 0; p < ci_.size(); ++p) {
     if (k0_[p] == K) continue;
     oi.push_back(ci_[p]), oj.push_back(cj_[p]), ok.push_back(k0_[p]);
-    os.insert(os.end(), start_.begin() + p * K, start_.begin() + (p + 1) * K);
+    for (std::size_t q = 0; q < K; ++q) os.push_back(q >= k0_[p] ? start_[p * K + q] : 0);  // only the open ones: no history
   }
   w.vec(oi), w.vec(oj), w.vec(ok), w.vec(os);
 }
@@ -470,8 +477,17 @@ void ProximityRecorder::load(ByteReader& r) {
   auto os = r.vec<std::int64_t>();
   const std::size_t K = d_.size();
   if (oj.size() != oi.size() || ok.size() != oi.size() || os.size() != oi.size() * K) r.fail("open proximity state");
-  for (std::size_t p = 0; p < oi.size(); ++p)
+  for (std::size_t p = 0; p < oi.size(); ++p) {
     if (oi[p] < 0 || oj[p] <= oi[p] || oj[p] >= n_ || ok[p] >= K) r.fail("open proximity pair out of range");
+    for (std::size_t q = ok[p]; q < K; ++q)
+      if (os[p * K + q] < 0) r.fail("open proximity interval starts before step 0");
+  }
+  {
+    std::vector<std::uint64_t> keys(oi.size());
+    for (std::size_t p = 0; p < oi.size(); ++p) keys[p] = (static_cast<std::uint64_t>(oi[p]) << 32) | static_cast<std::uint32_t>(oj[p]);
+    std::sort(keys.begin(), keys.end());
+    if (std::adjacent_find(keys.begin(), keys.end()) != keys.end()) r.fail("open proximity pair listed twice");
+  }
   // the open pairs are the candidate list until the first step's full build merges them into a new one
   ci_ = std::move(oi), cj_ = std::move(oj), k0_ = std::move(ok), start_ = std::move(os);
   for (auto& v : pairs_of_) v.clear();

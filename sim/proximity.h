@@ -104,11 +104,11 @@ class ProximityRecorder {
     int next = -1, prev = -1;
   };
   std::vector<AnchorNode> node_;
-  std::vector<int> mark_;             // scratch: partner stamps while re-anchoring
+  std::vector<std::uint64_t> mark_;   // scratch: partner stamps while re-anchoring
   std::vector<int> fast_scratch_;     // scratch: bodies to re-anchor this step
   std::vector<std::size_t> drop_scratch_;  // scratch: pairs to drop
   std::vector<std::uint32_t> due_scratch_;  // scratch: pairs to check exactly this step
-  int stamp_ = 0;
+  std::uint64_t stamp_ = 0;
   bool built_ = false;
   long builds_ = 0, anchors_ = 0, drops_ = 0, pair_checks_ = 0;
   std::vector<std::int32_t> ci_, cj_;  // candidate pairs, i < j
