@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "ensemble.h"
@@ -45,6 +46,8 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
   std::size_t all = 0;
   for (const auto& t : plan.tasks) all += t.members.size();
   const long done0 = finished_runs(plan);
+  // a core to spare beside the workers' engines: each worker records its log on a thread of its own
+  const bool log_thread = static_cast<long>(jobs) * std::max(1, plan.threads) < static_cast<long>(std::thread::hardware_concurrency());
   std::vector<pid_t> kids;
   for (int j = 0; j < jobs; ++j) {
     std::fflush(nullptr);
@@ -55,7 +58,7 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
       int code = kOk;
       try {
         for (std::size_t t = static_cast<std::size_t>(j); t < plan.tasks.size(); t += static_cast<std::size_t>(jobs)) {
-          const int c = run_task(plan, static_cast<int>(t), plan.threads, false);
+          const int c = run_task(plan, static_cast<int>(t), plan.threads, false, log_thread);
           if (c != kOk) code = c;
         }
       } catch (const std::exception& e) {

@@ -116,7 +116,8 @@ void load_task_scenes(const EnsemblePlan& plan, PlanTask& task);
 // kept (a manifest marks it), the trajectory resumed from its checkpoint in the plan's cache; then
 // DIR/tasks/<index>/done.json, written last. A failure writes DIR/tasks/<index>/failed.json (status and
 // message) instead. Returns the task's exit status; verbose: lines on stderr for a log.
-int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose);
+// `log_thread`: record the proximity log on a thread of its own (when a core is spare for it).
+int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose, bool log_thread = false);
 // `millviz task DIR <index> [--threads N]`.
 int task_command(const std::filesystem::path& dir, int index, int threads);
 

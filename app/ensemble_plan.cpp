@@ -408,7 +408,7 @@ void load_task_scenes(const EnsemblePlan& p, PlanTask& t) {
   }
 }
 
-int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose) {
+int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose, bool log_thread) {
   const PlanTask& t = plan.tasks.at(static_cast<std::size_t>(index));
   const fs::path dir = task_dir(plan, index), done_file = dir / "done.json", failed_file = dir / "failed.json";
   const int n = static_cast<int>(plan.tasks.size());
@@ -440,6 +440,7 @@ int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose) {
       r.verbose = false;
       r.progress = false;
       r.keep_trajectory = true;
+      r.log_thread = log_thread;
       r.store = &store;
       r.thresholds_m = t.thresholds_m;
       r.checkpoint_every_s = plan.checkpoint_every_s;
