@@ -104,7 +104,7 @@ std::string summary_csv(const std::vector<EnsembleRow>& rows) {
       a[0].push_back(r->t01_s), a[1].push_back(r->t05_s), a[2].push_back(r->t09_s);
       a[3].push_back(r->alpha_cum_final), a[4].push_back(r->t_first_s);
       reach += std::isfinite(r->t05_s);
-      die += r->ignited < 10;
+      die += dies_out(r->ignited);
     }
     o << key.first << ',' << key.second << ',' << v.size();
     for (const auto& x : a) {
@@ -177,7 +177,7 @@ std::string summary_md(const std::vector<EnsembleRow>& rows) {
     int reach = 0, die = 0;
     for (const EnsembleRow* r : v) {
       t05.push_back(r->t05_s), fin.push_back(r->alpha_cum_final), t1.push_back(r->t_first_s);
-      reach += std::isfinite(r->t05_s), die += r->ignited < 10;
+      reach += std::isfinite(r->t05_s), die += dies_out(r->ignited);
     }
     const EnsembleRow& r0 = *v.front();
     char head[160];

@@ -38,7 +38,7 @@ double alpha_cum_at(const RunData& r, double t) {
 
 int died_out(const Seeds& s) {
   int m = 0;
-  for (const auto& r : s) m += r.ignited < 10;
+  for (const auto& r : s) m += dies_out(r.ignited);
   return m;
 }
 

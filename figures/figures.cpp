@@ -51,9 +51,6 @@ std::vector<double> inversion_points(double period, double t_max) {
 
 double horizon(const RunData& r) { return r.ac_t.empty() ? 0 : r.ac_t.back(); }
 
-long ignited_count(const RunData& r) {
-  return std::count_if(r.t_ig.begin(), r.t_ig.end(), [](double t) { return std::isfinite(t); });
-}
 
 }  // namespace
 
@@ -197,9 +194,8 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
     else std::snprintf(lab, sizeof lab, "particle %d, never ignited", id);
     a.series.push_back(curve(lab, t, al, k));
   }
-  const long ignited = ignited_count(r);
-  if (ignited < 10) {  // a degenerate panel says why
-    const std::string why = " run01 died out: " + std::to_string(ignited) + " ignited in this seed";
+  if (dies_out(r.ignited)) {  // a degenerate panel says why
+    const std::string why = " run01 died out: " + std::to_string(r.ignited) + " ignited in this seed";
     a.title += why, b.title += why;
   }
   a.ymin = -0.02, a.ymax = 1.02;
@@ -211,7 +207,7 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
   f.panels = {a, b};
   o.caption = "Figure 4: (a) alpha(t) of three particles that are nearest neighbours in the initial lattice, (b) alpha_cum(t); run01 (" +
               label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ", seed " + std::to_string(s.seed) + ")." +
-              (ignited < 10 ? " It died out in this seed: see --seeds N." : "");
+              (dies_out(r.ignited) ? " It died out in this seed: see --seeds N." : "");
 }
 
 // Figure 5: cumulative distribution of ignition times and its derivative, with the inversion points.
@@ -299,7 +295,7 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
       else if (g == 1) std::snprintf(lab, sizeof lab, "%s: nu = %g Hz", n.c_str(), r.scene.frequency_hz);
       else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
       std::string label = lab;
-      if (const long m = ignited_count(r); m < 10) label += " (died out: " + std::to_string(m) + " ignited)";
+      if (dies_out(r.ignited)) label += " (died out: " + std::to_string(r.ignited) + " ignited)";
       p.series.push_back(curve(label, r.ac_t, r.ac, c++));
       for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
       if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));

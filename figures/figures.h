@@ -41,6 +41,10 @@ struct Claim {
 };
 std::vector<Claim> claims(const std::map<std::string, RunData>& runs);
 
+// A run dies out when fewer than 10 particles ignite (issue rule for ensembles and figures).
+constexpr int kDiesOutBelowIgnited = 10;
+inline bool dies_out(int ignited) { return ignited < kDiesOutBelowIgnited; }
+
 // Relaxation (the paper: "information about starting conditions is lost within two cycles"): of the
 // particle pairs that are nearest neighbours in `initial` (centre distance <= 1.05 `spacing_m`), the share
 // [-] still that close in each of `later`.

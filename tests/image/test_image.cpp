@@ -5,6 +5,7 @@
 // Regenerate on purpose: MILLVIZ_REGENERATE_IMAGE_BASELINES=1 ctest --test-dir build -L image (exactly 1;
 // any other value, 0 included, compares).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -56,6 +57,9 @@ constexpr double kMaxMeanDiffLevels = 0.5;
 // and 44-48 on the three run views (the overlay text and the colour bar, where PSNR falls to 28 dB too).
 constexpr int kBlockPx = 16;
 constexpr double kMaxBlockMeanAbsDiffLevels = 1.5;
+
+// A scratch path of this process: CTest runs every image test twice (OSMesa and EGL) at the same time.
+fs::path scratch_path(const std::string& name) { return fs::temp_directory_path() / (std::to_string(getpid()) + "_" + name); }
 
 // MILLVIZ_REGENERATE_IMAGE_BASELINES=1 (exactly) rewrites the baselines; unset or anything else compares.
 bool regenerating() {
@@ -340,7 +344,7 @@ TEST(Image, VideoPropertiesAndDecodedFrame) {
   vs.height_px = 180;
   vs.frame_rate_hz = 25;
   vs.encoder_threads = 1;
-  const fs::path path = fs::temp_directory_path() / "millviz_image_test.mp4";
+  const fs::path path = scratch_path("millviz_image_test.mp4");
   fs::remove(path);
   std::vector<Image> src;
   {
@@ -390,13 +394,14 @@ TEST(Image, FigureChecksumsOnASmallRun) {
   tr.extend(std::lround(0.12 / scene.dt_s));
   const auto rep = replay_reaction(tr, ReactionParams::from(scene), scene.dt_s, scene.seed);
   ASSERT_GT(rep.result.ignited_count(), 50);
-  const fs::path dir = fs::temp_directory_path() / "millviz_fig_test";
+  const fs::path dir = scratch_path("millviz_fig_test");
   fs::remove_all(dir);
   fs::create_directories(dir / "snapshots");
   RunData d;
   d.scene = scene;
   d.dir = dir;
   d.t_ig = rep.result.t_ig;
+  d.ignited = rep.result.ignited_count();  // as load_run counts it
   for (long st : {0L, 20000L}) {
     const auto al = rep.result.alphas(st * scene.dt_s);
     std::ofstream(dir / run_files::snapshot(st)) << vtk_snapshot(scene, tr.snapshots().at(st), &al);
