@@ -24,6 +24,8 @@ class CellGrid {
 
   long cell_count() const { return static_cast<long>(n_[0]) * n_[1] * n_[2]; }
   double cell_m() const { return cell_m_; }
+  const std::array<double, 3>& lo_m() const { return lo_; }  // [m] the first cell's low corner
+  const std::array<int, 3>& dims() const { return n_; }      // cells per axis
 
   // Where a body sits: its cell, and the lowest cell of the 2x2x2 block of cells nearest to it (the
   // lower neighbour along an axis when the body is in the lower half of its cell).

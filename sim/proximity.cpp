@@ -48,28 +48,15 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
   node_.assign(n_, AnchorNode{});
   mark_.assign(n_, 0);
   pairs_of_.resize(n_);
-  // Anchor grid over twice the vial's extent plus the search radius: cells of half the largest search
-  // radius, 2 r + d_max + 2 skin [m] (a re-anchored body's reach 2 r + d_max + 1.5 skin plus the half skin
-  // the others may be from their anchors); a search visits only the cells that meet its ball.
+  // Anchor grid (its cells only; the bodies are in linked lists, head_) over twice the vial's extent plus
+  // the search radius, positions being relative to the mean: cells of at least the largest search radius,
+  // 2 r + d_max + 2 skin [m] (a re-anchored body's reach 2 r + d_max + 1.5 skin plus the half skin the
+  // others may be from their anchors); a search visits only the cells that meet its ball.
   const double search = two_r + d_.back() + 2.0 * skin_;  // [m]
-  std::array<double, 3> half = {2 * hx_ + search, 2 * hr_ + search, 2 * hr_ + search};
-  const double volume = 8.0 * half[0] * half[1] * half[2];
-  const double cell = std::max(search, std::cbrt(volume / kMaxAnchorCells));
-  gcell_ = cell, ginv_ = 1.0 / cell;
-  for (int a = 0; a < 3; ++a) {
-    glo_[a] = -half[a];
-    gn_[a] = std::max(1, static_cast<int>(std::ceil(2 * half[a] / cell)));
-  }
-  head_.assign(static_cast<std::size_t>(gn_[0]) * gn_[1] * gn_[2], -1);
+  const std::array<double, 3> half = {2 * hx_ + search, 2 * hr_ + search, 2 * hr_ + search};
+  grid_ = CellGrid::covering({-half[0], -half[1], -half[2]}, half, search, kMaxAnchorCells);
+  head_.assign(static_cast<std::size_t>(grid_.cell_count()), -1);
   gcell_of_.assign(n_, -1);
-}
-
-int ProximityRecorder::cell_of(double x, double y, double z) const {
-  // clamped into the grid: two points less than a cell apart stay in cells at most one apart per axis
-  int c[3];
-  const double v[3] = {x, y, z};
-  for (int a = 0; a < 3; ++a) c[a] = static_cast<int>(std::clamp((v[a] - glo_[a]) * ginv_, 0.0, gn_[a] - 1e-9));
-  return (c[2] * gn_[1] + c[1]) * gn_[0] + c[0];
 }
 
 void ProximityRecorder::grid_insert(int id, int cell) {
@@ -97,18 +84,21 @@ void ProximityRecorder::for_each_anchor_within(double x, double y, double z, dou
   // cells that meet that ball are visited: per axis, the distance to a cell's interval, the first and last
   // cells extending to infinity (they hold the clamped anchors), so a skipped cell holds none.
   const double p[3] = {x, y, z};
+  const auto& lo0 = grid_.lo_m();
+  const auto& n = grid_.dims();
+  const double cell = grid_.cell_m();
   int c0[3];
   double d2[3][8];  // per axis: squared distance [m^2] to the visited cells (at most 8 per axis)
   int nc[3];
   for (int a = 0; a < 3; ++a) {
-    const double lo = (p[a] - radius - glo_[a]) * ginv_, hi = (p[a] + radius - glo_[a]) * ginv_;
-    c0[a] = static_cast<int>(std::clamp(std::floor(lo), 0.0, gn_[a] - 1.0));
-    const int c1 = static_cast<int>(std::clamp(std::floor(hi), 0.0, gn_[a] - 1.0));
+    const double lo = (p[a] - radius - lo0[a]) / cell, hi = (p[a] + radius - lo0[a]) / cell;
+    c0[a] = static_cast<int>(std::clamp(std::floor(lo), 0.0, n[a] - 1.0));
+    const int c1 = static_cast<int>(std::clamp(std::floor(hi), 0.0, n[a] - 1.0));
     nc[a] = c1 - c0[a] + 1;  // cells are at least the largest radius: at most 3 (4 with rounding) per axis
     if (nc[a] > 8) throw std::logic_error("proximity log: search radius above the anchor cells' edge");
     for (int k = 0; k < nc[a]; ++k) {
       const int c = c0[a] + k;
-      const double clo = c == 0 ? -kInf : glo_[a] + c * gcell_, chi = c == gn_[a] - 1 ? kInf : glo_[a] + (c + 1) * gcell_;
+      const double clo = c == 0 ? -kInf : lo0[a] + c * cell, chi = c == n[a] - 1 ? kInf : lo0[a] + (c + 1) * cell;
       const double d = std::max({0.0, clo - p[a], p[a] - chi});
       d2[a][k] = d * d;
     }
@@ -118,7 +108,7 @@ void ProximityRecorder::for_each_anchor_within(double x, double y, double z, dou
     for (int ky = 0; ky < nc[1]; ++ky) {
       const double ryz = d2[2][kz] + d2[1][ky];
       if (ryz > r2) continue;
-      const int row = ((c0[2] + kz) * gn_[1] + c0[1] + ky) * gn_[0] + c0[0];
+      const int row = ((c0[2] + kz) * n[1] + c0[1] + ky) * n[0] + c0[0];
       for (int kx = 0; kx < nc[0]; ++kx) {
         if (ryz + d2[0][kx] > r2) continue;
         for (int j = head_[row + kx]; j >= 0;) {
@@ -170,7 +160,7 @@ void ProximityRecorder::full_build(long step) {
   for (int id = 0; id < n_; ++id) {
     AnchorNode& a = node_[id];
     a.x = px_[id] - shift_[0], a.y = py_[id] - shift_[1], a.z = pz_[id] - shift_[2];
-    grid_insert(id, cell_of(a.x, a.y, a.z));
+    grid_insert(id, grid_.cell_at(a.x, a.y, a.z));
   }
   // the open state carried over (the open pairs a checkpoint loaded), by pair
   std::vector<std::int32_t> oi, oj;
@@ -225,7 +215,7 @@ void ProximityRecorder::reanchor(int i) {
   const std::size_t K = d_.size();
   AnchorNode& an = node_[i];
   an.x = px_[i] - shift_[0], an.y = py_[i] - shift_[1], an.z = pz_[i] - shift_[2];
-  const int c = cell_of(an.x, an.y, an.z);
+  const int c = grid_.cell_at(an.x, an.y, an.z);
   if (c != gcell_of_[i]) grid_remove(i), grid_insert(i, c);
   ++anchors_;
   ++stamp_;

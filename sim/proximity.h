@@ -23,6 +23,7 @@
 #include <memory>
 #include <vector>
 
+#include "cell_grid.h"
 #include "serial.h"
 #include "simulation.h"
 
@@ -86,7 +87,6 @@ class ProximityRecorder {
   void add_pair(int a, int b);
   void remove_pair(std::size_t p);
   void check_pair(std::size_t p, long step);  // exact check at `step`: intervals opened or closed
-  int cell_of(double x, double y, double z) const;  // anchor-grid cell of a mean-relative point
   void grid_insert(int id, int cell);
   void grid_remove(int id);
   template <class F>
@@ -118,9 +118,7 @@ class ProximityRecorder {
   std::vector<std::vector<ProximityInterval>> closed_;
   double hx_, hr_;
   // anchor grid: cubic cells over the mean-relative positions, a doubly linked list of bodies per cell
-  std::array<double, 3> glo_{};       // [m]
-  double gcell_ = 1, ginv_ = 1;       // [m], [1/m]
-  std::array<int, 3> gn_{1, 1, 1};
+  CellGrid grid_;  // the anchor grid's cells (cell_at clamps points outside into its edge cells)
   std::vector<int> head_, gcell_of_;  // first body per cell; cell per body
 };
 
