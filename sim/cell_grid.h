@@ -1,7 +1,7 @@
 // A dense grid of cubic cells over a box, filled by a counting sort (x fastest, bodies in ascending index
-// within a cell). One type serves the engine's neighbour list (Simulation::build_neighbours), the
-// proximity log's candidate pairs (ProximityRecorder) and the online reaction's propagation check
-// (OnlineReaction::propagate). Positions outside the box fall in its edge cells: clamping keeps two
+// within a cell). One type serves the engine's neighbour list (Simulation::build_neighbours) and the
+// online reaction's propagation check (OnlineReaction::propagate); the proximity log (ProximityRecorder)
+// uses only its cells, for a grid of anchors kept in linked lists. Positions outside the box fall in its edge cells: clamping keeps two
 // bodies closer than a cell edge in cells at most one apart along every axis, so no query misses them.
 #pragma once
 
