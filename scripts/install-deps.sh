@@ -11,7 +11,7 @@ PACKAGES="
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   libcairo2-dev fonts-dejavu-core
   libssl-dev
-  python3 python3-vtk9 python3-websockets
+  python3 python3-vtk9 python3-numpy python3-websockets
   chromium poppler-utils
   clang libclang-rt-14-dev libomp-dev
   slurm-wlm munge
