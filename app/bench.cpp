@@ -22,8 +22,9 @@ namespace {
 // The bench scene: the scene with another reading and/or N particles. For N particles the initial array
 // is packed closer, so that it fits the same vial: a cubic lattice of spacing (pi R^2 L / N)^(1/3) over
 // 90 % of the vial's radius and length (same particle size and mass).
-Scene bench_scene(const std::string& scene_arg, const std::string& reading, int particles) {
+Scene bench_scene(const std::string& scene_arg, const std::string& reading_arg, int particles) {
   Scene s = load_scene(scene_arg);
+  const std::string reading = reading_arg.empty() ? s.reading : reading_arg;  // empty: the scene's own
   if (reading == s.reading && particles <= 0) return s;
   if (s.source.rfind("scenes/", 0) != 0)
     throw SceneError("--reading and --particles work with embedded scenes; set them in " + s.source);

@@ -24,7 +24,7 @@ struct SlurmOptions {
 struct EnsembleRequest {
   std::vector<std::string> scenes;  // names, paths, or "table1" (runs 1-16)
   int seeds = 8;                    // seeds 1..seeds
-  std::vector<std::string> readings = {"design"};
+  std::vector<std::string> readings = {"literal"};  // the default scenes' reading
   int jobs = 1;                     // worker processes
   int threads = 1;                  // engine threads per worker
   std::filesystem::path out;        // default out/ensemble

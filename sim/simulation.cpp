@@ -53,11 +53,23 @@ std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
   return out;
 }
 
+namespace {
+// Whether a pair class can occur in the scene at all: powder classes need particles (two for
+// particle-particle). A class that cannot occur is not a reason to refuse the scene.
+bool class_occurs(const Scene& s, PairClass c) {
+  switch (c) {
+    case PairClass::BallWall: return true;
+    case PairClass::ParticleParticle: return s.particle_count >= 2;
+    default: return s.particle_count >= 1;
+  }
+}
+}  // namespace
+
 void require_stable(const Scene& s) {
   std::ostringstream msg;
   bool bad = false;
   for (const auto& r : stability_report(s, false)) {
-    if (r.stable) continue;
+    if (r.stable || !class_occurs(s, r.cls)) continue;
     bad = true;
     msg << "\n  " << pair_class_name(r.cls) << ": explicit integration is unstable at dt = " << fmt(s.dt_s)
         << " s (omega0 dt = " << fmt(r.analysis.omega0_dt) << ", gamma dt/m = " << fmt(r.analysis.gamma_dt_m)

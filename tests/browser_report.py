@@ -47,8 +47,9 @@ def make_outputs(binary, out, tmp, fixture):
     env = dict(os.environ, MILLVIZ_CACHE_DIR=os.path.join(tmp, "cache"))
     scene = os.path.join(tmp, "run01.toml")  # named run01 so that it is the report's run 1
     with open(scene, "w") as f:
-        f.write('base = "run01"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\n'
-                "rate_constant_per_s = 2000\nalpha_min = 0.05\nmax_time_s = 0.1\n[output]\n"
+        # design reading: this small scene ignites and spreads within its 0.1 s only there
+        f.write('base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n'
+                "[reaction]\nrelaxation_periods = 0.5\nrate_constant_per_s = 2000\nalpha_min = 0.05\nmax_time_s = 0.1\n[output]\n"
                 "snapshot_times_s = [0.0, 0.1]\nhistogram_times_s = [0.05, 0.06, 0.07]\n[render]\nwidth_px = 320\n"
                 "height_px = 180\n[video]\nframe_interval_s = 0.002\n")
     if run([binary, "run", scene, "--out", os.path.join(out, "run01"), "--video", "--no-progress"], env) != 0:

@@ -108,7 +108,7 @@ s=$tmp/s
 grep -q -- '--array=0-3%2' "$s/sweep.sbatch" || { cat "$s/sweep.sbatch"; fail "sweep.sbatch is not the array 0-3%2"; }
 grep -q -- '--threads 1$' "$s/sweep.sbatch" || fail "sweep.sbatch does not pass --cpus-per-task to --threads"
 # task 3 fails: a file where its first run folder goes
-seed4=$(sed -n 's/.*"out": "\(runs\/design\/seed4\/[^"]*\)".*/\1/p' "$s/plan.json" | head -1)
+seed4=$(sed -n 's/.*"out": "\(runs\/literal\/seed4\/[^"]*\)".*/\1/p' "$s/plan.json" | head -1)
 [ -n "$seed4" ] || fail "no seed-4 run in the plan"
 mkdir -p "$(dirname "$s/$seed4")"; : > "$s/$seed4"
 # the plan again with --submit: the same plan (nothing rewritten), submitted

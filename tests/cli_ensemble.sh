@@ -31,7 +31,7 @@ for d in $(cd a/runs && find . -name manifest.json | xargs -n1 dirname); do
 done
 rows=$(tail -n +2 a/ensemble_runs.csv | wc -l)
 [ "$rows" -eq 6 ] || { echo "FAIL: $rows rows in ensemble_runs.csv, expected 6"; exit 1; }
-if cmp -s a/runs/design/seed1/run01-small/impacts.csv a/runs/design/seed2/run01-small/impacts.csv; then
+if cmp -s a/runs/literal/seed1/run01-small/impacts.csv a/runs/literal/seed2/run01-small/impacts.csv; then
   echo "FAIL: seeds 1 and 2 gave the same trajectory"; exit 1
 fi
 left=$(find cache-a -name '*.traj' | wc -l)

@@ -2,13 +2,14 @@
 # Four millviz processes on one cache at once, two per key (README "Trajectory cache"): each key is
 # simulated once (the second process waits on the entry's lock and replays on what the first saved), no
 # process reads a torn file, and the two runs of a key give the same outputs. Usage: cli_shared_cache.sh <millviz> <scratch>
+# The design reading: with 1000 particles it ignites within its 0.2 s (the literal reading does not).
 set -u
 bin=$1; tmp=$2
 rm -rf "$tmp"; mkdir -p "$tmp"
 export MILLVIZ_CACHE_DIR="$tmp/cache"
 fail=0
 for s in 1 2; do
-  printf 'base = "run01"\n[charge]\nparticle_count = 1000\n[integration]\nseed = %s\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$s" > "$tmp/key$s.toml"
+  printf 'base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n[integration]\nseed = %s\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$s" > "$tmp/key$s.toml"
 done
 pids=""
 for s in 1 2; do

@@ -8,8 +8,10 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 export MILLVIZ_CACHE_DIR="$tmp/cache"
 fail=0
 rows=""
-scene() {  # scene <name> <particle count> <extra TOML> [snapshot times, e.g. "0.05"]
-  printf 'base = "run01"\n[charge]\nparticle_count = %s\n[output]\nsnapshot_times_s = [%s]\nhistogram_times_s = []\n%b' "$2" "${4:-}" "$3" > "$tmp/$1.toml"
+# Every case states its contact reading: design (soft powder walls, where the pile sinks deepest; the
+# reaction cases ignite within their short runs only there) unless the case sets reading=literal.
+scene() {  # [reading=literal] scene <name> <particle count> <extra TOML> [snapshot times, e.g. "0.05"]
+  printf 'base = "run01"\n[contacts]\nreading = "%s"\n[charge]\nparticle_count = %s\n[output]\nsnapshot_times_s = [%s]\nhistogram_times_s = []\n%b' "${reading:-design}" "$2" "${4:-}" "$3" > "$tmp/$1.toml"
 }
 indicators() {  # manifest -> short text of error indicators
   python3 - "$1" <<'PY'
@@ -58,21 +60,21 @@ mech='[reaction]\nenabled = false\n'
 # b-w is the stiff wall set at ball speeds of ~4 m/s.
 pile="1.5 1.0 1.8 0.02"
 # Literal reading: stiff powder walls, so p-w stays tiny (measured 1.8e-4; the case's claim); residual 3.9e-5.
-scene literal 1000 "$mech[contacts]\nreading = \"literal\"\n" 0.05
+reading=literal scene literal 1000 "$mech" 0.05
 bounds="1e-4 5e-4 1.0 1.8 0.02"
 case_ literal 0 - "literal contact reading, exact wall flow, dt = 5 us" -- run "$tmp/literal.toml" --t-end 0.05 --out "$tmp/out_literal"
-scene literal_explicit 1000 "$mech[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\n"
+reading=literal scene literal_explicit 1000 "$mech[integration]\nwall_scheme = \"explicit\"\n"
 case_ literal_explicit 3 "largest stable|stable dt|below" "literal reading, explicit walls, dt = 5 us" -- run "$tmp/literal_explicit.toml" --t-end 0.05 --out "$tmp/out_literal_explicit"
 limit=$("$bin" check "$tmp/literal_explicit.toml" 2>/dev/null | awk '$1 == "particle-wall" {print $14}')
 [ -n "$limit" ] || { echo "FAIL: no explicit stability limit from millviz check"; exit 1; }
 below=$(python3 -c "print(0.9 * $limit)"); above=$(python3 -c "print(1.1 * $limit)")
 start_on_base='[initial]\nblock_x_min_m = -0.0292\n'
-scene expl_090 1000 "$mech$start_on_base[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\ndt_s = $below\n" "$(python3 -c "print(5000 * $below)")"
+reading=literal scene expl_090 1000 "$mech$start_on_base[integration]\nwall_scheme = \"explicit\"\ndt_s = $below\n" "$(python3 -c "print(5000 * $below)")"
 # Starts at p-w 1.17 (centres 0.2 mm past the base); stable means it sinks no deeper than 1.3. In 0.11 ms
 # nothing else touches (measured 0). Residual 7.6e-4: explicit damping near the limit is off (README).
 bounds="2e-3 1.3 0.01 0.01 0.01"
 case_ expl_090 0 - "explicit walls at 0.9 x their stability limit ($below s), particles starting pressed into a base" -- run "$tmp/expl_090.toml" --t-end $(python3 -c "print(5000 * $below)") --out "$tmp/out_expl_090"
-scene expl_110 1000 "$mech$start_on_base[contacts]\nreading = \"literal\"\n[integration]\nwall_scheme = \"explicit\"\ndt_s = $above\n"
+reading=literal scene expl_110 1000 "$mech$start_on_base[integration]\nwall_scheme = \"explicit\"\ndt_s = $above\n"
 case_ expl_110 3 "largest stable dt" "explicit walls at 1.1 x their stability limit ($above s)" -- run "$tmp/expl_110.toml" --t-end $(python3 -c "print(400 * $above)") --out "$tmp/out_expl_110"
 scene nu40 1000 "$mech[kinematics]\nfrequency_hz = 40.0\n" 0.05
 # 168 g: measured p-w 2.51, p-p 0.92, p-b 2.51, b-w 0.031, residual 7e-5 (README: nothing escapes)

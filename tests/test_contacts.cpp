@@ -17,13 +17,13 @@ struct Outcome {
   double restitution = 0, contact_time_s = 0;
 };
 
-// Scene with the vial at rest, `n` particles, the given dt and wall scheme.
-Scene collision_scene(int n, const char* scheme, double dt) {
+// Scene with the vial at rest, `n` particles, the given dt, wall scheme and contact reading.
+Scene collision_scene(int n, const char* scheme, double dt, const char* reading = "design") {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "%s[charge]\nparticle_count = %d\n[integration]\ndt_s = %g\nwall_scheme = \"%s\"\n"
-                "[output]\nenergy_balance = false\n",
-                test::kVialAtRest, n, dt, scheme);
+                "[contacts]\nreading = \"%s\"\n[output]\nenergy_balance = false\n",
+                test::kVialAtRest, n, dt, scheme, reading);
   return test::scene_from(buf);
 }
 
@@ -81,9 +81,10 @@ TEST(BinaryCollision, ParticleBall) {
   expect_matches_analytic(run_collision(sim, gap, approach), PairClass::ParticleBall, s, "particle-ball");
 }
 
+// Design reading: the powder's walls use the particle set, underdamped (e = 0.5, t_c = 100 us).
 TEST(BinaryCollision, ParticleWallBothSchemes) {
   for (const char* scheme : {"exact", "explicit"}) {
-    Scene s = collision_scene(1, scheme, 1e-7);
+    Scene s = collision_scene(1, scheme, 1e-7, "design");
     Simulation sim(s, {});
     const double r = s.particle_radius_m(), H = s.half_length_m();
     sim.set_body(0, {H - r - 1e-4, 0.01, 0}, {1.0, 0, 0});
@@ -94,9 +95,13 @@ TEST(BinaryCollision, ParticleWallBothSchemes) {
   }
 }
 
+// The ball-wall class uses the wall set in both readings. With no particles, the literal reading's
+// stiff particle-wall class cannot occur, so the explicit scheme is not refused for it.
 TEST(BinaryCollision, BallWallBothSchemes) {
+  for (const char* reading : {"design", "literal"})
   for (const char* scheme : {"exact", "explicit"}) {
-    Scene s = collision_scene(0, scheme, 1e-7);
+    SCOPED_TRACE(std::string(reading) + " reading");
+    Scene s = collision_scene(0, scheme, 1e-7, reading);
     Simulation sim(s, {});
     const double Rb = s.ball_radius_m(), H = s.half_length_m();
     sim.set_body(-1, {-H + Rb + 1e-4, 0, 0}, {-1.0, 0, 0});
@@ -104,6 +109,37 @@ TEST(BinaryCollision, BallWallBothSchemes) {
     auto gap = [&] { return sim.ball_wall_gap(0); };
     auto approach = [&] { return -sim.ball_velocity().x; };
     expect_matches_analytic(run_collision(sim, gap, approach), PairClass::BallWall, s, scheme);
+  }
+}
+
+// Literal reading: the wall set on a 0.7 mg particle is overdamped (zeta = gamma / (2 sqrt(kappa m)),
+// about 16), so the particle does not rebound (analytic e = 0) but comes to rest against the wall. The
+// damping alone stops it within m v0 / gamma (m dv/dt <= -gamma v while in contact): that bounds its
+// penetration. Exact wall scheme at 0.1 us and at the paper's 5 us (the explicit one is refused there).
+TEST(BinaryCollision, LiteralParticleWallIsOverdampedAndDoesNotRebound) {
+  for (double dt : {1e-7, 5e-6}) {
+    SCOPED_TRACE("dt = " + std::to_string(dt));
+    Scene s = collision_scene(1, "exact", dt, "literal");
+    const auto& set = s.pair[int(PairClass::ParticleWall)];
+    const double m = s.effective_mass_kg(PairClass::ParticleWall);
+    const auto a = analyse_contact(set.kappa_kg_s2, set.gamma_kg_s, m, dt);
+    EXPECT_GT(a.zeta, 10.0);
+    EXPECT_EQ(a.restitution, 0.0);
+    Simulation sim(s, {});
+    const double r = s.particle_radius_m(), H = s.half_length_m(), v0 = 1.0;
+    sim.set_body(0, {H - r - 1e-4, 0.01, 0}, {v0, 0, 0});
+    sim.refresh();
+    double min_gap = 1.0;
+    const long steps = std::lround(2e-3 / dt);  // 0.1 ms of flight, then 1.9 ms at the wall
+    for (long k = 0; k < steps; ++k) {
+      sim.step();
+      min_gap = std::min(min_gap, sim.particle_wall_gap(0, 1));
+    }
+    std::printf("literal particle-wall, dt = %g s: min gap %.3g m (bound -%.3g m), speed after 2 ms %.3g m/s\n", dt,
+                min_gap, m * v0 / set.gamma_kg_s, std::abs(sim.vx()[0]));
+    EXPECT_LT(min_gap, 0.0);                             // it reached the wall
+    EXPECT_GE(min_gap, -m * v0 / set.gamma_kg_s);        // and was stopped by the damping within its bound
+    EXPECT_LT(std::abs(sim.vx()[0]), 1e-6 * v0);         // no rebound: at rest against the wall
   }
 }
 

@@ -17,7 +17,10 @@ double max_energy_error(double dt, const char* scheme) {
                 "%s[charge]\nparticle_count = 60\n[initial]\nlattice_spacing_m = 3.6e-4\nblock_radius_m = 1.2e-3\n"
                 "block_x_min_m = -0.027\nball_position_m = [0.0, 0.0, 0.0]\n"
                 "[contacts.wall_set]\ngamma_kg_s = 0.0\n[contacts.particle_set]\ngamma_kg_s = 0.0\n"
-                "[integration]\ndt_s = %g\nwall_scheme = \"%s\"\n",
+                "[integration]\ndt_s = %g\nwall_scheme = \"%s\"\n"
+                // design reading: every dt of the sweep resolves the powder's wall contacts with the explicit
+                // scheme; the literal reading's wall set on a particle needs dt < 0.82 us there (refused above it)
+                "[contacts]\nreading = \"design\"\n",
                 test::kVialAtRest, dt, scheme);
   Scene s = test::scene_from(buf);
   SimOptions o;

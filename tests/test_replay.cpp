@@ -18,9 +18,13 @@ using namespace millviz;
 
 namespace {
 
+// Design reading: this small scene ignites early and spreads within its 0.25 s only there (the literal
+// reading's powder rests against the walls, and 1000 particles give few ball-base compressions); the replay
+// itself does not depend on the reading.
 Scene small_scene() {
   return parse_scene({"replay-1000.toml",
                       "base = \"run01\"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\n"
+                      "[contacts]\nreading = \"design\"\n"
                       "[output]\nsnapshot_times_s = []\n"});
 }
 

@@ -185,7 +185,9 @@ def main():
         scene = os.path.join(tmp, "vtk-small.toml")
         times = "[0.0, 0.05, 0.08, 0.1]"
         with open(scene, "w") as f:
-            f.write('base = "run01"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\n'
+            # design reading: this small scene ignites and spreads within its 0.1 s only there
+            f.write('base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n'
+                    "[reaction]\nrelaxation_periods = 0.5\n"
                     "rate_constant_per_s = 2000\nalpha_min = 0.05\nmax_time_s = 0.1\n[output]\n"
                     "snapshot_times_s = %s\nhistogram_times_s = %s\n" % (times, times))
         out = os.path.join(tmp, "out")

@@ -296,10 +296,12 @@ TEST(Image, AnalyticSphereMatchesCpuRayCast) {
   }
 }
 
-// A real small run (300 particles, 0.16 s, reaction on) drawn from each camera preset.
+// A real small run (300 particles, 0.16 s, reaction on, design reading: it ignites within 0.16 s only
+// there) drawn from each camera preset.
 TEST(Image, SmallRunSnapshotChecksums) {
   const std::string text =
       "base = \"run01\"\n[charge]\nparticle_count = 300\n[reaction]\nrelaxation_periods = 0.5\n"
+      "[contacts]\nreading = \"design\"\n"
       "[output]\nsnapshot_times_s = []\n";
   Scene scene = parse_scene({"image-small.toml", text});
   SimOptions opt;
@@ -377,14 +379,15 @@ TEST(Image, VideoPropertiesAndDecodedFrame) {
   if (!::testing::Test::HasFailure()) fs::remove(path);
 }
 
-// Figures 2-6 drawn from a small real run (1000 particles, fast reaction) standing in for every run a
+// Figures 2-6 drawn from a small real run (1000 particles, fast reaction, design reading: it spreads
+// within 0.12 s only there) standing in for every run a
 // figure names: PNG checksums under the pinned configuration (tolerance when cairo or the GL renderer
 // differ), and the CSVs of the plotted data bit for bit.
 TEST(Image, FigureChecksumsOnASmallRun) {
   context();  // pins the renderer configuration before figure 2 creates its context
   const Scene scene = parse_scene({"figures-small.toml",
                                    "base = \"run01\"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\n"
-                                   "rate_constant_per_s = 2000\nalpha_min = 0.05\n[output]\nsnapshot_times_s = [0.0, 0.1]\n"
+                                   "rate_constant_per_s = 2000\nalpha_min = 0.05\n[contacts]\nreading = \"design\"\n[output]\nsnapshot_times_s = [0.0, 0.1]\n"
                                    "histogram_times_s = [0.05, 0.06, 0.07]\n"});
   TrajectoryNeeds needs;
   needs.thresholds_m = {scene.ignition_gap_m};
