@@ -226,6 +226,13 @@ int main(int argc, char** argv) {
       return run_command(still);
     }
     if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
+    if (*fig_cmd && fig_seeds.seeds <= 1 && (fig_cmd->count("--reading") > 0 || fig_cmd->count("--jobs") > 0 ||
+                                             fig_cmd->count("--ensemble") > 0)) {
+      // the seed-1 figures use the embedded scenes as they are (literal reading): say so rather than ignore it
+      std::cerr << "millviz: figures: --reading, --jobs and --ensemble work with --seeds N (N > 1); the seed-1 figures "
+                   "use the embedded scenes' reading (literal)\n";
+      return kBadInput;
+    }
     if (*fig_cmd && fig_seeds.seeds > 1) {
       fig_seeds.which = fig_which, fig_seeds.out = fig_out, fig_seeds.ensemble = fig_ensemble, fig_seeds.threads = fig_threads;
       fig_seeds.progress = !fig_no_progress;

@@ -33,6 +33,18 @@ VialMotionParams vial_motion_params(const Scene& s) {
   return p;
 }
 
+namespace {
+// Whether a pair class can occur in the scene at all: powder classes need particles (two for
+// particle-particle). A class that cannot occur is not a reason to refuse the scene.
+bool class_occurs(const Scene& s, PairClass c) {
+  switch (c) {
+    case PairClass::BallWall: return true;
+    case PairClass::ParticleParticle: return s.particle_count >= 2;
+    default: return s.particle_count >= 1;
+  }
+}
+}  // namespace
+
 std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
   std::vector<ClassReport> out;
   for (int c = 0; c < kPairClassCount; ++c) {
@@ -46,6 +58,7 @@ std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
     const bool exact = wall && s.wall_scheme == WallScheme::Exact;
     r.scheme = exact ? "exact" : "explicit";
     r.stable = exact || r.analysis.explicit_stable;
+    r.occurs = class_occurs(s, cls);
     const bool no_attr = s.contact_end == ContactEnd::NoAttraction;
     if (numerical && r.stable) r.at_dt = numerical_collision(set.kappa_kg_s2, set.gamma_kg_s, m, s.dt_s, exact, no_attr, 8);
     out.push_back(r);
@@ -53,23 +66,11 @@ std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
   return out;
 }
 
-namespace {
-// Whether a pair class can occur in the scene at all: powder classes need particles (two for
-// particle-particle). A class that cannot occur is not a reason to refuse the scene.
-bool class_occurs(const Scene& s, PairClass c) {
-  switch (c) {
-    case PairClass::BallWall: return true;
-    case PairClass::ParticleParticle: return s.particle_count >= 2;
-    default: return s.particle_count >= 1;
-  }
-}
-}  // namespace
-
 void require_stable(const Scene& s) {
   std::ostringstream msg;
   bool bad = false;
   for (const auto& r : stability_report(s, false)) {
-    if (r.stable || !class_occurs(s, r.cls)) continue;
+    if (r.stable || !r.occurs) continue;
     bad = true;
     msg << "\n  " << pair_class_name(r.cls) << ": explicit integration is unstable at dt = " << fmt(s.dt_s)
         << " s (omega0 dt = " << fmt(r.analysis.omega0_dt) << ", gamma dt/m = " << fmt(r.analysis.gamma_dt_m)

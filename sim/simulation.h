@@ -40,11 +40,13 @@ struct ClassReport {
   ContactAnalysis analysis;
   std::string scheme;         // "explicit" or "exact"
   bool stable = false;        // stable with the scheme in use
+  bool occurs = true;         // the class can occur in the scene (powder classes need particles)
   NumericalCollision at_dt;   // restitution and contact time of the scheme at the scene's dt
 };
 // `numerical` adds e(dt) and t_c(dt) of an isolated collision (a short 1-D integration per class).
 std::vector<ClassReport> stability_report(const Scene& s, bool numerical = true);
-// Throws UnstableSchemeError listing every explicit class beyond its limit, with the largest stable dt.
+// Throws UnstableSchemeError listing every explicit class beyond its limit, with the largest stable dt;
+// a class that cannot occur in the scene (ClassReport::occurs false) is not a reason to refuse it.
 void require_stable(const Scene& s);
 
 VialMotionParams vial_motion_params(const Scene& s);

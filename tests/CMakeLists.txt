@@ -51,13 +51,14 @@ set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
 # The whole suite again, built with ASan + UBSan in build-asan/ (tests/sanitize/run.sh); not inside itself
 if(NOT MILLVIZ_SANITIZE)
   add_test(NAME sanitized_suite COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sanitize/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-asan)
-  set_tests_properties(sanitized_suite PROPERTIES LABELS sanitize TIMEOUT 3600)
+  # RUN_SERIAL: it builds and runs the suite on every core itself, so it does not share them with the others
+  set_tests_properties(sanitized_suite PROPERTIES LABELS sanitize TIMEOUT 3600 RUN_SERIAL TRUE)
 endif()
 
 # libFuzzer harnesses of the scene and trajectory loaders under ASan + UBSan, about a minute in all
 # (tests/fuzz/run.sh builds them with clang in build-fuzz/)
 add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
-set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800)
+set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800 RUN_SERIAL TRUE)  # builds on every core
 
 # An ensemble through a real one-node Slurm cluster on localhost, started and stopped by the test (root,
 # slurm-wlm and munge from scripts/install-deps.sh); about 30 s

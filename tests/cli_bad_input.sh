@@ -21,6 +21,8 @@ check 2 "unknown key [vial] radius_mm" run "$broken/unknown_key.toml" --out "$tm
 check 2 "out of range" run "$broken/out_of_range.toml" --out "$tmp/out2"
 check 2 "--threads" run run01 --threads 0 --out "$tmp/out3"
 check 2 "--t-end" run run01 --t-end -1 --out "$tmp/out4"
+check 2 "work with --seeds N" figures all --reading design --out "$tmp/outfig"
+nothing "$tmp/outfig"
 check 2 "neither an embedded scene" run run99 --out "$tmp/out5"
 check 2 "is beyond the run's horizon" run run01 --t-end 0.01 --at 0.5 --out "$tmp/out8"
 # a scene error that only the initial array shows (it does not fit the vial)

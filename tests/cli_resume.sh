@@ -6,7 +6,8 @@
 set -u
 bin=$1; tmp=$2
 rm -rf "$tmp"; mkdir -p "$tmp"
-printf 'base = "run01"\n[charge]\nparticle_count = 1000\n[reaction]\nrelaxation_periods = 0.5\nmax_time_s = 0.5\n[output]\nsnapshot_times_s = [0.1]\nhistogram_times_s = [0.05]\n' > "$tmp/resume.toml"
+# design reading: this 1000-particle scene ignites before its short 0.06 s horizon only there
+printf 'base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n[reaction]\nrelaxation_periods = 0.5\nmax_time_s = 0.5\n[output]\nsnapshot_times_s = [0.1]\nhistogram_times_s = [0.05]\n' > "$tmp/resume.toml"
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" run "$tmp/resume.toml" --out "$tmp/a" --no-progress > /dev/null || { echo "FAIL: uninterrupted run"; exit 1; }
 # interrupted: checkpoint after every 0.02 s of simulated time, kill -9 once the first checkpoint is there
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" run "$tmp/resume.toml" --out "$tmp/b" --no-progress --checkpoint-every 0 > /dev/null 2>&1 &

@@ -112,7 +112,7 @@ bounds="2e-4 $pile window stop=0.15"
 case_ amin049 0 - "alpha_min = 0.49" -- run "$tmp/amin049.toml" --t-end 0.15 --out "$tmp/out_amin049"
 scene amin05 1000 "$fast""alpha_min = 0.5\n"
 case_ amin05 2 "empty ignition window.*alpha_min < 0.5" "alpha_min = 0.5" -- run "$tmp/amin05.toml" --out "$tmp/out_amin05"
-# d_ig = 0 with alpha_min 0.05, so that it spreads (with 0.3 only the first particle ignites and there is
+# d_ig = 0 with alpha_min 0 (a window that never closes), so that it spreads (with 0.3 only the first particle ignites and there is
 # nothing to check). ignition.csv from the replay has no gap column values (the replay does not know the
 # gaps), so the case runs again with VTK snapshots at every ignition step, and each propagated ignition is
 # checked there at a surface gap <= 0 (touching or overlapping).

@@ -115,7 +115,9 @@ TEST(BinaryCollision, BallWallBothSchemes) {
 // Literal reading: the wall set on a 0.7 mg particle is overdamped (zeta = gamma / (2 sqrt(kappa m)),
 // about 16), so the particle does not rebound (analytic e = 0) but comes to rest against the wall. The
 // damping alone stops it within m v0 / gamma (m dv/dt <= -gamma v while in contact): that bounds its
-// penetration. Exact wall scheme at 0.1 us and at the paper's 5 us (the explicit one is refused there).
+// penetration (at 0.1 us the sampled peak is within 1 % of the bound; at 5 us the gap is sampled at step
+// ends only, so there it bounds the step-end penetrations). Exact wall scheme at 0.1 us and at the paper's
+// 5 us (the explicit one is refused there).
 TEST(BinaryCollision, LiteralParticleWallIsOverdampedAndDoesNotRebound) {
   for (double dt : {1e-7, 5e-6}) {
     SCOPED_TRACE("dt = " + std::to_string(dt));

@@ -3,6 +3,7 @@
 // alpha_min = 0.05, both Table 1 d_ig values and a check interval > 1; and a trajectory saved, reloaded
 // and extended gives the same log as one recorded in one go.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -87,7 +88,7 @@ TEST(Replay, SaveLoadExtendGivesTheSameLog) {
   whole.extend(end);
   Trajectory first(scene, needs, 2);
   first.extend(mid);
-  const auto path = std::filesystem::temp_directory_path() / "millviz_replay_test.traj";
+  const auto path = std::filesystem::temp_directory_path() / ("millviz_replay_test_" + std::to_string(::getpid()) + ".traj");
   first.save(path);
   auto resumed = Trajectory::load(path, scene, 1);
   auto key = [](const ProximityInterval& v) { return std::tuple(v.i, v.j, v.first, v.last); };
@@ -123,7 +124,7 @@ TEST(Replay, CorruptTrajectoryFileIsNamed) {
   TrajectoryNeeds needs;
   Trajectory t(scene, needs, 1);
   t.extend(10);
-  const auto path = std::filesystem::temp_directory_path() / "millviz_corrupt_test.traj";
+  const auto path = std::filesystem::temp_directory_path() / ("millviz_corrupt_test_" + std::to_string(::getpid()) + ".traj");
   t.save(path);
   {
     std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
@@ -156,7 +157,7 @@ TEST(Replay, MutatedTrajectoryFilesAreRefusedNotCrashed) {
   needs.frame_steps = {std::lround(0.03 / scene.dt_s)};
   Trajectory tr(scene, needs, 1);
   tr.extend(std::lround(0.06 / scene.dt_s));
-  const fs::path f = fs::temp_directory_path() / "millviz_mutate.traj";
+  const fs::path f = fs::temp_directory_path() / ("millviz_mutate_" + std::to_string(::getpid()) + ".traj");
   tr.save(f);
   std::ifstream in(f, std::ios::binary);
   const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -24,7 +24,7 @@ try:
     import vtk
     from vtk.util.numpy_support import vtk_to_numpy
 except ImportError as e:  # the test needs the Debian package, it does not skip without it
-    print("FAIL: cannot import vtk (%s); install python3-vtk9 (scripts/install-deps.sh) and run with /usr/bin/python3" % e)
+    print("FAIL: cannot import vtk (%s); install python3-vtk9 and python3-numpy (scripts/install-deps.sh) and run with /usr/bin/python3" % e)
     sys.exit(1)
 
 errors = []
