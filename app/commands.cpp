@@ -41,7 +41,7 @@ int check_command(const std::string& scene_arg, double dt_override) {
   bool all_stable = true;
   for (const auto& r : stability_report(s)) {
     const auto& a = r.analysis;
-    all_stable &= r.stable || !r.occurs;  // a class that cannot occur (no particles) does not refuse
+    all_stable &= !r.refuses();
     std::printf("%-18s %10.4g %10.4g %10.4g %10.4g %8.4g %7.4f %9.3g %8.3g %9.3g %9s %-8s %6s %12.3g ",
                 pair_class_name(r.cls), a.kappa, a.gamma, a.m_eff, a.omega0, a.zeta, a.restitution, a.contact_time,
                 a.omega0_dt, a.gamma_dt_m, s.pair_set_name[int(r.cls)].c_str(), r.scheme.c_str(),

@@ -108,7 +108,7 @@ Sample run_sample(const Study& st, const std::string& scheme, double dt, double 
   s.wall_scheme = scheme == "exact" ? WallScheme::Exact : WallScheme::Explicit;
   for (const auto& r : stability_report(s, false)) {
     smp.omega0_dt = std::max(smp.omega0_dt, r.analysis.omega0_dt);
-    if (!r.stable && r.occurs) {
+    if (r.refuses()) {
       char b[160];
       std::snprintf(b, sizeof b, "refused: %s unstable (largest stable dt %.3g s)", pair_class_name(r.cls), r.analysis.explicit_dt_max);
       smp.status = b;

@@ -79,10 +79,11 @@ int main(int argc, char** argv) {
   fig_cmd->add_flag("--no-progress", fig_no_progress, "no progress lines on stderr");
   FiguresSeedsRequest fig_seeds;
   fig_seeds.seeds = 1;
-  std::string fig_reading = "literal", fig_ensemble;
+  const std::string scenes_reading = load_scene("run01").reading;  // the embedded scenes' (scenes/base.toml)
+  std::string fig_reading = scenes_reading, fig_ensemble;
   fig_cmd->add_option("--seeds", fig_seeds.seeds, "with N > 1: Figures 3, 4(b), 5, 6 over seeds 1..N (median, 5-95 % band)")
       ->check(CLI::Range(1, 10000));
-  fig_cmd->add_option("--reading", fig_reading, "with --seeds: design, literal (default, as the default scenes) or both")->check(CLI::IsMember({"design", "literal", "both"}));
+  fig_cmd->add_option("--reading", fig_reading, "with --seeds: design, literal or both (default: the embedded scenes', " + scenes_reading + ")")->check(CLI::IsMember({"design", "literal", "both"}));
   fig_cmd->add_option("--jobs", fig_seeds.jobs, "with --seeds: worker processes")->check(CLI::Range(1, 256));
   fig_cmd->add_option("--ensemble", fig_ensemble, "with --seeds: the ensemble folder to run or reuse (default out/ensemble)");
 
@@ -111,12 +112,12 @@ int main(int argc, char** argv) {
   table_cmd->add_flag("--no-progress", table_no_progress, "no progress lines on stderr");
 
   EnsembleRequest ens;
-  std::string ens_reading = "literal", ens_out;
+  std::string ens_reading = scenes_reading, ens_out;
   bool ens_no_progress = false;
   auto* ens_cmd = app.add_subcommand("ensemble", "seeds of each run: per-seed results and summaries over the seeds");
   ens_cmd->add_option("scenes", ens.scenes, "scene names or paths, or table1 (runs 1-16)")->required();
   ens_cmd->add_option("--seeds", ens.seeds, "seeds 1..N of each run (default 8)")->check(CLI::Range(1, 10000));
-  ens_cmd->add_option("--reading", ens_reading, "contact reading: design, literal (default, as the default scenes) or both")
+  ens_cmd->add_option("--reading", ens_reading, "contact reading of every member: design, literal or both (default: the embedded scenes', " + scenes_reading + ")")
       ->check(CLI::IsMember({"design", "literal", "both"}));
   auto* ens_jobs = ens_cmd->add_option("--jobs", ens.jobs, "worker processes (default 1)")->check(CLI::Range(1, 256));
   auto* ens_threads = ens_cmd->add_option("--threads", ens.threads, "engine threads per worker")->check(CLI::Range(1, 256));
@@ -185,7 +186,7 @@ int main(int argc, char** argv) {
   auto* bench_cmd = app.add_subcommand("bench", "particle-steps per second on the paper scene after relaxation");
   bench_cmd->add_option("--scene", bench_scene, "scene to time (default run01, the paper scene)");
   bench_cmd->add_option("--threads", bench_threads, "worker threads")->check(CLI::Range(1, 256));
-  bench_cmd->add_option("--reading", bench_reading, "contact assignment (default: the scene's, literal for the default scenes)")->check(CLI::IsMember({"design", "literal"}));
+  bench_cmd->add_option("--reading", bench_reading, "contact assignment (default: the scene's own)")->check(CLI::IsMember({"design", "literal"}));
   bench_cmd->add_option("--steps", bench_steps, "timed steps per repetition")->check(CLI::Range(1L, 100000000L));
   int bench_particles = 0;
   bench_cmd->add_option("--particles", bench_particles,
@@ -230,7 +231,7 @@ int main(int argc, char** argv) {
                                              fig_cmd->count("--ensemble") > 0)) {
       // the seed-1 figures use the embedded scenes as they are (literal reading): say so rather than ignore it
       std::cerr << "millviz: figures: --reading, --jobs and --ensemble work with --seeds N (N > 1); the seed-1 figures "
-                   "use the embedded scenes' reading (literal)\n";
+                   "use the embedded scenes' reading (" << scenes_reading << ")\n";
       return kBadInput;
     }
     if (*fig_cmd && fig_seeds.seeds > 1) {

@@ -70,7 +70,7 @@ void require_stable(const Scene& s) {
   std::ostringstream msg;
   bool bad = false;
   for (const auto& r : stability_report(s, false)) {
-    if (r.stable || !r.occurs) continue;
+    if (!r.refuses()) continue;
     bad = true;
     msg << "\n  " << pair_class_name(r.cls) << ": explicit integration is unstable at dt = " << fmt(s.dt_s)
         << " s (omega0 dt = " << fmt(r.analysis.omega0_dt) << ", gamma dt/m = " << fmt(r.analysis.gamma_dt_m)

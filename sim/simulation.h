@@ -41,6 +41,7 @@ struct ClassReport {
   std::string scheme;         // "explicit" or "exact"
   bool stable = false;        // stable with the scheme in use
   bool occurs = true;         // the class can occur in the scene (powder classes need particles)
+  bool refuses() const { return occurs && !stable; }  // what makes run, check and convergence refuse
   NumericalCollision at_dt;   // restitution and contact time of the scheme at the scene's dt
 };
 // `numerical` adds e(dt) and t_c(dt) of an isolated collision (a short 1-D integration per class).
