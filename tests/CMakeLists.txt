@@ -1,6 +1,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Timeouts below are for the normal build; the sanitized build (tests/sanitize/run.sh) runs 5-8 times
+# slower under ASan + UBSan, so there they are scaled.
+if(MILLVIZ_SANITIZE)
+  set(MILLVIZ_TIMEOUT_SCALE 4)
+else()
+  set(MILLVIZ_TIMEOUT_SCALE 1)
+endif()
+math(EXPR MILLVIZ_TIMEOUT_300 "300 * ${MILLVIZ_TIMEOUT_SCALE}")
+
 add_executable(millviz_unit_tests test_kinematics.cpp test_contacts.cpp test_energy.cpp test_frames.cpp
                                   test_stiff.cpp test_determinism.cpp test_scenes.cpp test_reaction.cpp
                                   test_replay.cpp test_engine_parts.cpp test_proximity.cpp test_ignition.cpp
@@ -63,7 +72,7 @@ set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800 RUN_SERIAL
 # An ensemble through a real one-node Slurm cluster on localhost, started and stopped by the test (root,
 # slurm-wlm and munge from scripts/install-deps.sh); about 30 s
 add_test(NAME cli_cluster COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_cluster.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/cluster_scratch)
-set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT 300)
+set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT ${MILLVIZ_TIMEOUT_300})
 
 # The snapshots and snapshots.pvd of a small real run read with VTK's own readers (vtkPolyDataReader,
 # vtkXMLPolyDataReader), from Debian's python3-vtk9, which installs for the system's python3.
@@ -73,7 +82,7 @@ if(NOT MILLVIZ_SYSTEM_PYTHON)
 endif()
 add_test(NAME vtk_snapshots COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_snapshots.py $<TARGET_FILE:millviz>
                                     ${CMAKE_CURRENT_BINARY_DIR}/vtk_scratch)
-set_tests_properties(vtk_snapshots PROPERTIES LABELS unit TIMEOUT 300)
+set_tests_properties(vtk_snapshots PROPERTIES LABELS unit TIMEOUT ${MILLVIZ_TIMEOUT_300})
 
 # ParaView's pvpython opens snapshots.pvd and reports the time values (Debian paraview, about 440 MB
 # installed: not in CI). Only with -DMILLVIZ_PARAVIEW_TESTS=ON and pvpython found; label paraview.
@@ -91,7 +100,7 @@ add_executable(millviz_report_fixture report_fixture.cpp)
 target_link_libraries(millviz_report_fixture PRIVATE millviz_figures millviz_output millviz_util)
 add_test(NAME browser_report COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser_report.py $<TARGET_FILE:millviz>
                                      ${CMAKE_CURRENT_BINARY_DIR}/browser_scratch $<TARGET_FILE:millviz_report_fixture>)
-set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT 300)
+set_tests_properties(browser_report PROPERTIES LABELS browser TIMEOUT ${MILLVIZ_TIMEOUT_300})
 
 add_test(NAME cli_progress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_progress.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/progress_scratch)
 set_tests_properties(cli_progress PROPERTIES LABELS unit)

@@ -127,8 +127,9 @@ done
 i=0; while [ ! -e "$traj" ] && [ $i -lt 400 ]; do sleep 0.025; i=$((i + 1)); done
 [ -e "$traj" ] || fail "task 1 saved no checkpoint"
 scancel "${job}_1"
-i=0; while [ -n "$(squeue -h -j "$job" 2> /dev/null)" ] && [ $i -lt 600 ]; do sleep 0.2; i=$((i + 1)); done
-[ -z "$(squeue -h -j "$job" 2> /dev/null)" ] || { squeue; fail "the array did not end within 120 s"; }
+# (600 s: tasks 0 and 2 run their trajectories to the end, 5-8 times slower in the sanitized build)
+i=0; while [ -n "$(squeue -h -j "$job" 2> /dev/null)" ] && [ $i -lt 3000 ]; do sleep 0.2; i=$((i + 1)); done
+[ -z "$(squeue -h -j "$job" 2> /dev/null)" ] || { squeue; fail "the array did not end within 600 s"; }
 grep -q CANCELLED "$s/logs/task-1.log" || { cat "$s/logs/task-1.log"; fail "task 1 was not cancelled (finished before?); the test proves nothing"; }
 [ -e "$s/tasks/1/done.json" ] && fail "task 1 was cancelled halfway but left a done marker (collect would take it for done)"
 for t in 0 2; do [ -e "$s/tasks/$t/done.json" ] || { cat "$s/logs/task-$t.log"; fail "task $t did not finish"; }; done

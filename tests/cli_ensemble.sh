@@ -31,6 +31,10 @@ for d in $(cd a/runs && find . -name manifest.json | xargs -n1 dirname); do
 done
 rows=$(tail -n +2 a/ensemble_runs.csv | wc -l)
 [ "$rows" -eq 6 ] || { echo "FAIL: $rows rows in ensemble_runs.csv, expected 6"; exit 1; }
+# the comparisons above cover a spreading reaction only if some run spread (with this scene: seed 3's run01)
+spread=0
+for f in a/runs/literal/*/*/ignition.csv; do [ "$(tail -n +2 "$f" | wc -l)" -ge 10 ] && spread=$((spread + 1)); done
+[ "$spread" -ge 1 ] || { echo "FAIL: no run of the ensemble has 10 ignitions; the comparisons check no reaction"; exit 1; }
 if cmp -s a/runs/literal/seed1/run01-small/impacts.csv a/runs/literal/seed2/run01-small/impacts.csv; then
   echo "FAIL: seeds 1 and 2 gave the same trajectory"; exit 1
 fi

@@ -4,14 +4,28 @@
 # are already built with both sanitizers). Any ASan, LeakSanitizer or UBSan report fails the test: UBSan
 # halts on the first error, ASan aborts. Leaks inside Mesa's OSMesa/llvmpipe and LLVM (allocated once
 # per process by the GL driver, outside millviz) are suppressed by name in lsan.supp.
+#
+# What it leaves out, to keep CI short, each because shorter tests run the same millviz code under both
+# sanitizers (the tests themselves still run in the normal build):
+#   NoEscape.*                       the engine at 40 Hz for a long trajectory (stiff_suite's nu40 case)
+#   Determinism.OneAndTwoThreads*    the engine on 1 and 2 threads (cli_determinism runs both)
+#   Replay.IdenticalToOnline*        the replay of a long log (Replay.SaveLoadExtendGivesTheSameLog,
+#                                    Replay.EndStep*, and every CLI run with the reaction on)
+#   Proximity.SameIntervals*         the proximity log checked against a brute-force search
+#                                    (every CLI run with the reaction on writes the log)
+# The build has line tables only (-g1: file and line in every report, half the compile time of -g) and
+# only the targets the tests run (no benchmarks). Timeouts are scaled for the sanitizers' slowdown in
+# tests/CMakeLists.txt (MILLVIZ_TIMEOUT_SCALE).
 # Usage: run.sh <source folder> <build folder>
 set -eu
 src=$1; build=$2
 here=$(cd "$(dirname "$0")" && pwd)
-cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMILLVIZ_SANITIZE=ON > "$build.configure.log" 2>&1 \
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DMILLVIZ_SANITIZE=ON > "$build.configure.log" 2>&1 \
   || { cat "$build.configure.log"; exit 1; }
-cmake --build "$build" -j "$(nproc)" > "$build.build.log" 2>&1 || { tail -30 "$build.build.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" --target millviz millviz_unit_tests millviz_image_tests millviz_report_fixture > "$build.build.log" 2>&1 || { tail -30 "$build.build.log"; exit 1; }
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -LE 'sanitize|fuzz'
+ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -LE 'sanitize|fuzz' \
+  -E '^(NoEscape[.]|Determinism[.]OneAndTwoThreads|Replay[.]IdenticalToOnline|Proximity[.]SameIntervals)'
