@@ -1,8 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Timeouts below are for the normal build; the sanitized build (tests/sanitize/run.sh) runs 5-8 times
-# slower under ASan + UBSan, so there they are scaled.
+# The explicit timeouts below are for the normal build; in the sanitized build (tests/sanitize/run.sh)
+# tests run up to about 9 times slower under ASan + UBSan (cli_cluster: 30 s, 258 s), so there they are
+# four times as long (test discovery's 60 s is not scaled: listing the tests runs no simulation).
 if(MILLVIZ_SANITIZE)
   set(MILLVIZ_TIMEOUT_SCALE 4)
 else()
@@ -72,7 +73,7 @@ set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800 RUN_SERIAL
 # An ensemble through a real one-node Slurm cluster on localhost, started and stopped by the test (root,
 # slurm-wlm and munge from scripts/install-deps.sh); about 30 s
 add_test(NAME cli_cluster COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_cluster.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/cluster_scratch)
-set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT ${MILLVIZ_TIMEOUT_300})
+set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT ${MILLVIZ_TIMEOUT_300} ENVIRONMENT MILLVIZ_TIMEOUT_SCALE=${MILLVIZ_TIMEOUT_SCALE})
 
 # The snapshots and snapshots.pvd of a small real run read with VTK's own readers (vtkPolyDataReader,
 # vtkXMLPolyDataReader), from Debian's python3-vtk9, which installs for the system's python3.

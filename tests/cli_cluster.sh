@@ -127,9 +127,10 @@ done
 i=0; while [ ! -e "$traj" ] && [ $i -lt 400 ]; do sleep 0.025; i=$((i + 1)); done
 [ -e "$traj" ] || fail "task 1 saved no checkpoint"
 scancel "${job}_1"
-# (600 s: tasks 0 and 2 run their trajectories to the end, 5-8 times slower in the sanitized build)
-i=0; while [ -n "$(squeue -h -j "$job" 2> /dev/null)" ] && [ $i -lt 3000 ]; do sleep 0.2; i=$((i + 1)); done
-[ -z "$(squeue -h -j "$job" 2> /dev/null)" ] || { squeue; fail "the array did not end within 600 s"; }
+# (tasks 0 and 2 run their trajectories to the end: 120 s, times the timeout scale of the sanitized build)
+lim=$((120 * ${MILLVIZ_TIMEOUT_SCALE:-1}))
+i=0; while [ -n "$(squeue -h -j "$job" 2> /dev/null)" ] && [ $i -lt $((5 * lim)) ]; do sleep 0.2; i=$((i + 1)); done
+[ -z "$(squeue -h -j "$job" 2> /dev/null)" ] || { squeue; fail "the array did not end within $lim s"; }
 grep -q CANCELLED "$s/logs/task-1.log" || { cat "$s/logs/task-1.log"; fail "task 1 was not cancelled (finished before?); the test proves nothing"; }
 [ -e "$s/tasks/1/done.json" ] && fail "task 1 was cancelled halfway but left a done marker (collect would take it for done)"
 for t in 0 2; do [ -e "$s/tasks/$t/done.json" ] || { cat "$s/logs/task-$t.log"; fail "task $t did not finish"; }; done
@@ -157,16 +158,21 @@ first=$(sed -n 's/^    "\(runs\/[^"]*\)",\{0,1\}$/\1/p' "$s/tasks/1/done.json" |
 grep -q '"source": "cache, extended by this run"' "$s/$first/manifest.json" ||
   { grep '"source"' "$s/$first/manifest.json"; fail "the resubmitted task 1 did not resume from its checkpoint"; }
 
-# bit for bit: every output of the local ensemble (manifests without their timing and provenance fields)
+# bit for bit: every output of the local ensemble (manifests without their timing and provenance fields,
+# and how far the shared trajectory had been recorded when each run was written, steps_recorded and
+# proximity_intervals, which depend on where task 1 resumed)
 strip() { grep -v -E '"(wall_time_s|dem_wall_time_s|particle_steps_per_s|replay_ms|peak_memory_bytes|scene_source|source|file|steps_simulated_by_this_run|steps_recorded|proximity_intervals)"' "$1"; }
 n=0; bad=0
 for f in $(cd local && find . -type f ! -name plan.json ! -path './tasks/*' | sort); do
   n=$((n + 1))
   case $f in
-    */manifest.json) strip "local/$f" > m1; strip "$s/$f" > m2; cmp -s m1 m2 || { echo "FAIL: $f differs beyond timing and provenance"; diff m1 m2 | head; bad=1; } ;;
+    */manifest.json) strip "local/$f" > m1; strip "$s/$f" > m2; cmp -s m1 m2 || { echo "FAIL: $f differs beyond timing, provenance and the recorded length of its trajectory"; diff m1 m2 | head; bad=1; } ;;
     *) cmp -s "local/$f" "$s/$f" || { echo "FAIL: $f differs between the local and the Slurm ensemble"; bad=1; } ;;
   esac
 done
 [ $n -ge 40 ] || fail "only $n files compared"
+# and the other way: the Slurm ensemble has no run file the local one lacks
+(cd local && find runs -type f | sort) > files_local; (cd "$s" && find runs -type f | sort) > files_slurm
+cmp -s files_local files_slurm || { diff files_local files_slurm | head; fail "the Slurm ensemble's run files are not the local ensemble's"; }
 [ $bad = 0 ] || exit 1
 echo "ok: $n files of the Slurm ensemble (one task cancelled, one failed, both resubmitted) equal the local ensemble's"

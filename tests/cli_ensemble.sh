@@ -10,17 +10,22 @@ for r in run01 run04; do
   printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.25\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$r" > "$r-small.toml"
 done
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out a --no-progress > a.log 2>&1
-# the same, killed after 1 s (with its workers), then resumed
-MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress > b1.log 2>&1 &
+# the same, checkpointing every 0.02 s simulated, killed (with its workers) once a trajectory checkpoint
+# is in the cache, then resumed: at least one trajectory must be extended from its checkpoint
+MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress --checkpoint-every 0 > b1.log 2>&1 &
 pid=$!
-sleep 1
+i=0; while [ -z "$(find cache-b -name '*.traj' 2> /dev/null | head -1)" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
 kill -TERM "$pid" 2>/dev/null || true
 wait "$pid" 2>/dev/null || true
 sleep 0.5
 n=$(find b/runs -name manifest.json 2>/dev/null | wc -l)
-echo "killed with $n of 6 runs done"
+ck=$(find cache-b -name '*.traj' 2> /dev/null | wc -l)
+echo "killed with $n of 6 runs done and $ck trajectory checkpoints in the cache"
 [ "$n" -lt 6 ] || { echo "FAIL: the ensemble finished before it was killed; the test proves nothing"; exit 1; }
+[ "$ck" -ge 1 ] || { cat b1.log; echo "FAIL: no trajectory checkpoint in the cache when killed; nothing to resume"; exit 1; }
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress > b2.log 2>&1
+grep -l '"source": "cache, extended by this run"' $(find b/runs -name manifest.json) > /dev/null ||
+  { echo "FAIL: no run of the resumed ensemble was extended from a checkpoint"; exit 1; }
 for f in ensemble_runs.csv ensemble_summary.csv ensemble_pooled.csv; do
   cmp a/$f b/$f || { echo "FAIL: $f differs between the uninterrupted and the resumed ensemble"; exit 1; }
 done

@@ -6,13 +6,18 @@
 # per process by the GL driver, outside millviz) are suppressed by name in lsan.supp.
 #
 # What it leaves out, to keep CI short, each because shorter tests run the same millviz code under both
-# sanitizers (the tests themselves still run in the normal build):
-#   NoEscape.*                       the engine at 40 Hz for a long trajectory (stiff_suite's nu40 case)
-#   Determinism.OneAndTwoThreads*    the engine on 1 and 2 threads (cli_determinism runs both)
-#   Replay.IdenticalToOnline*        the replay of a long log (Replay.SaveLoadExtendGivesTheSameLog,
-#                                    Replay.EndStep*, and every CLI run with the reaction on)
-#   Proximity.SameIntervals*         the proximity log checked against a brute-force search
-#                                    (every CLI run with the reaction on writes the log)
+# sanitizers (the tests themselves still run in the normal build); what only the left-out test covers
+# is named after "only":
+#   NoEscape.*                       the engine at 40 Hz for a long trajectory (stiff_suite's nu40 case;
+#                                    only: the literal reading at 40 Hz, a pile started on the base)
+#   Determinism.OneAndTwoThreads*    the engine on 1 and 2 threads (cli_determinism runs both, design
+#                                    reading; only: the literal reading's constants)
+#   Replay.IdenticalToOnline*        the replay against the online reaction (Replay.EndStep*,
+#                                    Image.FigureChecksumsOnASmallRun and every CLI run with the reaction
+#                                    on replay; only: check_interval_steps > 1)
+#   Proximity.SameIntervals*         the proximity log against a brute-force search (every CLI run with
+#                                    the reaction on writes the log, `millviz run` on its own thread;
+#                                    only: skins other than the default, a 4-deep queue)
 # The build has line tables only (-g1: file and line in every report, half the compile time of -g) and
 # only the targets the tests run (no benchmarks). Timeouts are scaled for the sanitizers' slowdown in
 # tests/CMakeLists.txt (MILLVIZ_TIMEOUT_SCALE).
