@@ -3,9 +3,9 @@ include(GoogleTest)
 
 # The explicit timeouts below are for the normal build; in the sanitized build (tests/sanitize/run.sh)
 # tests run up to about 9 times slower under ASan + UBSan (cli_cluster: 30 s, 258 s), so there they are
-# four times as long (test discovery's 60 s is not scaled: listing the tests runs no simulation).
+# eight times as long (test discovery's 60 s is not scaled: listing the tests runs no simulation).
 if(MILLVIZ_SANITIZE)
-  set(MILLVIZ_TIMEOUT_SCALE 4)
+  set(MILLVIZ_TIMEOUT_SCALE 8)
 else()
   set(MILLVIZ_TIMEOUT_SCALE 1)
 endif()
@@ -58,7 +58,8 @@ set_tests_properties(cli_full_disk PROPERTIES LABELS unit)
 add_test(NAME cli_shared_cache COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_shared_cache.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/shared_cache_scratch)
 set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
 
-# The whole suite again, built with ASan + UBSan in build-asan/ (tests/sanitize/run.sh); not inside itself
+# The suite again (but four long tests, named in run.sh), built with ASan + UBSan in build-asan/
+# (tests/sanitize/run.sh); not inside itself
 if(NOT MILLVIZ_SANITIZE)
   add_test(NAME sanitized_suite COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sanitize/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-asan)
   # RUN_SERIAL: it builds and runs the suite on every core itself, so it does not share them with the others
@@ -92,7 +93,7 @@ if(MILLVIZ_PARAVIEW_TESTS)
   find_program(MILLVIZ_PVPYTHON pvpython REQUIRED)
   add_test(NAME paraview_pvd COMMAND ${MILLVIZ_PVPYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/paraview_pvd.py $<TARGET_FILE:millviz>
                                      ${CMAKE_CURRENT_BINARY_DIR}/paraview_scratch)
-  set_tests_properties(paraview_pvd PROPERTIES LABELS paraview TIMEOUT 300)
+  set_tests_properties(paraview_pvd PROPERTIES LABELS paraview TIMEOUT ${MILLVIZ_TIMEOUT_300})
 endif()
 
 # The report (millviz report) of a small real run in Debian's chromium, headless, over the DevTools

@@ -10,7 +10,7 @@ for r in run01 run04; do
   printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.25\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$r" > "$r-small.toml"
 done
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out a --no-progress > a.log 2>&1
-# the same, checkpointing every 0.02 s simulated, killed (with its workers) once a trajectory checkpoint
+# the same, checkpointing after every chunk of the trajectory (--checkpoint-every 0), killed (with its workers) once a trajectory checkpoint
 # is in the cache, then resumed: at least one trajectory must be extended from its checkpoint
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress --checkpoint-every 0 > b1.log 2>&1 &
 pid=$!

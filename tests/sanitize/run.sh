@@ -1,7 +1,7 @@
 #!/bin/sh
 # Builds millviz and its tests with AddressSanitizer and UndefinedBehaviorSanitizer (GCC) in their own
-# build folder and runs the whole suite there, except this test itself and the fuzz label (its harnesses
-# are already built with both sanitizers). Any ASan, LeakSanitizer or UBSan report fails the test: UBSan
+# build folder and runs the suite there, except this test itself, the fuzz label (its harnesses are
+# already built with both sanitizers) and the four long tests listed below. Any ASan, LeakSanitizer or UBSan report fails the test: UBSan
 # halts on the first error, ASan aborts. Leaks inside Mesa's OSMesa/llvmpipe and LLVM (allocated once
 # per process by the GL driver, outside millviz) are suppressed by name in lsan.supp.
 #
