@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
     if (*conv_cmd) return convergence_command(conv_scene, conv_dts, conv_schemes, conv_t_end, conv_t_short, conv_threads, conv_out);
     if (*fig_cmd && fig_seeds.seeds <= 1 && (fig_cmd->count("--reading") > 0 || fig_cmd->count("--jobs") > 0 ||
                                              fig_cmd->count("--ensemble") > 0)) {
-      // the seed-1 figures use the embedded scenes as they are (literal reading): say so rather than ignore it
+      // the seed-1 figures use the embedded scenes as they are, with their reading: say so rather than ignore it
       std::cerr << "millviz: figures: --reading, --jobs and --ensemble work with --seeds N (N > 1); the seed-1 figures "
                    "use the embedded scenes' reading (" << scenes_reading << ")\n";
       return kBadInput;

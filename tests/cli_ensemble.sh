@@ -10,8 +10,9 @@ for r in run01 run04; do
   printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.25\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$r" > "$r-small.toml"
 done
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out a --no-progress > a.log 2>&1
-# the same, checkpointing after every chunk of the trajectory (--checkpoint-every 0), killed (with its workers) once a trajectory checkpoint
-# is in the cache, then resumed: at least one trajectory must be extended from its checkpoint
+# the same, checkpointing after every chunk of the trajectory (--checkpoint-every 0), killed (with its
+# workers) once a trajectory checkpoint is in the cache, then resumed: at least one trajectory must be
+# extended from its checkpoint
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress --checkpoint-every 0 > b1.log 2>&1 &
 pid=$!
 i=0; while [ -z "$(find cache-b -name '*.traj' 2> /dev/null | head -1)" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done

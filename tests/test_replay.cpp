@@ -34,6 +34,10 @@ struct Set {
   int ci;
 };
 
+// A trajectory file in the temporary folder, named per process so that parallel test runs do not collide.
+std::filesystem::path temp_traj(const std::string& stem) {
+  return std::filesystem::temp_directory_path() / (stem + "_" + std::to_string(::getpid()) + ".traj");
+}
 }  // namespace
 
 TEST(Replay, IdenticalToOnlineForEveryParticle) {
@@ -88,7 +92,7 @@ TEST(Replay, SaveLoadExtendGivesTheSameLog) {
   whole.extend(end);
   Trajectory first(scene, needs, 2);
   first.extend(mid);
-  const auto path = std::filesystem::temp_directory_path() / ("millviz_replay_test_" + std::to_string(::getpid()) + ".traj");
+  const auto path = temp_traj("millviz_replay_test");
   first.save(path);
   auto resumed = Trajectory::load(path, scene, 1);
   auto key = [](const ProximityInterval& v) { return std::tuple(v.i, v.j, v.first, v.last); };
@@ -124,7 +128,7 @@ TEST(Replay, CorruptTrajectoryFileIsNamed) {
   TrajectoryNeeds needs;
   Trajectory t(scene, needs, 1);
   t.extend(10);
-  const auto path = std::filesystem::temp_directory_path() / ("millviz_corrupt_test_" + std::to_string(::getpid()) + ".traj");
+  const auto path = temp_traj("millviz_corrupt_test");
   t.save(path);
   {
     std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
@@ -157,7 +161,7 @@ TEST(Replay, MutatedTrajectoryFilesAreRefusedNotCrashed) {
   needs.frame_steps = {std::lround(0.03 / scene.dt_s)};
   Trajectory tr(scene, needs, 1);
   tr.extend(std::lround(0.06 / scene.dt_s));
-  const fs::path f = fs::temp_directory_path() / ("millviz_mutate_" + std::to_string(::getpid()) + ".traj");
+  const fs::path f = temp_traj("millviz_mutate");
   tr.save(f);
   std::ifstream in(f, std::ios::binary);
   const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
