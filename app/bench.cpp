@@ -80,6 +80,7 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   if (mode == "proximity" || mode == "proximity-thread") {
     prox = ProximityRecorder::for_scene(shared_proximity_thresholds(s), s);
     prox->set_own_thread(mode == "proximity-thread");
+    prox->set_timing(true);
     loop.add(Trigger::always(), [&](const Simulation& sm) { prox->after_step(sm); });
   }
   std::vector<double> rates;
@@ -99,6 +100,13 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
                   prox->interval_count());
     std::printf("\n");
     std::fflush(stdout);
+  }
+  if (prox) {
+    const auto pt = prox->phase_times();
+    const double us = pt.steps > 0 ? 1e6 / pt.steps : 0;
+    std::printf("proximity log per step (all reps, wall time): mean position and scan %.1f us, re-anchoring %.1f us, "
+                "band test %.1f us, exact checks %.1f us\n", pt.mean_and_scan_s * us, pt.reanchor_s * us, pt.band_s * us,
+                pt.exact_s * us);
   }
   std::sort(rates.begin(), rates.end());
   std::printf("median of %d reps (min %.4g, max %.4g)\n", reps, rates.front(), rates.back());

@@ -1,6 +1,7 @@
 #include "proximity.h"
 
 #include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -376,6 +377,14 @@ void ProximityRecorder::after_step(const Simulation& sim) {
 void ProximityRecorder::record(long st) {
   // The powder's mean position [m]: pair distances do not change under a common translation, and the
   // granular body travels between the bases as a whole, so anchors are relative to it.
+  using TimeClock = std::chrono::steady_clock;
+  const auto t0 = timing_ ? TimeClock::now() : TimeClock::time_point{};
+  auto lap = [&, last = t0](double& into) mutable {  // adds the time since the last lap to `into` [s]
+    if (!timing_) return;
+    const auto now = TimeClock::now();
+    into += std::chrono::duration<double>(now - last).count();
+    last = now;
+  };
   double tx = 0, ty = 0, tz = 0;
   for (int id = 0; id < n_; ++id) tx += px_[id], ty += py_[id], tz += pz_[id];
   shift_ = {tx / n_, ty / n_, tz / n_};
@@ -394,7 +403,9 @@ void ProximityRecorder::record(long st) {
     const double ex = px_[id] - shift_[0] - a.x, ey = py_[id] - shift_[1] - a.y, ez = pz_[id] - shift_[2] - a.z;
     if (!(ex * ex + ey * ey + ez * ez <= lim2)) fast.push_back(id);
   }
+  lap(times_.mean_and_scan_s);
   for (int id : fast) reanchor(id);
+  lap(times_.reanchor_s);
   // Every candidate pair against the band of its level; only pairs outside it are checked exactly (a
   // first pass over plain arrays collects them).
   std::vector<std::uint32_t>& due = due_scratch_;
@@ -420,7 +431,10 @@ void ProximityRecorder::record(long st) {
       nd += !(lo[k] < s2 && s2 < hi[k]);
     }
   }
+  lap(times_.band_s);
   for (std::size_t q = 0; q < nd; ++q) check_pair(due[q], st);
+  lap(times_.exact_s);
+  times_.steps += timing_ ? 1 : 0;
 }
 
 std::vector<ProximityInterval> ProximityRecorder::intervals(std::size_t k, long last_step) const {

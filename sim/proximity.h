@@ -70,6 +70,17 @@ class ProximityRecorder {
       if (k0_[p] <= k) f(ProximityInterval{ci_[p], cj_[p], start_[p * d_.size() + k], last_step});
   }
   std::size_t candidate_pairs() const { return drain(), ci_.size(); }
+  // Where the recording time goes (`millviz bench --mode proximity`; off unless set_timing(true)):
+  // wall time [s] summed over the steps recorded with timing on, per part of record().
+  struct PhaseTimes {
+    long steps = 0;
+    double mean_and_scan_s = 0;  // the mean position and the scan for bodies past half a skin
+    double reanchor_s = 0;       // re-anchoring those bodies (their pairs dropped and added)
+    double band_s = 0;           // every candidate pair against its band
+    double exact_s = 0;          // the exact checks of the pairs outside their band
+  };
+  void set_timing(bool on) { timing_ = on; }
+  PhaseTimes phase_times() const { return drain(), times_; }
   long builds() const { return drain(), builds_; }            // full candidate builds (the first step, after a load)
   long anchors() const { return drain(), anchors_; }          // bodies re-anchored
   long drops() const { return drain(), drops_; }              // candidate pairs dropped at re-anchorings
@@ -110,6 +121,8 @@ class ProximityRecorder {
   std::vector<std::uint32_t> due_scratch_;  // scratch: pairs to check exactly this step
   std::uint64_t stamp_ = 0;
   bool built_ = false;
+  bool timing_ = false;
+  PhaseTimes times_;
   long builds_ = 0, anchors_ = 0, drops_ = 0, pair_checks_ = 0;
   std::vector<std::int32_t> ci_, cj_;  // candidate pairs, i < j
   std::vector<std::uint8_t> k0_;       // per pair: first threshold index in range (K = size of d_: none)
