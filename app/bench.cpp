@@ -19,17 +19,26 @@ namespace millviz {
 namespace fs = std::filesystem;
 
 namespace {
-// The bench scene: the scene with another reading and/or N particles. For N particles the initial array
-// is packed closer, so that it fits the same vial: a cubic lattice of spacing (pi R^2 L / N)^(1/3) over
-// 90 % of the vial's radius and length (same particle size and mass).
-Scene bench_scene(const std::string& scene_arg, const std::string& reading_arg, int particles) {
+// The bench scene: the scene with another reading and/or N particles. For N particles in the same vial
+// the initial array is packed closer, so that it fits: a cubic lattice of spacing (pi R^2 L / N)^(1/3)
+// over 90 % of the vial's radius and length (same particle size and mass), so the powder is N / N0 times
+// denser. With the vial scaled, every length of the vial and of the initial array (radius, length, the
+// array's disc radius and first layer, the ball's start) is (N / N0)^(1/3) times the scene's and the
+// lattice spacing is kept: the same powder density, the same particle and ball.
+Scene bench_scene(const std::string& scene_arg, const std::string& reading_arg, int particles, bool scale_vial) {
   Scene s = load_scene(scene_arg);
   const std::string reading = reading_arg.empty() ? s.reading : reading_arg;  // empty: the scene's own
   if (reading == s.reading && particles <= 0) return s;
   if (s.source.rfind("scenes/", 0) != 0)
     throw SceneError("--reading and --particles work with embedded scenes; set them in " + s.source);
   std::string text = "base = \"" + s.name + "\"\n[contacts]\nreading = \"" + reading + "\"\n";
-  if (particles > 0) {
+  if (particles > 0 && scale_vial) {
+    const double f = std::cbrt(static_cast<double>(particles) / s.particle_count);  // [-] length factor
+    text += "[vial]\nradius_m = " + fmt(f * s.vial_radius_m) + "\nlength_m = " + fmt(f * s.vial_length_m) +
+            "\n[charge]\nparticle_count = " + std::to_string(particles) + "\n[initial]\nblock_radius_m = " +
+            fmt(f * s.block_radius_m) + "\nblock_x_min_m = " + fmt(f * s.block_x_min_m) + "\nball_position_m = [" +
+            fmt(f * s.ball_position_m[0]) + ", " + fmt(f * s.ball_position_m[1]) + ", " + fmt(f * s.ball_position_m[2]) + "]\n";
+  } else if (particles > 0) {
     const double R = 0.9 * (s.vial_radius_m - s.particle_radius_m()), L = 0.9 * (s.vial_length_m - s.particle_diameter_m);
     const double a = std::min(s.lattice_spacing_m, std::cbrt(kPi * R * R * L / particles));
     text += "[charge]\nparticle_count = " + std::to_string(particles) + "\n[initial]\nlattice_spacing_m = " + fmt(a) +
@@ -40,8 +49,10 @@ Scene bench_scene(const std::string& scene_arg, const std::string& reading_arg, 
 }  // namespace
 
 int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
-                  const std::string& mode, const std::string& trajectory_file, int particles) {
-  Scene s = bench_scene(scene_arg, reading, particles);
+                  const std::string& mode, const std::string& trajectory_file, int particles, const std::string& vial) {
+  if (vial == "scaled" && particles <= 0)
+    throw SceneError("--vial scaled needs --particles N (the particle count the vial is scaled to)");
+  Scene s = bench_scene(scene_arg, reading, particles, vial == "scaled");
   if (mode == "replay") {
     const fs::path f = trajectory_file.empty() ? TrajectoryStore(TrajectoryStore::default_dir()).file_for(s) : fs::path(trajectory_file);
     if (!fs::exists(f)) throw SceneError("no cached trajectory for " + s.name + " (" + f.string() + "): run `millviz run " + s.name + "` first");
@@ -70,8 +81,9 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   opt.threads = threads;
   Simulation sim(s, opt);
   const long relax = std::lround(2.0 * s.period_s() / s.dt_s);
-  std::printf("bench: %d particles + 1 ball, nu = %g Hz, reading = %s, wall scheme = %s, threads = %d, mode = %s\n",
-              s.particle_count, s.frequency_hz, s.reading.c_str(), wall_scheme_name(s.wall_scheme), threads, mode.c_str());
+  std::printf("bench: %d particles + 1 ball, nu = %g Hz, reading = %s, wall scheme = %s, threads = %d, mode = %s, "
+              "vial radius %g m and length %g m\n", s.particle_count, s.frequency_hz, s.reading.c_str(),
+              wall_scheme_name(s.wall_scheme), threads, mode.c_str(), s.vial_radius_m, s.vial_length_m);
   std::printf("relaxing for two swings (%ld steps)...\n", relax);
   std::fflush(stdout);
   StepLoop loop;

@@ -192,6 +192,11 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--particles", bench_particles,
                         "N particles in the same vial (initial array packed to fit; same particle size), to show cost O(N)")
       ->check(CLI::Range(1, 200000));
+  std::string bench_vial = "same";
+  bench_cmd->add_option("--vial", bench_vial,
+                        "with --particles: same (the scene's vial, a denser powder) or scaled (every length times "
+                        "(N/N0)^(1/3): the same powder density)")
+      ->check(CLI::IsMember({"same", "scaled"}));
   bench_cmd->add_option("--reps", bench_reps, "repetitions (the median is reported)")->check(CLI::Range(1, 101));
   std::string bench_mode = "step";
   bench_cmd->add_option("--mode", bench_mode,
@@ -264,7 +269,7 @@ int main(int argc, char** argv) {
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
     if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file,
-                                         bench_particles);
+                                         bench_particles, bench_vial);
   } catch (const SceneError& e) {
     std::cerr << "millviz: " << e.what() << "\n";
     return kBadInput;

@@ -72,6 +72,7 @@ int report_command(const std::string& out_dir);
 // "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
 // `trajectory_file` (replay mode): a trajectory file to replay on instead of the scene's cache entry.
 int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
-                  const std::string& mode, const std::string& trajectory_file = "", int particles = 0);
+                  const std::string& mode, const std::string& trajectory_file = "", int particles = 0,
+                  const std::string& vial = "same");
 
 }  // namespace millviz

@@ -34,6 +34,8 @@ check 2 "multi.toml:3: key [charge] particle_count = -5 is out of range" run "$t
 for text in 'multi.toml:5: key [integration] dt_s = "fast" must be a number' "multi.toml:9: key [reaction] alpha_min" "multi.toml:7: unknown key [vial] radius_mm"; do
   grep -qF -- "$text" "$tmp/stderr" || { echo "FAIL: the several-errors file does not report '$text'"; cat "$tmp/stderr"; fail=1; }
 done
+check 2 "--vial scaled needs --particles N" bench --vial scaled
+check 2 "--vial: wide not in" bench --particles 10 --vial wide
 check 2 "--gl: vulkan not in" run run01 --gl vulkan --out "$tmp/out13"
 nothing "$tmp/out13"
 # report: an outputs folder that does not exist
