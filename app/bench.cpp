@@ -107,8 +107,8 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
     std::printf("rep %d: %ld steps in %.3f s, %.4g particle-steps/s, %ld neighbour builds, %zu pairs in list", r + 1,
                 steps, el, rate, sim.neighbour_builds() - b0, sim.neighbour_pairs());
     if (prox)
-      std::printf(", proximity: %ld candidate builds, %ld re-anchorings, %ld pairs dropped, %zu candidate pairs, %.4g exact pair checks per step, %zu intervals",
-                  prox->builds(), prox->anchors(), prox->drops(), prox->candidate_pairs(), static_cast<double>(prox->pair_checks()) / ((r + 1) * steps),
+      std::printf(", proximity: %ld candidate-list builds, %zu candidate pairs, %.4g exact pair checks per step, %zu intervals",
+                  prox->builds(), prox->candidate_pairs(), static_cast<double>(prox->pair_checks()) / ((r + 1) * steps),
                   prox->interval_count());
     std::printf("\n");
     std::fflush(stdout);
@@ -116,8 +116,8 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   if (prox) {
     const auto pt = prox->phase_times();
     const double us = pt.steps > 0 ? 1e6 / pt.steps : 0;
-    std::printf("proximity log per step (all reps, wall time): mean position and scan %.1f us, re-anchoring %.1f us, "
-                "band test %.1f us, exact checks %.1f us\n", pt.mean_and_scan_s * us, pt.reanchor_s * us, pt.band_s * us,
+    std::printf("proximity log per step (all reps, wall time): mean position and scan %.1f us, list builds %.1f us, "
+                "band test %.1f us, exact checks %.1f us\n", pt.mean_and_scan_s * us, pt.build_s * us, pt.band_s * us,
                 pt.exact_s * us);
   }
   std::sort(rates.begin(), rates.end());

@@ -1,7 +1,7 @@
 // A dense grid of cubic cells over a box, filled by a counting sort (x fastest, bodies in ascending index
 // within a cell). One type serves the engine's neighbour list (Simulation::build_neighbours) and the
 // online reaction's propagation check (OnlineReaction::propagate); the proximity log (ProximityRecorder)
-// uses only its cells, for a grid of anchors kept in linked lists. Positions outside the box fall in its edge cells: clamping keeps two
+// sweeps it to build its candidate pairs. Positions outside the box fall in its edge cells: clamping keeps two
 // bodies closer than a cell edge in cells at most one apart along every axis, so no query misses them.
 #pragma once
 
@@ -46,6 +46,8 @@ class CellGrid {
   void sort(const std::vector<int>& cell_of);
   // Bodies in cell order (the order of the last sort).
   const std::vector<int>& order() const { return order_; }
+  // The first place in order() of cell c's bodies (c from 0 to cell_count(): the end).
+  int cell_start(long c) const { return start_[static_cast<std::size_t>(c)]; }
 
   // Calls f(j) for the bodies of the 2x2x2 cells from `octant` (Place::octant): per (z, y) row the two
   // cells along x are adjacent in the sorted order, so four contiguous ranges. Enough for every body

@@ -17,7 +17,7 @@ namespace millviz {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr long kMaxAnchorCells = 1L << 22;  // anchor-grid cells beyond which the cells grow
+constexpr long kMaxCells = 1L << 22;  // build-grid cells beyond which the cells grow
 }  // namespace
 
 ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r, int n, double hx, double hr,
@@ -46,198 +46,118 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
     band_hi_[k] = k < K ? in2_[k] : kInf;
   }
   px_.resize(n_), py_.resize(n_), pz_.resize(n_);
-  node_.assign(n_, AnchorNode{});
+  kx_.assign(n_, 0.0), ky_.assign(n_, 0.0), kz_.assign(n_, 0.0);
+  cell_scratch_.assign(n_, 0);
+  sx_.resize(n_), sy_.resize(n_), sz_.resize(n_);
   mark_.assign(n_, 0);
-  pairs_of_.resize(n_);
-  // Anchor grid (its cells only; the bodies are in linked lists, head_) over twice the vial's extent plus
-  // the search radius, positions being relative to the mean: cells of at least the largest search radius,
-  // 2 r + d_max + 2 skin [m] (a re-anchored body's reach 2 r + d_max + 1.5 skin plus the half skin the
-  // others may be from their anchors); a search visits only the cells that meet its ball.
-  const double search = two_r + d_.back() + 2.0 * skin_;  // [m]
-  const std::array<double, 3> half = {2 * hx_ + search, 2 * hr_ + search, 2 * hr_ + search};
-  grid_ = CellGrid::covering({-half[0], -half[1], -half[2]}, half, search, kMaxAnchorCells);
-  head_.assign(static_cast<std::size_t>(grid_.cell_count()), -1);
-  gcell_of_.assign(n_, -1);
+  mark_pair_.assign(n_, -1);
+  // The build's grid: cells of at least the reach 2 r + d_max + skin [m] over the vial (centred on the
+  // origin, bases at x = -+hx, radius hr), so a pair within reach lies in cells at most one apart.
+  const double reach = two_r + d_.back() + skin_;  // [m]
+  grid_ = CellGrid::covering({-hx_, -hr_, -hr_}, {hx_, hr_, hr_}, reach, kMaxCells);
 }
 
-void ProximityRecorder::grid_insert(int id, int cell) {
-  gcell_of_[id] = cell;
-  AnchorNode& a = node_[id];
-  a.prev = -1;
-  a.next = head_[cell];
-  if (head_[cell] >= 0) node_[head_[cell]].prev = id;
-  head_[cell] = id;
-}
-
-void ProximityRecorder::grid_remove(int id) {
-  const int c = gcell_of_[id];
-  if (c < 0) return;
-  const AnchorNode& a = node_[id];
-  if (a.prev >= 0) node_[a.prev].next = a.next;
-  else head_[c] = a.next;
-  if (a.next >= 0) node_[a.next].prev = a.prev;
-  gcell_of_[id] = -1;
-}
-
-template <class F>
-void ProximityRecorder::for_each_anchor_within(double x, double y, double z, double radius, F&& f) const {
-  // Calls f(j) for every body whose anchor lies within `radius` [m] of (x, y, z), mean-relative. Only the
-  // cells that meet that ball are visited: per axis, the distance to a cell's interval, the first and last
-  // cells extending to infinity (they hold the clamped anchors), so a skipped cell holds none.
-  const double p[3] = {x, y, z};
-  const auto& lo0 = grid_.lo_m();
-  const auto& n = grid_.dims();
-  const double cell = grid_.cell_m();
-  int c0[3];
-  double d2[3][8];  // per axis: squared distance [m^2] to the visited cells (at most 8 per axis)
-  int nc[3];
-  for (int a = 0; a < 3; ++a) {
-    const double lo = (p[a] - radius - lo0[a]) / cell, hi = (p[a] + radius - lo0[a]) / cell;
-    c0[a] = static_cast<int>(std::clamp(std::floor(lo), 0.0, n[a] - 1.0));
-    const int c1 = static_cast<int>(std::clamp(std::floor(hi), 0.0, n[a] - 1.0));
-    nc[a] = c1 - c0[a] + 1;  // cells are at least the largest radius: at most 3 (4 with rounding) per axis
-    if (nc[a] > 8) throw std::logic_error("proximity log: search radius above the anchor cells' edge");
-    for (int k = 0; k < nc[a]; ++k) {
-      const int c = c0[a] + k;
-      const double clo = c == 0 ? -kInf : lo0[a] + c * cell, chi = c == n[a] - 1 ? kInf : lo0[a] + (c + 1) * cell;
-      const double d = std::max({0.0, clo - p[a], p[a] - chi});
-      d2[a][k] = d * d;
-    }
-  }
-  const double r2 = radius * radius;
-  for (int kz = 0; kz < nc[2]; ++kz)
-    for (int ky = 0; ky < nc[1]; ++ky) {
-      const double ryz = d2[2][kz] + d2[1][ky];
-      if (ryz > r2) continue;
-      const int row = ((c0[2] + kz) * n[1] + c0[1] + ky) * n[0] + c0[0];
-      for (int kx = 0; kx < nc[0]; ++kx) {
-        if (ryz + d2[0][kx] > r2) continue;
-        for (int j = head_[row + kx]; j >= 0;) {
-          const AnchorNode& a = node_[j];
-          const double ex = a.x - x, ey = a.y - y, ez = a.z - z;
-          if (ex * ex + ey * ey + ez * ez <= r2) f(j);
-          j = a.next;
-        }
-      }
-    }
-}
-
-void ProximityRecorder::add_pair(int a, int b) {
-  const auto p = static_cast<std::int32_t>(ci_.size());
-  ci_.push_back(std::min(a, b)), cj_.push_back(std::max(a, b));
-  k0_.push_back(static_cast<std::uint8_t>(d_.size()));  // out of range at the previous step
-  start_.insert(start_.end(), d_.size(), 0);
-  pairs_of_[a].push_back(p);
-  pairs_of_[b].push_back(p);
-}
-
-void ProximityRecorder::remove_pair(std::size_t p) {
-  auto erase = [&](int body, std::size_t idx) {
-    auto& v = pairs_of_[body];
-    auto it = std::find(v.begin(), v.end(), static_cast<std::int32_t>(idx));
-    *it = v.back();
-    v.pop_back();
-  };
-  auto rename = [&](int body, std::size_t from, std::size_t to) {
-    auto& v = pairs_of_[body];
-    *std::find(v.begin(), v.end(), static_cast<std::int32_t>(from)) = static_cast<std::int32_t>(to);
-  };
-  erase(ci_[p], p), erase(cj_[p], p);
-  const std::size_t last = ci_.size() - 1, K = d_.size();
-  if (p != last) {  // the last pair takes the freed slot
-    rename(ci_[last], last, p), rename(cj_[last], last, p);
-    ci_[p] = ci_[last], cj_[p] = cj_[last], k0_[p] = k0_[last];
-    std::copy(start_.begin() + last * K, start_.begin() + (last + 1) * K, start_.begin() + p * K);
-  }
-  ci_.pop_back(), cj_.pop_back(), k0_.pop_back();
-  start_.resize(last * K);
-}
-
-void ProximityRecorder::full_build(long step) {
-  // Candidate pairs: centre distance <= 2 r + d_max + skin [m]; every anchor at its body's position.
-  const double reach = 2 * r_ + d_.back() + skin_, reach2 = reach * reach;
+void ProximityRecorder::build() {
+  // Candidate pairs: centre distance <= 2 r + d_max + skin (a relative 1e-9 above, for rounding) [m], from
+  // a sweep of the grid; each body's position relative to the mean is kept. The old list's open pairs
+  // (in range of a threshold at the previous step, or loaded from a checkpoint) keep their state.
   const std::size_t K = d_.size();
-  std::fill(head_.begin(), head_.end(), -1);
-  for (int id = 0; id < n_; ++id) {
-    AnchorNode& a = node_[id];
-    a.x = px_[id] - shift_[0], a.y = py_[id] - shift_[1], a.z = pz_[id] - shift_[2];
-    grid_insert(id, grid_.cell_at(a.x, a.y, a.z));
+  const double reach = (2 * r_ + d_.back() + skin_) * (1 + 1e-9), reach2 = reach * reach;  // [m], [m^2]
+  for (int id = 0; id < n_; ++id) kx_[id] = px_[id] - shift_[0], ky_[id] = py_[id] - shift_[1], kz_[id] = pz_[id] - shift_[2];
+  // The old list's open pairs, by body (both ends).
+  const std::size_t P = ci_.size();
+  std::vector<std::uint32_t>& open = open_scratch_;  // first collected without branches, then by body
+  open.resize(P);
+  std::size_t no = 0;
+  for (std::size_t p = 0; p < P; ++p) {
+    open[no] = static_cast<std::uint32_t>(p);
+    no += k0_[p] < K;
   }
-  // the open state carried over (the open pairs a checkpoint loaded), by pair
-  std::vector<std::int32_t> oi, oj;
-  std::vector<std::uint8_t> ok;
-  std::vector<std::int64_t> os;
-  for (std::size_t p = 0; p < ci_.size(); ++p) {
-    if (k0_[p] == K) continue;
-    oi.push_back(ci_[p]), oj.push_back(cj_[p]), ok.push_back(k0_[p]);
-    os.insert(os.end(), start_.begin() + p * K, start_.begin() + (p + 1) * K);
+  open_head_.assign(static_cast<std::size_t>(n_) + 1, 0);
+  for (std::size_t e = 0; e < no; ++e) ++open_head_[ci_[open[e]] + 1], ++open_head_[cj_[open[e]] + 1];
+  for (int i = 0; i < n_; ++i) open_head_[i + 1] += open_head_[i];
+  open_other_.resize(static_cast<std::size_t>(open_head_[n_]));
+  open_pair_.resize(open_other_.size());
+  open_fill_.assign(open_head_.begin(), open_head_.end() - 1);
+  for (std::size_t e = 0; e < no; ++e) {
+    const std::size_t p = open[e];
+    const int i = ci_[p], j = cj_[p];
+    open_other_[open_fill_[i]] = j, open_pair_[open_fill_[i]++] = static_cast<std::int32_t>(p);
+    open_other_[open_fill_[j]] = i, open_pair_[open_fill_[j]++] = static_cast<std::int32_t>(p);
   }
-  std::unordered_map<std::uint64_t, std::size_t> open;
-  for (std::size_t q = 0; q < oi.size(); ++q)
-    open.emplace((static_cast<std::uint64_t>(oi[q]) << 32) | static_cast<std::uint32_t>(oj[q]), q);
-  std::vector<char> carried(oi.size(), 0);
-  ci_.clear(), cj_.clear(), k0_.clear(), start_.clear();
-  for (auto& v : pairs_of_) v.clear();
-  auto take_open = [&](std::size_t q) {
-    k0_.back() = ok[q];
-    std::copy(os.begin() + q * K, os.begin() + (q + 1) * K, start_.end() - K);
-    carried[q] = 1;
-  };
-  for (int i = 0; i < n_; ++i) {
-    // anchors are the positions here, so the anchors within reach (and a hair) hold every pair
-    for_each_anchor_within(node_[i].x, node_[i].y, node_[i].z, reach * (1 + 1e-9) + 1e-12, [&](int j) {
-      if (j <= i) return;
-      const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-      if (!(ex * ex + ey * ey + ez * ez <= reach2)) return;
-      add_pair(i, j);
-      if (!open.empty()) {
-        auto it = open.find((static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint32_t>(j));
-        if (it != open.end()) take_open(it->second);
+  // Bodies in cell order, their positions copied in that order.
+  for (int id = 0; id < n_; ++id) cell_scratch_[id] = grid_.place(px_[id], py_[id], pz_[id]).cell;
+  grid_.sort(cell_scratch_);
+  const std::vector<int>& order = grid_.order();
+  for (int k = 0; k < n_; ++k) sx_[k] = px_[order[k]], sy_[k] = py_[order[k]], sz_[k] = pz_[order[k]];
+  // The sweep: each pair once, found from the body that comes first in the cell order.
+  found_.clear();
+  std::size_t carried = 0;  // open pairs of the old list found again
+  hits_.resize(static_cast<std::size_t>(n_));
+  const double* __restrict X = sx_.data();
+  const double* __restrict Y = sy_.data();
+  const double* __restrict Z = sz_.data();
+  int* __restrict hit = hits_.data();
+  const auto& dims = grid_.dims();
+  const int nx = dims[0], ny = dims[1], nz = dims[2];
+  auto idx = [&](int x, int y, int z) { return (static_cast<long>(z) * ny + y) * nx + x; };
+  for (int k = 0; k < n_; ++k) {
+    const int a = order[k];
+    const double xa = X[k], ya = Y[k], za = Z[k];
+    int nh = 0;
+    auto visit = [&](int m0, int m1) {  // the places [m0, m1) of the cell order within reach, into hit[]
+      for (int m = m0; m < m1; ++m) {
+        const double ex = xa - X[m], ey = ya - Y[m], ez = za - Z[m];
+        hit[nh] = m;
+        nh += ex * ex + ey * ey + ez * ez <= reach2;
       }
-    });
+    };
+    // The bodies after a in its cell and the next cell along x, then the rows of cells after a's row (x
+    // fastest, then y, then z): half of the 3 x 3 x 3 cells around a's cell, a cell being at least the reach.
+    const long c = cell_scratch_[a];
+    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny), cz = static_cast<int>(c / (static_cast<long>(nx) * ny));
+    const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
+    visit(k + 1, grid_.cell_start(idx(x1, cy, cz) + 1));
+    if (cy + 1 < ny) visit(grid_.cell_start(idx(x0, cy + 1, cz)), grid_.cell_start(idx(x1, cy + 1, cz) + 1));
+    if (cz + 1 < nz)
+      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y)
+        visit(grid_.cell_start(idx(x0, y, cz + 1)), grid_.cell_start(idx(x1, y, cz + 1) + 1));
+    if (nh == 0) continue;
+    ++stamp_;  // a's open pairs of the old list, marked on their other bodies
+    for (std::int64_t e = open_head_[a]; e < open_head_[a + 1]; ++e) mark_[open_other_[e]] = stamp_, mark_pair_[open_other_[e]] = open_pair_[e];
+    for (int h = 0; h < nh; ++h) {
+      const int b = order[hit[h]];
+      const bool was_open = mark_[b] == stamp_;
+      carried += was_open;
+      found_.push_back({std::min(a, b), std::max(a, b), was_open ? mark_pair_[b] : -1});
+    }
   }
-  // an open pair now beyond the reach (it jumped out of range within one step) stays until the check
-  // below closes its intervals
-  for (std::size_t q = 0; q < oi.size(); ++q)
-    if (!carried[q]) add_pair(oi[q], oj[q]), take_open(q);
-  for (std::size_t p = 0; p < ci_.size(); ++p) check_pair(p, step);  // every pair, exactly, at this step
+  // An open pair now beyond the reach (it jumped out of range within one step) stays until the band
+  // check of this step closes its intervals. (Rare: looked for only when some open pair was not found.)
+  if (carried < no) {
+    carried_.assign(P, 0);
+    for (const Found& f : found_)
+      if (f.old >= 0) carried_[static_cast<std::size_t>(f.old)] = 1;
+    for (std::size_t q = 0; q < P; ++q)
+      if (k0_[q] != K && !carried_[q]) found_.push_back({ci_[q], cj_[q], static_cast<std::int32_t>(q)});
+  }
+  // The new list, in the buffers of the one before it.
+  const std::size_t Q = found_.size();
+  next_i_.resize(Q), next_j_.resize(Q), next_k0_.resize(Q), next_start_.resize(Q * K);
+  for (std::size_t p = 0; p < Q; ++p) {
+    const Found& f = found_[p];
+    next_i_[p] = f.i, next_j_[p] = f.j;
+    if (f.old >= 0) {  // its level and the starts of its open intervals go on
+      const std::size_t q = static_cast<std::size_t>(f.old);
+      next_k0_[p] = k0_[q];
+      for (std::size_t t = k0_[q]; t < K; ++t) next_start_[p * K + t] = start_[q * K + t];
+    } else {
+      next_k0_[p] = static_cast<std::uint8_t>(K);  // out of range at the previous step (no start is read)
+    }
+  }
+  ci_.swap(next_i_), cj_.swap(next_j_), k0_.swap(next_k0_), start_.swap(next_start_);
   built_ = true;
   ++builds_;
-}
-
-void ProximityRecorder::reanchor(int i) {
-  // Body i is anchored where it is now. Its pairs beyond rs = 2 r + d_max + 1.5 skin are dropped and every
-  // body within rs added: then a pair left out cannot come within 2 r + d_max before one of the two moves
-  // half a skin from its anchor (the other is within half a skin of its anchor, and was at the last
-  // re-anchoring of i). Anchors are within half a skin of their bodies, so the anchors within rs + half a
-  // skin of i hold every body within rs; a body not yet re-anchored this step may be farther from its
-  // anchor, but its own re-anchoring finds i.
-  const double rs = 2 * r_ + d_.back() + 1.5 * skin_ + 1e-9, rs2 = rs * rs;  // [m], 1 nm above rounding
-  const std::size_t K = d_.size();
-  AnchorNode& an = node_[i];
-  an.x = px_[i] - shift_[0], an.y = py_[i] - shift_[1], an.z = pz_[i] - shift_[2];
-  const int c = grid_.cell_at(an.x, an.y, an.z);
-  if (c != gcell_of_[i]) grid_remove(i), grid_insert(i, c);
-  ++anchors_;
-  ++stamp_;
-  mark_[i] = stamp_;
-  auto dist2 = [&](int j) {
-    const double ex = px_[i] - px_[j], ey = py_[i] - py_[j], ez = pz_[i] - pz_[j];
-    return ex * ex + ey * ey + ez * ez;
-  };
-  std::vector<std::size_t>& drop = drop_scratch_;
-  drop.clear();
-  for (std::int32_t p : pairs_of_[i]) {
-    const int j = ci_[p] == i ? cj_[p] : ci_[p];
-    mark_[j] = stamp_;
-    if (k0_[p] == K && dist2(j) > rs2) drop.push_back(static_cast<std::size_t>(p));  // out of range, far
-  }
-  std::sort(drop.begin(), drop.end(), std::greater<>());  // highest first: the slots moved are never pending
-  for (std::size_t p : drop) remove_pair(p);
-  drops_ += static_cast<long>(drop.size());
-  for_each_anchor_within(an.x, an.y, an.z, (rs + 0.5 * skin_) * (1 + 1e-9), [&](int j) {
-    if (mark_[j] != stamp_ && dist2(j) <= rs2) add_pair(i, j);
-  });
 }
 
 void ProximityRecorder::check_pair(std::size_t p, long st) {
@@ -376,7 +296,7 @@ void ProximityRecorder::after_step(const Simulation& sim) {
 
 void ProximityRecorder::record(long st) {
   // The powder's mean position [m]: pair distances do not change under a common translation, and the
-  // granular body travels between the bases as a whole, so anchors are relative to it.
+  // granular body travels between the bases as a whole, so the kept positions are relative to it.
   using TimeClock = std::chrono::steady_clock;
   const auto t0 = timing_ ? TimeClock::now() : TimeClock::time_point{};
   auto lap = [&, last = t0](double& into) mutable {  // adds the time since the last lap to `into` [s]
@@ -390,22 +310,21 @@ void ProximityRecorder::record(long st) {
   shift_ = {tx / n_, ty / n_, tz / n_};
   if (!std::isfinite(shift_[0] + shift_[1] + shift_[2]))  // the engine stops on a non-finite state first
     throw std::runtime_error("proximity log: a position is not finite at step " + std::to_string(st));
-  if (!built_) {
-    full_build(st);
-    return;
-  }
-  // Bodies past half a skin from their anchor (relative to the mean position) are re-anchored.
-  const double lim2 = 0.25 * skin_ * skin_;  // [m^2]
-  std::vector<int>& fast = fast_scratch_;
-  fast.clear();
-  for (int id = 0; id < n_; ++id) {
-    const AnchorNode& a = node_[id];
-    const double ex = px_[id] - shift_[0] - a.x, ey = py_[id] - shift_[1] - a.y, ez = pz_[id] - shift_[2] - a.z;
-    if (!(ex * ex + ey * ey + ez * ez <= lim2)) fast.push_back(id);
+  // The list is built again once a body is past half a skin from its kept position (relative to the mean).
+  bool again = !built_;
+  if (!again) {
+    const double lim2 = 0.25 * skin_ * skin_;  // [m^2]
+    const double sx = shift_[0], sy = shift_[1], sz = shift_[2];
+    int past = 0;
+    for (int id = 0; id < n_; ++id) {
+      const double ex = px_[id] - sx - kx_[id], ey = py_[id] - sy - ky_[id], ez = pz_[id] - sz - kz_[id];
+      past |= !(ex * ex + ey * ey + ez * ez <= lim2);
+    }
+    again = past != 0;
   }
   lap(times_.mean_and_scan_s);
-  for (int id : fast) reanchor(id);
-  lap(times_.reanchor_s);
+  if (again) build();
+  lap(times_.build_s);
   // Every candidate pair against the band of its level; only pairs outside it are checked exactly (a
   // first pass over plain arrays collects them).
   std::vector<std::uint32_t>& due = due_scratch_;
@@ -492,13 +411,8 @@ void ProximityRecorder::load(ByteReader& r) {
     std::sort(keys.begin(), keys.end());
     if (std::adjacent_find(keys.begin(), keys.end()) != keys.end()) r.fail("open proximity pair listed twice");
   }
-  // the open pairs are the candidate list until the first step's full build merges them into a new one
+  // the open pairs are the candidate list until the first step's build merges them into a new one
   ci_ = std::move(oi), cj_ = std::move(oj), k0_ = std::move(ok), start_ = std::move(os);
-  for (auto& v : pairs_of_) v.clear();
-  for (std::size_t p = 0; p < ci_.size(); ++p) {
-    pairs_of_[ci_[p]].push_back(static_cast<std::int32_t>(p));
-    pairs_of_[cj_[p]].push_back(static_cast<std::int32_t>(p));
-  }
   built_ = false;
 }
 

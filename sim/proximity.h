@@ -4,18 +4,17 @@
 // reaction, so the replay decides "in range" bit for bit as the online check does.
 //
 // How it stays cheap (README "Speed"):
-// - Candidate pairs: every pair that can be within 2 r + d_max is in a list, kept up to date per body.
-//   Each body has an anchor; a body past half a skin from its anchor is re-anchored where it is: its
-//   pairs now beyond 2 r + d_max + 1.5 skin are dropped and the bodies within that distance added,
-//   found in a grid of the anchors. A pair left out then cannot come within 2 r + d_max before one of
-//   its two bodies is re-anchored again, so the list never needs a full rebuild (only at the start and
-//   after a checkpoint is loaded).
+// - Candidate pairs: every pair within 2 r + d_max + skin [m] when the list was last built, found by a
+//   sweep of a cell grid. Each body's position relative to the powder's mean position is kept from that
+//   build; once one body is more than half a skin from its kept position, the list is built again. Until
+//   then a pair left out cannot have come within 2 r + d_max (its centre distance changed by at most the
+//   sum of its two bodies' displacements, less than a skin), so the list holds every pair in range. The
+//   mean position is used because the granular body crosses the vial as a whole, and a common
+//   translation changes no pair distance.
 // - Every step, every candidate pair's squared centre distance is compared with the band of its
 //   current threshold level (bounds a relative 1e-9 inside the thresholds); only a pair outside its
 //   band is checked exactly, with the online expression. So the log is the one an every-step check of
 //   every pair gives.
-// - Anchors are relative to the powder's mean position: the granular body crosses the vial as a whole,
-//   and a common translation changes no pair distance.
 #pragma once
 
 #include <array>
@@ -36,11 +35,12 @@ struct ProximityInterval {
 
 class ProximityRecorder {
  public:
-  // thresholds_m ascending; `skin_m`: candidate-list margin [m] (a body is re-anchored past half of it).
-  // The vial (half length along x, radius) [m] bounds the anchor grid: positions relative to the mean lie
-  // within twice its extent; any beyond fall in its edge cells.
+  // thresholds_m ascending; `skin_m`: candidate-list margin [m] (the list is built again once a body has
+  // moved half of it; 6e-4 m: fewest builds before the longer list costs more, README "Speed").
+  // The vial (half length along x, radius) [m] bounds the build's grid; bodies outside it fall in its
+  // edge cells.
   ProximityRecorder(std::vector<double> thresholds_m, double particle_radius_m, int particle_count,
-                    double vial_half_length_m, double vial_radius_m, double skin_m = 4.0e-4);
+                    double vial_half_length_m, double vial_radius_m, double skin_m = 6.0e-4);
   // The recorder for a scene's powder and vial.
   static std::unique_ptr<ProximityRecorder> for_scene(const std::vector<double>& thresholds_m, const Scene& s) {
     return std::make_unique<ProximityRecorder>(thresholds_m, s.particle_radius_m(), s.particle_count, s.half_length_m(),
@@ -74,16 +74,14 @@ class ProximityRecorder {
   // wall time [s] summed over the steps recorded with timing on, per part of record().
   struct PhaseTimes {
     long steps = 0;
-    double mean_and_scan_s = 0;  // the mean position and the scan for bodies past half a skin
-    double reanchor_s = 0;       // re-anchoring those bodies (their pairs dropped and added)
+    double mean_and_scan_s = 0;  // the mean position and the scan for a body past half a skin
+    double build_s = 0;          // building the candidate list again
     double band_s = 0;           // every candidate pair against its band
     double exact_s = 0;          // the exact checks of the pairs outside their band
   };
   void set_timing(bool on) { timing_ = on; }
   PhaseTimes phase_times() const { return drain(), times_; }
-  long builds() const { return drain(), builds_; }            // full candidate builds (the first step, after a load)
-  long anchors() const { return drain(), anchors_; }          // bodies re-anchored
-  long drops() const { return drain(), drops_; }              // candidate pairs dropped at re-anchorings
+  long builds() const { return drain(), builds_; }            // candidate-list builds (the first step, then each time a body passed half a skin)
   long pair_checks() const { return drain(), pair_checks_; }  // exact pair checks
   void save(ByteWriter& w) const;  // closed intervals and the open state (the candidate list is rebuilt)
   void load(ByteReader& r);
@@ -93,15 +91,8 @@ class ProximityRecorder {
   void record(long step);  // one step from the positions in px_, py_, pz_
   void drain() const;      // waits until every queued step is recorded; rethrows the thread's failure
   std::unique_ptr<Async> async_;
-  void full_build(long step);
-  void reanchor(int i);
-  void add_pair(int a, int b);
-  void remove_pair(std::size_t p);
+  void build();  // the candidate list from this step's positions, the open intervals carried over
   void check_pair(std::size_t p, long step);  // exact check at `step`: intervals opened or closed
-  void grid_insert(int id, int cell);
-  void grid_remove(int id);
-  template <class F>
-  void for_each_anchor_within(double x, double y, double z, double radius, F&& f) const;
   std::vector<double> d_;
   double r_;
   int n_;
@@ -110,29 +101,37 @@ class ProximityRecorder {
   std::vector<double> band_lo_, band_hi_;  // per level k (0..K): a pair at level k stays there while lo < s^2 < hi [m^2]
   std::vector<double> px_, py_, pz_;  // by id, this step [m]
   std::array<double, 3> shift_{};     // the powder's mean position this step [m]
-  struct AnchorNode {  // by id: the anchor relative to the mean position [m], and its cell's list links
-    double x = 0, y = 0, z = 0;
-    int next = -1, prev = -1;
-  };
-  std::vector<AnchorNode> node_;
-  std::vector<std::uint64_t> mark_;   // scratch: partner stamps while re-anchoring
-  std::vector<int> fast_scratch_;     // scratch: bodies to re-anchor this step
-  std::vector<std::size_t> drop_scratch_;  // scratch: pairs to drop
-  std::vector<std::uint32_t> due_scratch_;  // scratch: pairs to check exactly this step
-  std::uint64_t stamp_ = 0;
+  std::vector<double> kx_, ky_, kz_;  // by id: the position relative to the mean when the list was built [m]
   bool built_ = false;
   bool timing_ = false;
   PhaseTimes times_;
-  long builds_ = 0, anchors_ = 0, drops_ = 0, pair_checks_ = 0;
+  long builds_ = 0, pair_checks_ = 0;
   std::vector<std::int32_t> ci_, cj_;  // candidate pairs, i < j
   std::vector<std::uint8_t> k0_;       // per pair: first threshold index in range (K = size of d_: none)
-  std::vector<std::int64_t> start_;    // per pair and threshold: first step of the open interval
-  std::vector<std::vector<std::int32_t>> pairs_of_;  // per body: its candidate pair indices
+  std::vector<std::int64_t> start_;    // per pair and threshold: first step of the open interval (for k0 <= k only)
   std::vector<std::vector<ProximityInterval>> closed_;
   double hx_, hr_;
-  // anchor grid: cubic cells over the mean-relative positions, a doubly linked list of bodies per cell
-  CellGrid grid_;  // the anchor grid's cells (cell_at clamps points outside into its edge cells)
-  std::vector<int> head_, gcell_of_;  // first body per cell; cell per body
+  // The build's grid (cells of at least the list's reach over the vial; bodies outside it fall in its
+  // edge cells) and the build's scratch, kept so that a build allocates nothing once it is large enough.
+  CellGrid grid_;
+  std::vector<int> cell_scratch_;                 // per body: its cell
+  std::vector<double> sx_, sy_, sz_;              // positions in cell order [m]
+  std::vector<std::uint32_t> open_scratch_;       // the old list's open pairs
+  std::vector<std::int64_t> open_head_, open_fill_;  // per body: its open pairs of the old list, [head[i], head[i + 1])
+  std::vector<std::int32_t> open_other_, open_pair_;  // those pairs' other body and index in the old list
+  std::vector<std::uint64_t> mark_;               // per body: stamp of the body whose open pairs are marked
+  std::vector<std::int32_t> mark_pair_;           // per body: the marked old pair
+  std::uint64_t stamp_ = 0;
+  std::vector<int> hits_;                         // places in the cell order within reach of one body
+  struct Found {
+    std::int32_t i, j, old;  // a pair of the new list (i < j) and its index in the old one (-1: none)
+  };
+  std::vector<Found> found_;
+  std::vector<char> carried_;                     // per old pair: carried into the new list
+  std::vector<std::int32_t> next_i_, next_j_;     // the new list while it is laid out (then swapped in)
+  std::vector<std::uint8_t> next_k0_;
+  std::vector<std::int64_t> next_start_;
+  std::vector<std::uint32_t> due_scratch_;        // pairs to check exactly this step
 };
 
 }  // namespace millviz

@@ -1,7 +1,7 @@
 // The proximity log (sim/proximity.h) against a brute-force log that checks every pair at every step:
-// the same intervals, for the default skin, a small one and a tiny one (most bodies re-anchored at every
-// step, pairs dropped and added all the time), on a relaxed 300-particle charge; and the log recorded on
-// its own thread is the same, interval for interval and in the same order.
+// the same intervals, for the default skin, a small one and a tiny one (the candidate list built again at
+// almost every step, its open intervals carried over each time), on a relaxed 300-particle charge; and the
+// log recorded on its own thread is the same, interval for interval and in the same order.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -76,7 +76,7 @@ std::vector<Key> sorted_intervals(const ProximityRecorder& rec, std::size_t q, l
 TEST(Proximity, SameIntervalsAsCheckingEveryPairEveryStep) {
   const Scene s = parse_scene({"prox-300.toml", "base = \"run01\"\n[charge]\nparticle_count = 300\n[output]\nsnapshot_times_s = []\n"});
   const std::vector<double> d = {0.0, 7e-5, 7e-4};  // overlap only, and both Table 1 values of d_ig [m]
-  for (double skin : {4.0e-4, 1.0e-4, 2.0e-5}) {
+  for (double skin : {6.0e-4, 1.0e-4, 2.0e-5}) {
     SCOPED_TRACE("skin " + std::to_string(skin));
     Simulation sim(s, SimOptions{});
     StepLoop loop;
@@ -111,16 +111,14 @@ TEST(Proximity, SameIntervalsAsCheckingEveryPairEveryStep) {
       threaded.for_each_interval(q, last, [&](const ProximityInterval& x) { in_order_threaded.push_back({x.i, x.j, x.first, x.last}); });
       EXPECT_EQ(in_order, in_order_threaded) << "threshold " << d[q] << ": the log recorded on its own thread differs";
     }
-    EXPECT_EQ(threaded.anchors(), rec.anchors());
+    EXPECT_EQ(threaded.builds(), rec.builds());
     EXPECT_EQ(threaded.pair_checks(), rec.pair_checks());
     EXPECT_GT(total, 300u) << "too few intervals to test anything";
-    EXPECT_EQ(rec.builds(), 1) << "only the first step builds the candidate list";
-    EXPECT_GT(rec.anchors(), 1000) << "re-anchoring was not exercised";
-    EXPECT_GT(rec.drops(), 100) << "dropping far pairs at re-anchorings was not exercised";
+    EXPECT_GT(rec.builds(), 50) << "building the list again (and carrying its open intervals) was not exercised";
     if (skin < 5e-5) {
-      EXPECT_GT(rec.anchors(), 3000L * s.particle_count / 2) << "the tiny skin should re-anchor most bodies at every step";
+      EXPECT_GT(rec.builds(), 3000 / 2) << "the tiny skin should build the list again at most steps";
     }
-    std::printf("skin %g m: %ld full builds, %ld re-anchorings, %ld pairs dropped, %zu candidate pairs, %.3g exact pair checks per step\n",
-                skin, rec.builds(), rec.anchors(), rec.drops(), rec.candidate_pairs(), rec.pair_checks() / 3000.0);
+    std::printf("skin %g m: %ld candidate-list builds, %zu candidate pairs, %.3g exact pair checks per step\n", skin,
+                rec.builds(), rec.candidate_pairs(), rec.pair_checks() / 3000.0);
   }
 }
