@@ -48,6 +48,8 @@ class CellGrid {
   const std::vector<int>& order() const { return order_; }
   // The first place in order() of cell c's bodies (c from 0 to cell_count(): the end).
   int cell_start(long c) const { return start_[static_cast<std::size_t>(c)]; }
+  // The cell at integer coordinates (cx, cy, cz), x fastest.
+  int index(int cx, int cy, int cz) const { return (cz * n_[1] + cy) * n_[0] + cx; }
 
   // Calls f(j) for the bodies of the 2x2x2 cells from `octant` (Place::octant): per (z, y) row the two
   // cells along x are adjacent in the sorted order, so four contiguous ranges. Enough for every body
@@ -85,7 +87,6 @@ class CellGrid {
  private:
   // Fractional cell coordinate along an axis, clamped into the grid.
   double coord(double v, int axis) const { return std::clamp((v - lo_[axis]) * inv_, 0.0, n_[axis] - 1e-9); }
-  int index(int cx, int cy, int cz) const { return (cz * n_[1] + cy) * n_[0] + cx; }
 
   std::array<double, 3> lo_{0, 0, 0};  // [m]
   double cell_m_ = 1, inv_ = 1;        // [m], [1/m]

@@ -4,14 +4,12 @@
 #include <chrono>
 #include <condition_variable>
 #include <exception>
-#include <functional>
 #include <mutex>
 #include <thread>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 
 namespace millviz {
 
@@ -100,7 +98,6 @@ void ProximityRecorder::build() {
   int* __restrict hit = hits_.data();
   const auto& dims = grid_.dims();
   const int nx = dims[0], ny = dims[1], nz = dims[2];
-  auto idx = [&](int x, int y, int z) { return (static_cast<long>(z) * ny + y) * nx + x; };
   for (int k = 0; k < n_; ++k) {
     const int a = order[k];
     const double xa = X[k], ya = Y[k], za = Z[k];
@@ -117,11 +114,11 @@ void ProximityRecorder::build() {
     const long c = cell_scratch_[a];
     const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny), cz = static_cast<int>(c / (static_cast<long>(nx) * ny));
     const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
-    visit(k + 1, grid_.cell_start(idx(x1, cy, cz) + 1));
-    if (cy + 1 < ny) visit(grid_.cell_start(idx(x0, cy + 1, cz)), grid_.cell_start(idx(x1, cy + 1, cz) + 1));
+    visit(k + 1, grid_.cell_start(grid_.index(x1, cy, cz) + 1));
+    if (cy + 1 < ny) visit(grid_.cell_start(grid_.index(x0, cy + 1, cz)), grid_.cell_start(grid_.index(x1, cy + 1, cz) + 1));
     if (cz + 1 < nz)
       for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y)
-        visit(grid_.cell_start(idx(x0, y, cz + 1)), grid_.cell_start(idx(x1, y, cz + 1) + 1));
+        visit(grid_.cell_start(grid_.index(x0, y, cz + 1)), grid_.cell_start(grid_.index(x1, y, cz + 1) + 1));
     if (nh == 0) continue;
     ++stamp_;  // a's open pairs of the old list, marked on their other bodies
     for (std::int64_t e = open_head_[a]; e < open_head_[a + 1]; ++e) mark_[open_other_[e]] = stamp_, mark_pair_[open_other_[e]] = open_pair_[e];
