@@ -3,14 +3,19 @@
 // of the plan (app/ensemble_plan.cpp). Locally the command makes the plan, runs its tasks in worker
 // processes and collects them; with --plan or --slurm it writes the plan (and the sbatch file) only.
 // A finished run is never run again (its manifest marks it), so a killed ensemble resumes where it was.
+#include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 
 #include <csignal>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <new>
+#include <numeric>
 #include <thread>
 #include <nlohmann/json.hpp>
 
@@ -40,14 +45,25 @@ long finished_runs(const EnsemblePlan& plan) {
   return n;
 }
 
-// Worker processes, worker j running the tasks t with t % jobs == j (one trajectory in memory at a time),
-// and a progress line over the whole ensemble (runs done of all, ETA) on stderr.
+// Worker processes sharing one queue of the tasks (one trajectory in memory at a time per worker): a worker
+// that finishes claims the next unclaimed task, longest horizon first, so no worker sits idle while another
+// still has tasks waiting. Which worker runs a task does not change its outputs. A progress line over the
+// whole ensemble (runs done of all, ETA) on stderr.
 int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
   std::size_t all = 0;
   for (const auto& t : plan.tasks) all += t.members.size();
   const long done0 = finished_runs(plan);
   // a core to spare beside the workers' engines: each worker records its log on a thread of its own
   const bool log_thread = static_cast<long>(jobs) * std::max(1, plan.threads) < static_cast<long>(std::thread::hardware_concurrency());
+  std::vector<std::size_t> order(plan.tasks.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return plan.tasks[a].horizon_s > plan.tasks[b].horizon_s; });
+  // the queue's head: an atomic counter in memory shared with the forked workers
+  void* shm = mmap(nullptr, sizeof(std::atomic<std::size_t>), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shm == MAP_FAILED) throw std::runtime_error("ensemble: cannot map the workers' shared task counter");
+  static_assert(std::atomic<std::size_t>::is_always_lock_free, "the shared task counter must be lock-free across processes");
+  auto* next = new (shm) std::atomic<std::size_t>(0);
   std::vector<pid_t> kids;
   for (int j = 0; j < jobs; ++j) {
     std::fflush(nullptr);
@@ -57,8 +73,8 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
       prctl(PR_SET_PDEATHSIG, SIGTERM);  // a killed ensemble takes its workers with it
       int code = kOk;
       try {
-        for (std::size_t t = static_cast<std::size_t>(j); t < plan.tasks.size(); t += static_cast<std::size_t>(jobs)) {
-          const int c = run_task(plan, static_cast<int>(t), plan.threads, false, log_thread);
+        for (std::size_t k = next->fetch_add(1); k < order.size(); k = next->fetch_add(1)) {
+          const int c = run_task(plan, static_cast<int>(order[k]), plan.threads, false, log_thread);
           if (c != kOk) code = c;
         }
       } catch (const std::exception& e) {
@@ -86,6 +102,7 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
     if (running > 0) sleep(1);
   }
   cp.end_line();
+  munmap(shm, sizeof(std::atomic<std::size_t>));
   return worst;
 }
 
