@@ -46,7 +46,7 @@ long finished_runs(const EnsemblePlan& plan) {
 }
 
 // Worker processes sharing one queue of the tasks (one trajectory in memory at a time per worker): a worker
-// that finishes claims the next unclaimed task, longest horizon first, so no worker sits idle while another
+// that finishes claims the next unclaimed task, the longest first, so no worker sits idle while another
 // still has tasks waiting. Which worker runs a task does not change its outputs. A progress line over the
 // whole ensemble (runs done of all, ETA) on stderr.
 int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
@@ -57,8 +57,13 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
   const bool log_thread = static_cast<long>(jobs) * std::max(1, plan.threads) < static_cast<long>(std::thread::hardware_concurrency());
   std::vector<std::size_t> order(plan.tasks.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return plan.tasks[a].horizon_s > plan.tasks[b].horizon_s; });
+  // Longest first, so that the last task to finish is a short one: the longer horizon first, then the
+  // more members (the 14.6 Hz trajectory of Table 1 holds 9 runs and costs about 8 times the 11.6 Hz one).
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const PlanTask &ta = plan.tasks[a], &tb = plan.tasks[b];
+    if (ta.horizon_s != tb.horizon_s) return ta.horizon_s > tb.horizon_s;
+    return ta.members.size() > tb.members.size();
+  });
   // the queue's head: an atomic counter in memory shared with the forked workers
   void* shm = mmap(nullptr, sizeof(std::atomic<std::size_t>), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
   if (shm == MAP_FAILED) throw std::runtime_error("ensemble: cannot map the workers' shared task counter");
