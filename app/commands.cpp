@@ -1,4 +1,7 @@
 // The commands that are not one run: check, list, table1, figures.
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -6,6 +9,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "constants.h"
 #include "ensemble.h"
@@ -97,27 +101,80 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   for (const auto& n : embedded_scene_names())
     if (n.rfind("run", 0) == 0) names.push_back(n);
   const auto runs = sharing_order(names);
-  std::vector<RunSummary> sums;
   std::set<std::string> trajectories;
-  const auto t0 = Clock::now();
-  CommandProgress cp("table1", runs.size(), progress);
-  for (const auto& [n, s] : runs) {
+  std::map<std::string, std::vector<std::size_t>> by_trajectory;  // mechanical input hash -> its runs, in order
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    trajectories.insert(mechanical_input_hash(runs[k].second));
+    by_trajectory[mechanical_input_hash(runs[k].second)].push_back(k);
+  }
+  // With one engine thread on a machine of several cores, the trajectory with the most runs (the 14.6 Hz
+  // one, 9 runs, the longest) runs here with its proximity log on a thread of its own, and the other
+  // trajectories' runs run one after another beside it on a second thread at a lower priority (nice +3),
+  // their logs on their engines' threads, in what the first leaves of the cores. Each trajectory's runs
+  // are computed by one thread in the same order either way, so the outputs are the same; only the wall
+  // time changes (README "Speed").
+  std::vector<std::size_t> first, beside;
+  const bool split = threads <= 1 && log_thread_default() && by_trajectory.size() > 1;
+  {
+    const std::vector<std::size_t>* most = nullptr;
+    for (const auto& [h, ks] : by_trajectory)
+      if (!most || ks.size() > most->size()) most = &ks;
+    for (std::size_t k = 0; k < runs.size(); ++k)
+      (split && std::find(most->begin(), most->end(), k) == most->end() ? beside : first).push_back(k);
+  }
+  std::vector<RunSummary> sums(runs.size());
+  auto request = [&](std::size_t k, bool main_thread) {
     RunRequest r;
-    r.scene_arg = n;
+    r.scene_arg = runs[k].first;
     r.threads = threads;
-    r.out_dir = out / n;
+    r.out_dir = out / runs[k].first;
     r.verbose = false;
     r.keep_trajectory = true;
-    r.log_thread = log_thread_default();
+    r.log_thread = main_thread && log_thread_default();
     r.store = &store;
-    r.progress = progress;
-    r.command = &cp;
-    cp.start(n, "(nu = " + fmt_sig(s.frequency_hz) + " Hz, k = " + fmt_sig(s.rate_constant_per_s) + " 1/s, d_ig = " +
-                    fmt_sig(s.ignition_gap_m) + " m, alpha_min = " + fmt_sig(s.alpha_min) + ")");
-    sums.push_back(run_scene(r));
-    cp.finish();
-    trajectories.insert(mechanical_input_hash(s));
+    return r;
+  };
+  const auto t0 = Clock::now();
+  CommandProgress cp("table1", first.size() + (beside.empty() ? 0 : 1), progress);
+  std::exception_ptr beside_failure;
+  std::thread other;
+  if (!beside.empty())
+    other = std::thread([&] {
+      // this thread only (Linux: nice is per thread); +3 measured best of 0, +3 and +10 (README "Speed")
+      setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 3);
+      try {
+        TrajectoryStore own(store.dir());  // the same folder; the trajectories it holds in memory are its own
+        for (std::size_t k : beside) {
+          RunRequest r = request(k, false);
+          r.store = &own;
+          r.progress = false;  // the progress line is the first thread's
+          sums[k] = run_scene(r);
+        }
+      } catch (...) {
+        beside_failure = std::current_exception();
+      }
+    });
+  try {
+    for (std::size_t k : first) {
+      const Scene& s = runs[k].second;
+      RunRequest r = request(k, true);
+      r.progress = progress;
+      r.command = &cp;
+      cp.start(runs[k].first, "(nu = " + fmt_sig(s.frequency_hz) + " Hz, k = " + fmt_sig(s.rate_constant_per_s) + " 1/s, d_ig = " +
+                                  fmt_sig(s.ignition_gap_m) + " m, alpha_min = " + fmt_sig(s.alpha_min) + ")");
+      sums[k] = run_scene(r);
+      cp.finish();
+    }
+  } catch (...) {
+    if (other.joinable()) other.join();
+    throw;
   }
+  if (other.joinable()) {
+    cp.start("the other trajectories' " + std::to_string(beside.size()) + " runs", "(run beside the first)");
+    other.join();
+    cp.finish();
+  }
+  if (beside_failure) std::rethrow_exception(beside_failure);
   std::sort(sums.begin(), sums.end(), [](const auto& a, const auto& b) { return a.scene < b.scene; });
   std::ostringstream t;
   t << "run,nu_hz,k_per_s,d_ig_m,alpha_min,t_alpha_cum_0.1_s,t_alpha_cum_0.5_s,t_alpha_cum_0.9_s,alpha_cum_final,"
