@@ -140,7 +140,8 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   std::thread other;
   if (!beside.empty())
     other = std::thread([&] {
-      // this thread only (Linux: nice is per thread); +3 measured best of 0, +3 and +10 (README "Speed")
+      // this thread only (Linux: nice is per thread; a refusal leaves it at the default); +3 measured best of
+      // 0, +3 and +10 (README "Speed")
       setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 3);
       try {
         TrajectoryStore own(store.dir());  // the same folder; the trajectories it holds in memory are its own

@@ -58,7 +58,7 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
   std::vector<std::size_t> order(plan.tasks.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   // Longest first, so that the last task to finish is a short one: the longer horizon first, then the
-  // more members (the 14.6 Hz trajectory of Table 1 holds 9 runs and costs about 8 times the 11.6 Hz one).
+  // more members (the 14.6 Hz trajectory of Table 1 holds 9 runs and costs 9 to 15 times the 11.6 Hz one).
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     const PlanTask &ta = plan.tasks[a], &tb = plan.tasks[b];
     if (ta.horizon_s != tb.horizon_s) return ta.horizon_s > tb.horizon_s;
