@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -101,26 +102,22 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   for (const auto& n : embedded_scene_names())
     if (n.rfind("run", 0) == 0) names.push_back(n);
   const auto runs = sharing_order(names);
-  std::set<std::string> trajectories;
   std::map<std::string, std::vector<std::size_t>> by_trajectory;  // mechanical input hash -> its runs, in order
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    trajectories.insert(mechanical_input_hash(runs[k].second));
-    by_trajectory[mechanical_input_hash(runs[k].second)].push_back(k);
-  }
+  for (std::size_t k = 0; k < runs.size(); ++k) by_trajectory[mechanical_input_hash(runs[k].second)].push_back(k);
   // With one engine thread on a machine of several cores, the trajectory with the most runs (the 14.6 Hz
   // one, 9 runs, the longest) runs here with its proximity log on a thread of its own, and the other
   // trajectories' runs run one after another beside it on a second thread at a lower priority (nice +3),
   // their logs on their engines' threads, in what the first leaves of the cores. Each trajectory's runs
   // are computed by one thread in the same order either way, so the outputs are the same; only the wall
   // time changes (README "Speed").
-  std::vector<std::size_t> first, beside;
-  const bool split = threads <= 1 && log_thread_default() && by_trajectory.size() > 1;
-  {
-    const std::vector<std::size_t>* most = nullptr;
-    for (const auto& [h, ks] : by_trajectory)
-      if (!most || ks.size() > most->size()) most = &ks;
+  std::vector<std::size_t> first(runs.size()), beside;
+  std::iota(first.begin(), first.end(), std::size_t{0});
+  if (threads <= 1 && log_thread_default() && by_trajectory.size() > 1) {
+    const auto most = std::max_element(by_trajectory.begin(), by_trajectory.end(),
+                                       [](const auto& a, const auto& b) { return a.second.size() < b.second.size(); });
+    first = most->second;
     for (std::size_t k = 0; k < runs.size(); ++k)
-      (split && std::find(most->begin(), most->end(), k) == most->end() ? beside : first).push_back(k);
+      if (std::find(first.begin(), first.end(), k) == first.end()) beside.push_back(k);
   }
   std::vector<RunSummary> sums(runs.size());
   auto request = [&](std::size_t k, bool main_thread) {
@@ -200,7 +197,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
       << r.end_reason << "\"\n";
   }
   write_file_atomic(out / "table1.csv", t.str());
-  std::printf("%zu runs from %zu trajectories in %.1f s; table in %s\n", sums.size(), trajectories.size(),
+  std::printf("%zu runs from %zu trajectories in %.1f s; table in %s\n", sums.size(), by_trajectory.size(),
               seconds_since(t0), (out / "table1.csv").string().c_str());
   int worst = kOk;
   for (const auto& r : sums)
