@@ -35,6 +35,7 @@ VideoSettings video_settings(const Scene& s) {
   vs.frame_rate_hz = s.frame_rate_hz;
   vs.encoder_threads = s.encoder_threads;
   vs.crf = s.crf;
+  vs.preset = s.x264_preset;
   return vs;
 }
 

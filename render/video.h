@@ -21,6 +21,7 @@ struct VideoSettings {
   int frame_rate_hz = 30;
   int encoder_threads = 2;
   int crf = 18;                          // x264 constant rate factor (0 lossless .. 51)
+  std::string preset = "veryfast";       // x264 speed preset: "ultrafast" .. "veryslow"
 };
 
 class VideoWriter {

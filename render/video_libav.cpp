@@ -58,7 +58,8 @@ class LibavWriter final : public VideoWriter {
     enc_->colorspace = AVCOL_SPC_BT709;
     enc_->color_range = AVCOL_RANGE_MPEG;
     if (fmt_->oformat->flags & AVFMT_GLOBALHEADER) enc_->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    av_opt_set(enc_->priv_data, "preset", "medium", 0);
+    if (av_opt_set(enc_->priv_data, "preset", s.preset.c_str(), 0) < 0)
+      throw RenderError("x264 preset \"" + s.preset + "\" is not accepted by libx264");
     av_opt_set(enc_->priv_data, "crf", std::to_string(s.crf).c_str(), 0);
     check(avcodec_open2(enc_, codec, nullptr), "opening libx264");
     st_ = avformat_new_stream(fmt_, nullptr);

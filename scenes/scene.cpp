@@ -432,6 +432,7 @@ void read_output_render_video(Reader& r, Scene& s) {
   s.frame_rate_hz = static_cast<int>(r.integer("video", "frame_rate_hz", 1, 240, "frames/s"));
   s.encoder_threads = static_cast<int>(r.integer("video", "encoder_threads", 1, 64, "threads"));
   s.crf = static_cast<int>(r.integer("video", "crf", 0, 51, "-"));
+  s.x264_preset = r.string("video", "preset", {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"});
 }
 
 void check_geometry(const Scene& s) {
@@ -579,6 +580,7 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
       {"video.frame_rate_hz", std::to_string(s.frame_rate_hz), "frames/s"},
       {"video.encoder_threads", std::to_string(s.encoder_threads), "threads"},
       {"video.crf", std::to_string(s.crf), "-"},
+      {"video.preset", s.x264_preset, "-"},
   };
   p.insert(p.end(), rest.begin(), rest.end());
   auto list = [&](const std::vector<double>& v) {

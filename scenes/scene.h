@@ -113,6 +113,7 @@ struct Scene {
   int frame_rate_hz = 30;                 // [frames/s] of the MP4
   int encoder_threads = 2;                // [threads] libx264 (fixed: the bytes depend on it)
   int crf = 18;                           // [-] x264 constant rate factor
+  std::string x264_preset = "veryfast";   // x264 speed preset, "ultrafast" .. "veryslow"
 
   // Derived quantities (not keys).
   double half_length_m() const { return 0.5 * vial_length_m; }

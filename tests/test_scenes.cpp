@@ -85,6 +85,7 @@ TEST(Scenes, BrokenFilesGiveTheirMessages) {
       {"negative_count.toml", {"negative_count.toml:3", "particle_count = -5 is out of range", "0 <= value <= 200000"}},
       {"array_length.toml", {"array_length.toml:3", "gravity_m_s2 has 2 elements", "accepted: 3 to 3"}},
       {"integer_type.toml", {"integer_type.toml:3", "particle_count = 5000.5", "must be an integer"}},
+      {"bad_preset.toml", {"bad_preset.toml:3", "preset = \"fastest\" is not accepted", "\"veryfast\"", "\"veryslow\""}},
   };
   for (const auto& c : cases) {
     const std::string m = message_for(c.file);
