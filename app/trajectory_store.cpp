@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -47,7 +48,12 @@ const std::string& binary_digest() {
       for (const char* lib : {"libc.so", "libm.so", "libstdc++.so", "libgcc_s.so", "libgomp.so"})
         if (name.rfind(lib, 0) == 0) libs.insert(path);
     }
-    for (const auto& l : libs) all += "|" + fs::path(l).filename().string() + "=" + file_digest(l);
+    for (const auto& l : libs) {  // appended piece by piece ("|" + std::string trips GCC 12's -Wrestrict)
+      all += '|';
+      all += fs::path(l).filename().string();
+      all += '=';
+      all += file_digest(l);
+    }
     return sha256_hex(all);
   }();
   return d;
@@ -66,20 +72,38 @@ TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
 
 }  // namespace
 
-TrajectoryStore::EntryLock::EntryLock(const fs::path& entry) {
-  const fs::path p = entry.string() + ".lock";
-  fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw OutputError(p.string() + ": cannot create the cache lock: " + std::strerror(errno));
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-    waited_ = true;  // another process records this trajectory: wait for it, then use what it saved
-    std::fprintf(stderr, "millviz: waiting for another millviz process recording %s\n", entry.string().c_str());
-    while (::flock(fd_, LOCK_EX) != 0)
-      if (errno != EINTR) throw OutputError(p.string() + ": cannot lock: " + std::strerror(errno));
+TrajectoryStore::EntryLock::EntryLock(const fs::path& entry) : path_(entry.string() + ".lock") {
+  // The holder removes the lock file when it is done (while still holding it), so a process that waited
+  // may have locked a removed file: the lock counts only when the path still names the locked file
+  // (same device and inode); otherwise open the path again and retry.
+  for (;;) {
+    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw OutputError(path_.string() + ": cannot create the cache lock: " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      if (!waited_)  // another process records this trajectory: wait for it, then use what it saved
+        std::fprintf(stderr, "millviz: waiting for another millviz process recording %s\n", entry.string().c_str());
+      waited_ = true;
+      while (::flock(fd_, LOCK_EX) != 0)
+        if (errno != EINTR) {
+          const int e = errno;
+          ::close(fd_);
+          fd_ = -1;
+          throw OutputError(path_.string() + ": cannot lock: " + std::strerror(e));
+        }
+    }
+    struct stat held {}, named {};
+    if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &named) == 0 && held.st_dev == named.st_dev &&
+        held.st_ino == named.st_ino)
+      return;
+    ::close(fd_);  // the file we locked was removed by its previous holder: take the current one
+    fd_ = -1;
   }
 }
 
 TrajectoryStore::EntryLock::~EntryLock() {
-  if (fd_ >= 0) ::close(fd_);  // releases the lock; the lock file stays (removing it would race)
+  if (fd_ < 0) return;
+  ::unlink(path_.c_str());  // while holding the lock: a waiter that locked this file sees it gone and retries
+  ::close(fd_);             // releases the lock
 }
 
 fs::path TrajectoryStore::default_dir() {

@@ -26,7 +26,8 @@ class TrajectoryStore {
   // Cache file of a scene's trajectory (store enabled).
   std::filesystem::path file_for(const Scene& s) const;
 
-  // An exclusive lock on one cache entry (flock on <entry>.lock), held while a process may write it.
+  // An exclusive lock on one cache entry (flock on <entry>.lock), held while a process may write it; the
+  // lock file is removed when the lock is released.
   class EntryLock {
    public:
     explicit EntryLock(const std::filesystem::path& entry);  // waits for another holder
@@ -36,6 +37,7 @@ class TrajectoryStore {
     bool waited() const { return waited_; }
 
    private:
+    std::filesystem::path path_;  // <entry>.lock
     int fd_ = -1;
     bool waited_ = false;
   };

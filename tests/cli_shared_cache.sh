@@ -29,5 +29,7 @@ done
 grep -q "waiting for another millviz process" "$tmp"/log-* || { echo "FAIL: no process waited for another; the test did not race"; fail=1; }
 k=$(find "$tmp/cache" -name '*.traj' | wc -l)
 [ "$k" -eq 2 ] || { echo "FAIL: $k cache entries, expected 2"; fail=1; }
+l=$(find "$tmp/cache" -name '*.lock' | wc -l)
+[ "$l" -eq 0 ] || { echo "FAIL: $l lock files left in the cache, expected none (each holder removes its own)"; fail=1; }
 [ $fail = 0 ] && echo "ok: 4 processes, 2 keys: each simulated once, the waiting ones reused it, outputs equal"
 exit $fail
