@@ -91,19 +91,51 @@ std::vector<std::pair<std::string, Scene>> sharing_order(const std::vector<std::
 }
 }  // namespace
 
-int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress) {
+namespace {
+// The sixteen runs' scene arguments: the embedded names, or with a keys file each run's variant
+// OUT/table1-scenes/runNN.toml: `base = "runNN"` and then the file's text, written once the keys have
+// been read over every run (a bad key is reported in the keys file, at its line).
+std::vector<std::string> table1_scene_args(const fs::path& out, const std::string& keys_file) {
+  std::vector<std::string> names;
+  for (const auto& n : embedded_scene_names())
+    if (n.rfind("run", 0) == 0) names.push_back(n);
+  if (keys_file.empty()) return names;
+  if (!fs::is_regular_file(keys_file)) throw SceneError(keys_file + ": no such keys file (table1 --keys)");
+  const std::string keys = read_file(keys_file);
+  for (const auto& n : names) load_scene_over(n, SceneText{keys_file, keys}, n);  // every message names keys_file
+  const fs::path dir = out / "table1-scenes";
+  ensure_writable_dir(dir);
+  std::vector<std::string> args;
+  for (const auto& n : names) {
+    const fs::path f = dir / (n + ".toml");
+    write_file_atomic(f, "base = \"" + n + "\"\n" + keys);
+    args.push_back(f.string());
+  }
+  return args;
+}
+}  // namespace
+
+int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress, const std::string& keys_file) {
   // Sixteen runs over three trajectories (one per frequency). With --no-cache, a private cache folder under
   // the output folder still lets the runs of one frequency share their trajectory.
   const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
   ensure_writable_dir(out);
   if (no_cache) fs::remove_all(out / "table1-cache");
   TrajectoryStore store(no_cache ? out / "table1-cache" : TrajectoryStore::default_dir());
-  std::vector<std::string> names;
-  for (const auto& n : embedded_scene_names())
-    if (n.rfind("run", 0) == 0) names.push_back(n);
-  const auto runs = sharing_order(names);
+  const auto runs = sharing_order(table1_scene_args(out, keys_file));  // (scene argument, scene)
   std::map<std::string, std::vector<std::size_t>> by_trajectory;  // mechanical input hash -> its runs, in order
   for (std::size_t k = 0; k < runs.size(); ++k) by_trajectory[mechanical_input_hash(runs[k].second)].push_back(k);
+  // Each trajectory's proximity log has every d_ig of its runs (for the embedded runs, what
+  // shared_proximity_thresholds finds; with --keys, the variants share no embedded scene's trajectory).
+  std::vector<std::vector<double>> thresholds(runs.size());
+  for (const auto& [hash, ks] : by_trajectory) {
+    std::vector<double> d;
+    for (std::size_t k : ks)
+      if (runs[k].second.reaction_enabled) d.push_back(runs[k].second.ignition_gap_m);
+    std::sort(d.begin(), d.end());
+    d.erase(std::unique(d.begin(), d.end()), d.end());
+    for (std::size_t k : ks) thresholds[k] = d;
+  }
   // With one engine thread on a machine of several cores, the trajectory with the most runs (the 14.6 Hz
   // one, 9 runs, the longest) runs here with its proximity log on a thread of its own, and the other
   // trajectories' runs run one after another beside it on a second thread at a lower priority (nice +3),
@@ -123,8 +155,9 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   auto request = [&](std::size_t k, bool main_thread) {
     RunRequest r;
     r.scene_arg = runs[k].first;
+    r.thresholds_m = thresholds[k];
     r.threads = threads;
-    r.out_dir = out / runs[k].first;
+    r.out_dir = out / runs[k].second.name;
     r.verbose = false;
     r.keep_trajectory = true;
     r.log_thread = main_thread && log_thread_default();
@@ -158,7 +191,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
       RunRequest r = request(k, true);
       r.progress = progress;
       r.command = &cp;
-      cp.start(runs[k].first, "(nu = " + fmt_sig(s.frequency_hz) + " Hz, k = " + fmt_sig(s.rate_constant_per_s) + " 1/s, d_ig = " +
+      cp.start(s.name, "(nu = " + fmt_sig(s.frequency_hz) + " Hz, k = " + fmt_sig(s.rate_constant_per_s) + " 1/s, d_ig = " +
                                   fmt_sig(s.ignition_gap_m) + " m, alpha_min = " + fmt_sig(s.alpha_min) + ")");
       sums[k] = run_scene(r);
       cp.finish();
@@ -180,8 +213,10 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   std::printf("%-6s %6s %10s %8s %5s %9s %9s %9s %9s %8s %8s  %s\n", "run", "nu[Hz]", "k[1/s]", "d_ig[m]", "amin",
               "t0.1[s]", "t0.5[s]", "t0.9[s]", "a_final", "ignited", "wall[s]", "trajectory");
   auto cell = [](double v) { return v >= 0 ? fmt(v) : std::string(""); };
+  std::map<std::string, const Scene*> scene_of;  // run name -> its scene
+  for (const auto& [arg, sc] : runs) scene_of[sc.name] = &sc;
   for (const auto& r : sums) {
-    const Scene s = load_scene(r.scene);
+    const Scene& s = *scene_of.at(r.scene);
     auto col = [](double v) {
       char b[32];
       if (v >= 0) std::snprintf(b, sizeof b, "%9.4f", v);

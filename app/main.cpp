@@ -110,6 +110,10 @@ int main(int argc, char** argv) {
   table_cmd->add_flag("--no-cache", table_no_cache, "do not reuse cached trajectories from earlier commands");
   bool table_no_progress = false;
   table_cmd->add_flag("--no-progress", table_no_progress, "no progress lines on stderr");
+  std::string table_keys;
+  table_cmd->add_option("--keys", table_keys,
+                        "a TOML file of scene keys applied to every run after its own (no base key), e.g. [contacts] "
+                        "reading = \"design\"; the runs' scenes are written to OUT/table1-scenes/");
 
   EnsembleRequest ens;
   std::string ens_reading = scenes_reading, ens_out;
@@ -246,7 +250,7 @@ int main(int argc, char** argv) {
       return figures_seeds_command(fig_seeds);
     }
     if (*fig_cmd) return figures_command(fig_which, fig_out, fig_threads, !fig_no_progress);
-    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache, !table_no_progress);
+    if (*table_cmd) return table1_command(table_threads, table_out, table_no_cache, !table_no_progress, table_keys);
     if (*ens_cmd) {
       ens.readings = ens_reading == "both" ? std::vector<std::string>{"design", "literal"} : std::vector<std::string>{ens_reading};
       ens.out = ens_out;

@@ -64,7 +64,9 @@ struct FiguresSeedsRequest {
   bool progress = true;
 };
 int figures_seeds_command(const FiguresSeedsRequest& req);
-int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress = true);
+// keys_file: a TOML file of keys laid over every run's own (empty: the embedded runs as they are).
+int table1_command(int threads, const std::string& out_dir, bool no_cache, bool progress = true,
+                   const std::string& keys_file = "");
 // DIR/report/index.html over the outputs folder DIR (default out): Table 1, Figures 2-6, run01's video,
 // the checks against the paper, the ensemble, each run's provenance; what is missing, with its command.
 int report_command(const std::string& out_dir);

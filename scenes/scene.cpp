@@ -500,6 +500,17 @@ Scene parse_scene(const SceneText& text) {
   return build(layers, stem);
 }
 
+Scene load_scene_over(const std::string& base_name, const SceneText& keys, const std::string& name) {
+  const SceneText* e = find_embedded_scene(base_name);
+  if (!e) throw SceneError("scene \"" + base_name + "\" is not an embedded scene");
+  std::vector<Layer> layers;
+  layers.push_back(Layer{keys, parse_toml(keys)});
+  if (auto* b = layers.front().table.get("base"))
+    throw SceneError(where(*b, keys.path) + ": key base is not accepted here: the keys are laid over " + base_name);
+  for (auto& l : load_chain(*e, {})) layers.push_back(std::move(l));
+  return build(layers, name);
+}
+
 Scene load_scene(const std::string& name_or_path) {
   if (looks_like_path(name_or_path)) {
     std::filesystem::path p(name_or_path);

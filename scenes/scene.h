@@ -138,6 +138,9 @@ const SceneText* find_embedded_scene(const std::string& name);
 // Throws SceneError with file:line, key, value and range.
 Scene load_scene(const std::string& name_or_path);
 Scene parse_scene(const SceneText& text);  // for in-memory scenes (tests)
+// The embedded scene `base_name` with `keys` (a file's text without a base key) laid over it, named
+// `name`; a message about a key names keys.path and the key's line there.
+Scene load_scene_over(const std::string& base_name, const SceneText& keys, const std::string& name);
 
 // Resolved parameters as a flat list of (key, value-as-text, unit) for manifests and `check`.
 struct ResolvedParameter {

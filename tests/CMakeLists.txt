@@ -57,6 +57,8 @@ set_tests_properties(cli_full_disk PROPERTIES LABELS unit)
 
 add_test(NAME cli_shared_cache COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_shared_cache.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/shared_cache_scratch)
 set_tests_properties(cli_shared_cache PROPERTIES LABELS unit)
+add_test(NAME cli_table1 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_table1.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/table1_scratch)
+set_tests_properties(cli_table1 PROPERTIES LABELS unit)
 
 # The suite again (but four long tests, named in run.sh), built with ASan + UBSan in build-asan/
 # (tests/sanitize/run.sh); not inside itself
