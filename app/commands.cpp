@@ -331,6 +331,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
     r.verbose = false;
     r.keep_trajectory = true;
     r.log_thread = log_thread_default();
+    r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
     r.store = &store;
     r.progress = progress;
     r.command = &cp;

@@ -95,6 +95,9 @@ int run_command(const RunRequest& req) {
   RunRequest r = req;
   r.store = &store;
   r.log_thread = log_thread_default();
+  // nothing else runs in this process before the log starts, but the video's thread (measured: no gain
+  // with it, the engine's second thread and the drawing thread then share the log's core)
+  r.engine_on_log_core = !req.video;
   return run_scene(r).status;
 }
 

@@ -29,6 +29,7 @@ struct RunRequest {
   bool verbose = true;             // summary lines on stdout
   bool keep_trajectory = false;    // hold the trajectory in the store's memory for the next run of this process
   bool log_thread = false;         // record the proximity log on a thread of its own (commands of one process on a multi-core machine)
+  bool engine_on_log_core = false;  // with log_thread: until the log starts, the engine also steps on the log's core (threads + 1)
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
 };
 

@@ -190,6 +190,12 @@ void Simulation::init_neighbour_grid() {
 
 Simulation::~Simulation() = default;
 
+void Simulation::set_threads(int threads) {
+  opt_.threads = std::max(threads, 1);
+  omp_set_num_threads(opt_.threads);  // for the parallel regions this (the stepping) thread opens
+  parallel_ = n_ >= 1024 && opt_.threads > 1;  // as init_state has it
+}
+
 double Simulation::ball_kinetic_energy_j() const {
   return 0.5 * M_ * (bv_[0] * bv_[0] + bv_[1] * bv_[1] + bv_[2] * bv_[2]);
 }

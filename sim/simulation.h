@@ -88,6 +88,9 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   void step();  // advances one dt
+  // Worker threads from the next step on (the results do not depend on the count).
+  void set_threads(int threads);
+  int threads() const { return opt_.threads; }
   long step_index() const { return step_; }
   double time_s() const { return static_cast<double>(step_) * dt_; }  // t = step dt, never accumulated
   const Scene& scene() const { return scene_; }

@@ -29,7 +29,7 @@ bool contains_all(const std::vector<long>& have, const std::vector<long>& want, 
 }  // namespace
 
 Trajectory::Trajectory(const Scene& scene, const TrajectoryNeeds& needs, int threads)
-    : scene_(scene), needs_(needs), impacts_(scene.impact_gap_m) {
+    : scene_(scene), needs_(needs), impacts_(scene.impact_gap_m), threads_(threads) {
   std::sort(needs_.thresholds_m.begin(), needs_.thresholds_m.end());
   needs_.thresholds_m.erase(std::unique(needs_.thresholds_m.begin(), needs_.thresholds_m.end()), needs_.thresholds_m.end());
   for (auto* v : {&needs_.frame_steps, &needs_.snapshot_steps}) {
@@ -111,6 +111,7 @@ void Trajectory::start_proximity_if_due(const Simulation& sim) {
     // the earliest possible ignition: the log is needed from the next step on
     prox_ = ProximityRecorder::for_scene(needs_.thresholds_m, scene_);
     prox_->set_own_thread(log_thread_);
+    if (sim_->threads() != threads_) sim_->set_threads(threads_);  // the log takes its core back
     prox_start_ = st + 1;
     loop_.retrigger(prox_observer_, Trigger::from_step(prox_start_));
   }
@@ -119,6 +120,10 @@ void Trajectory::start_proximity_if_due(const Simulation& sim) {
 void Trajectory::set_log_thread(bool on) {
   log_thread_ = on;
   if (prox_) prox_->set_own_thread(on);
+}
+
+void Trajectory::set_threads_before_log(int threads) {
+  if (!prox_) sim_->set_threads(threads);
 }
 
 void Trajectory::record_indicators(const Simulation& sim) {

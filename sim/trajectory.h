@@ -89,6 +89,10 @@ class Trajectory {
   long indicator_every() const { return row_every_; }
   // Records the proximity log on a thread of its own beside the engine (the same log bit for bit).
   void set_log_thread(bool on);
+  // Until the proximity log starts, the engine steps on `threads` threads (the core kept for the log's
+  // thread is idle until then), and on the trajectory's own count from the log's first step on; the
+  // trajectory is the same bit for bit. No effect once the log has started.
+  void set_threads_before_log(int threads);
 
  private:
   // The observers of the recording, in this order: impacts, ignition candidates, proximity log (from
@@ -107,6 +111,7 @@ class Trajectory {
   std::unique_ptr<ProximityRecorder> prox_;
   long prox_start_ = -1;
   bool log_thread_ = false;
+  int threads_ = 1;  // engine threads while the log records
   long row_every_ = 1;
   long fault_step_ = -1;
   int fault_id_ = 0;

@@ -51,6 +51,31 @@ TEST(Determinism, OneAndTwoThreadsAreBitwiseIdentical) {
   EXPECT_EQ(std::memcmp(&a.energy_residual, &b.energy_residual, sizeof(double)), 0);
 }
 
+TEST(Determinism, ThreadCountChangedMidRunIsBitwiseIdentical) {
+  // Trajectory::set_threads_before_log: two threads until the proximity log starts, then one. Here 1 -> 2
+  // at step 2000 and 2 -> 1 at step 4000 against one thread throughout.
+  Scene s = test::scene_from("[charge]\nparticle_count = 2000\n");
+  const Result a = run(s, 1, 6000);
+  SimOptions o;
+  o.threads = 1;
+  o.energy_balance = true;
+  o.track_ball_contacts = true;
+  Simulation sim(s, o);
+  ImpactLog log(s.impact_gap_m);
+  StepLoop loop;
+  loop.add(Trigger::always(), [&](const Simulation& sm) { log.after_step(sm); });
+  loop.advance(sim, 2000);
+  sim.set_threads(2);
+  EXPECT_EQ(sim.threads(), 2);
+  loop.advance(sim, 4000);
+  sim.set_threads(1);
+  loop.advance(sim, 6000);
+  EXPECT_TRUE(bitwise_equal(a.state, sim.save_state()));
+  EXPECT_EQ(a.impacts, impacts_csv(log.impacts(), std::numeric_limits<double>::infinity()));
+  const double r = sim.energy().residual_j();
+  EXPECT_EQ(std::memcmp(&a.energy_residual, &r, sizeof(double)), 0);
+}
+
 TEST(NoEscape, FortyHertzWithParticlesStartedAgainstOneWall) {
   // nu = 40 Hz (peak vial acceleration 168 g), the array started touching the base at x = -L/2,
   // 20,000 steps. With the soft design contacts (particle-wall 362.2 kg/s^2) the pile pressed by 168 g
