@@ -441,6 +441,7 @@ int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose, boo
       r.progress = false;
       r.keep_trajectory = true;
       r.log_thread = log_thread;
+      r.engine_on_log_core = log_thread;  // that core is idle until the log starts (the same bits)
       r.store = &store;
       r.thresholds_m = t.thresholds_m;
       r.checkpoint_every_s = plan.checkpoint_every_s;
