@@ -160,7 +160,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
     r.out_dir = out / runs[k].second.name;
     r.verbose = false;
     r.keep_trajectory = true;
-    r.log_thread = main_thread && log_thread_default();
+    r.log_thread = main_thread && log_thread_default(threads);
     r.store = &store;
     return r;
   };
@@ -330,7 +330,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
     r.out_dir = out / "runs" / n;
     r.verbose = false;
     r.keep_trajectory = true;
-    r.log_thread = log_thread_default();
+    r.log_thread = log_thread_default(threads);
     r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
     r.store = &store;
     r.progress = progress;

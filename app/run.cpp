@@ -88,13 +88,15 @@ RunSummary run_scene(const RunRequest& req) {
   return sum;
 }
 
-bool log_thread_default() { return std::thread::hardware_concurrency() > 1; }
+bool log_thread_default(int engine_threads) {
+  return static_cast<long>(std::max(engine_threads, 1)) < static_cast<long>(std::thread::hardware_concurrency());
+}
 
 int run_command(const RunRequest& req) {
   TrajectoryStore store(req.no_cache ? fs::path() : TrajectoryStore::default_dir());
   RunRequest r = req;
   r.store = &store;
-  r.log_thread = log_thread_default();
+  r.log_thread = log_thread_default(req.threads);
   // nothing else runs in this process before the log starts, but the video's thread (measured: no gain
   // with it, the engine's second thread and the drawing thread then share the log's core)
   r.engine_on_log_core = !req.video;
