@@ -167,7 +167,7 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
                               VideoPipe* video) {
   Advance a;
   traj.set_log_thread(req.log_thread);
-  if (threads_before_log(req) != req.threads) traj.set_threads_before_log(threads_before_log(req));  // the same bits
+  if (const int t = threads_before_log(req); t != req.threads) traj.set_threads_before_log(t);  // the same bits
   long video_done = -1;  // last step whose frame went to the video
   auto feed_video = [&](long upto) {  // ignitions up to `upto` are final: the replay is causal
     if (!video) return;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "observers.h"
 #include "run_folder.h"
@@ -22,7 +24,8 @@ struct Result {
   double energy_residual;
 };
 
-Result run(const Scene& s, int threads, long steps) {
+// `threads` until `steps`, and from each (step, count) of `switches` on (ascending steps) that count.
+Result run(const Scene& s, int threads, long steps, const std::vector<std::pair<long, int>>& switches = {}) {
   SimOptions o;
   o.threads = threads;
   o.energy_balance = true;
@@ -31,6 +34,11 @@ Result run(const Scene& s, int threads, long steps) {
   ImpactLog log(s.impact_gap_m);
   StepLoop loop;
   loop.add(Trigger::always(), [&](const Simulation& sm) { log.after_step(sm); });
+  for (const auto& [at, count] : switches) {
+    loop.advance(sim, at);
+    sim.set_threads(count);
+    EXPECT_EQ(sim.threads(), count);
+  }
   loop.advance(sim, steps);
   return {sim.save_state(), impacts_csv(log.impacts(), std::numeric_limits<double>::infinity()), sim.energy().residual_j()};
 }
@@ -55,25 +63,10 @@ TEST(Determinism, ThreadCountChangedMidRunIsBitwiseIdentical) {
   // Trajectory::set_threads_before_log: two threads until the proximity log starts, then one. Here 1 -> 2
   // at step 2000 and 2 -> 1 at step 4000 against one thread throughout.
   Scene s = test::scene_from("[charge]\nparticle_count = 2000\n");
-  const Result a = run(s, 1, 6000);
-  SimOptions o;
-  o.threads = 1;
-  o.energy_balance = true;
-  o.track_ball_contacts = true;
-  Simulation sim(s, o);
-  ImpactLog log(s.impact_gap_m);
-  StepLoop loop;
-  loop.add(Trigger::always(), [&](const Simulation& sm) { log.after_step(sm); });
-  loop.advance(sim, 2000);
-  sim.set_threads(2);
-  EXPECT_EQ(sim.threads(), 2);
-  loop.advance(sim, 4000);
-  sim.set_threads(1);
-  loop.advance(sim, 6000);
-  EXPECT_TRUE(bitwise_equal(a.state, sim.save_state()));
-  EXPECT_EQ(a.impacts, impacts_csv(log.impacts(), std::numeric_limits<double>::infinity()));
-  const double r = sim.energy().residual_j();
-  EXPECT_EQ(std::memcmp(&a.energy_residual, &r, sizeof(double)), 0);
+  const Result a = run(s, 1, 6000), b = run(s, 1, 6000, {{2000, 2}, {4000, 1}});
+  EXPECT_TRUE(bitwise_equal(a.state, b.state));
+  EXPECT_EQ(a.impacts, b.impacts);
+  EXPECT_EQ(std::memcmp(&a.energy_residual, &b.energy_residual, sizeof(double)), 0);
 }
 
 TEST(NoEscape, FortyHertzWithParticlesStartedAgainstOneWall) {
