@@ -51,18 +51,18 @@ class CellGrid {
   // The cell at integer coordinates (cx, cy, cz), x fastest.
   int index(int cx, int cy, int cz) const { return (cz * n_[1] + cy) * n_[0] + cx; }
 
-  // Calls f(j) for the bodies of the 2x2x2 cells from `octant` (Place::octant): per (z, y) row the two
-  // cells along x are adjacent in the sorted order, so four contiguous ranges. Enough for every body
-  // within half a cell edge of the body placed there.
+  // Calls f(begin, end) for the places [begin, end) in order() of the bodies of the 2x2x2 cells from
+  // `octant` (Place::octant): per (z, y) row the two cells along x are adjacent in the sorted order, so
+  // four contiguous ranges. Enough for every body within half a cell edge of the body placed there.
   template <class F>
-  void for_each_in_octant(int octant, F&& f) const {
+  void for_each_range_in_octant(int octant, F&& f) const {
     const int nx = n_[0], ny = n_[1];
     const int ncell = static_cast<int>(cell_count());
     for (int dz = 0; dz <= 1; ++dz)
       for (int dy = 0; dy <= 1; ++dy) {
         const int c = octant + (dz * ny + dy) * nx;
         if (c >= ncell) continue;  // a clamped body past the last row: nothing lies beyond
-        for (int k = start_[c], e = start_[c + 2]; k < e; ++k) f(order_[k]);  // cells c and c + 1 (x)
+        f(start_[c], start_[c + 2]);  // cells c and c + 1 (x)
       }
   }
   // Calls f(j) for the bodies of the 3x3x3 cells around `cell` (clipped at the grid's faces): every body

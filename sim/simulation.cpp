@@ -468,20 +468,32 @@ void Simulation::build_neighbours() {
 }
 
 void Simulation::fill_neighbour_lists() {
-  // Full lists (each pair from both sides): every body within the cutoff [m], in cell order.
+  // Full lists (each pair from both sides): every body within the cutoff [m], in cell order. The
+  // candidates are read from a copy of the positions in cell order (contiguous per cell row).
   const double cut2 = cutoff_ * cutoff_;  // [m^2]
+  const std::vector<int>& order = grid_.order();
+  const int placed = static_cast<int>(order.size());
+  sorted_xyz_.resize(3 * static_cast<std::size_t>(placed));
+  for (int k = 0; k < placed; ++k) {
+    const int j = order[k];
+    sorted_xyz_[3 * k] = x_[j];
+    sorted_xyz_[3 * k + 1] = y_[j];
+    sorted_xyz_[3 * k + 2] = z_[j];
+  }
+  const double* sp = sorted_xyz_.data();
   for (;;) {
     if (nbr_.size() < static_cast<std::size_t>(n_) * nbr_cap_) nbr_.resize(static_cast<std::size_t>(n_) * nbr_cap_);
     const int cap = nbr_cap_;
     for_each_index(n_, parallel_, [&](int i) {
       int cnt = 0;
-      int* out = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
+      int* out = &nbr_[static_cast<std::size_t>(i) * cap];
       const double xi = x_[i], yi = y_[i], zi = z_[i];
-      grid_.for_each_in_octant(octant_[i], [&](int j) {
-        const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];
-        if (ex * ex + ey * ey + ez * ez < cut2 && j != i) {
-          if (cnt < nbr_cap_) out[cnt] = j;
-          ++cnt;
+      grid_.for_each_range_in_octant(octant_[i], [&](int k0, int k1) {
+        for (int k = k0; k < k1; ++k) {
+          const double ex = xi - sp[3 * k], ey = yi - sp[3 * k + 1], ez = zi - sp[3 * k + 2];
+          const int j = order[k];
+          if (cnt < cap) out[cnt] = j;  // kept only if it counts (no branch on the distance)
+          cnt += static_cast<int>((ex * ex + ey * ey + ez * ez < cut2) & (j != i));
         }
       });
       nbr_count_[i] = cnt;  // may exceed the capacity: then the list is rebuilt larger
@@ -490,6 +502,14 @@ void Simulation::fill_neighbour_lists() {
     if (overflow <= cap) break;
     nbr_cap_ = std::max(2 * nbr_cap_, overflow + 16);  // grow and rebuild (deterministic)
   }
+  // Packed (each body's list after the one before, same order): the force pass reads the few entries
+  // of a body from consecutive memory, not one strided block per body.
+  nbr_start_.resize(static_cast<std::size_t>(n_) + 1);
+  nbr_start_[0] = 0;
+  for (int i = 0; i < n_; ++i) nbr_start_[i + 1] = nbr_start_[i] + nbr_count_[i];
+  nbr_packed_.resize(static_cast<std::size_t>(nbr_start_[n_]));
+  for (int i = 0; i < n_; ++i)
+    std::copy_n(&nbr_[static_cast<std::size_t>(i) * nbr_cap_], nbr_count_[i], &nbr_packed_[nbr_start_[i]]);
 }
 
 namespace {
@@ -574,8 +594,8 @@ void Simulation::particle_particle_contacts(int i, ContactForce& f, double& spri
   const double kpp = pp_.kappa_kg_s2, gpp = pp_.gamma_kg_s;
   const double xi = x_[i], yi = y_[i], zi = z_[i];
   const double vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
-  const int* nb = &nbr_[static_cast<std::size_t>(i) * nbr_cap_];
-  const int cnt = nbr_count_[i];
+  const int* nb = &nbr_packed_[nbr_start_[i]];
+  const int cnt = nbr_start_[i + 1] - nbr_start_[i];
   for (int k = 0; k < cnt; ++k) {
     const int j = nb[k];
     const double ex = xi - x_[j], ey = yi - y_[j], ez = zi - z_[j];

@@ -210,8 +210,10 @@ class Simulation {
   // neighbour list (full, fixed capacity per particle)
   double skin_ = 0, cutoff_ = 0;
   int nbr_cap_ = 48;
-  std::vector<int> nbr_, nbr_count_;
+  std::vector<int> nbr_, nbr_count_;  // fill scratch: nbr_cap_ entries per body
+  std::vector<int> nbr_start_, nbr_packed_;  // the lists packed: body i's at [nbr_start_[i], nbr_start_[i + 1])
   CellGrid grid_;                     // cells of twice the list cutoff over the vial
+  std::vector<double> sorted_xyz_;    // [m] positions in the cell order of the last build (x, y, z per body)
   std::vector<int> cell_of_, octant_;  // per body at the last build: its cell and its 2x2x2 block
   long builds_ = 0;
   bool rebuild_forced_ = true;

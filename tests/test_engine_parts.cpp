@@ -70,9 +70,12 @@ TEST(CellGrid, OctantQueryFindsEveryPairOfTheBruteForceSearch) {
   long pairs = 0;
   for (int i = 0; i < static_cast<int>(p.x.size()); ++i) {
     std::vector<int> got;
-    grid.for_each_in_octant(octant[i], [&](int j) {
-      const double ex = p.x[i] - p.x[j], ey = p.y[i] - p.y[j], ez = p.z[i] - p.z[j];
-      if (j != i && ex * ex + ey * ey + ez * ez < cut * cut) got.push_back(j);
+    grid.for_each_range_in_octant(octant[i], [&](int k0, int k1) {
+      for (int k = k0; k < k1; ++k) {
+        const int j = grid.order()[k];
+        const double ex = p.x[i] - p.x[j], ey = p.y[i] - p.y[j], ez = p.z[i] - p.z[j];
+        if (j != i && ex * ex + ey * ey + ez * ez < cut * cut) got.push_back(j);
+      }
     });
     std::sort(got.begin(), got.end());
     const std::vector<int> want = brute_force(p, i, cut, true);
