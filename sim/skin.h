@@ -4,6 +4,7 @@
 // (as squared displacements [m^2]); blocks of bodies keep one each and merge them in a fixed order.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 namespace millviz {
@@ -12,13 +13,12 @@ struct SkinMonitor {
   double largest_m2 = 0;  // [m^2] largest squared displacement since the build
   double second_m2 = 0;   // [m^2] second largest (a tie counts twice)
 
+  // Without a branch (selects): the same two values as "if d > largest: second = largest, largest = d;
+  // else if d > second: second = d" for every finite d (a NaN makes the engine stop first).
   void add(double displacement2_m2) {
-    if (displacement2_m2 > largest_m2) {
-      second_m2 = largest_m2;
-      largest_m2 = displacement2_m2;
-    } else if (displacement2_m2 > second_m2) {
-      second_m2 = displacement2_m2;
-    }
+    const double d = displacement2_m2;
+    second_m2 = std::max(second_m2, std::min(largest_m2, d));
+    largest_m2 = std::max(largest_m2, d);
   }
   void merge(const SkinMonitor& o) {
     add(o.largest_m2);

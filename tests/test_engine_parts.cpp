@@ -121,6 +121,26 @@ TEST(CellGrid, SortKeepsAscendingIndicesWithinACellAndLeavesOutNegativeCells) {
   EXPECT_EQ(seen, (std::vector<int>{1, 4, 0, 3}));
 }
 
+TEST(SkinMonitor, KeepsTheTwoLargestAsASortedScanWould) {
+  // Random squared displacements with many ties (a few distinct values, some zero): after every add the
+  // monitor holds the largest and second largest of all values so far (a tie counting twice).
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> pick(0, 6);
+  for (int run = 0; run < 200; ++run) {
+    SkinMonitor m;
+    std::vector<double> seen;
+    for (int k = 0; k < 40; ++k) {
+      const double d = pick(rng) * 1e-9;
+      m.add(d);
+      seen.push_back(d);
+      std::vector<double> s = seen;
+      std::sort(s.rbegin(), s.rend());
+      ASSERT_EQ(m.largest_m2, s[0]) << "run " << run << " add " << k;
+      ASSERT_EQ(m.second_m2, s.size() > 1 ? s[1] : 0.0) << "run " << run << " add " << k;
+    }
+  }
+}
+
 TEST(SkinMonitor, RebuildWhenTheTwoLargestDisplacementsTogetherExceedTheSkin) {
   const double skin = 4e-4;
   {
