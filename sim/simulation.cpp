@@ -474,12 +474,12 @@ void Simulation::fill_neighbour_lists() {
   const std::vector<int>& order = grid_.order();
   const int placed = static_cast<int>(order.size());
   sorted_xyz_.resize(3 * static_cast<std::size_t>(placed));
-  for (int k = 0; k < placed; ++k) {
+  for_each_index(placed, parallel_, [&](int k) {
     const int j = order[k];
     sorted_xyz_[3 * k] = x_[j];
     sorted_xyz_[3 * k + 1] = y_[j];
     sorted_xyz_[3 * k + 2] = z_[j];
-  }
+  });
   const double* sp = sorted_xyz_.data();
   for (;;) {
     if (nbr_.size() < static_cast<std::size_t>(n_) * nbr_cap_) nbr_.resize(static_cast<std::size_t>(n_) * nbr_cap_);
@@ -508,8 +508,9 @@ void Simulation::fill_neighbour_lists() {
   nbr_start_[0] = 0;
   for (int i = 0; i < n_; ++i) nbr_start_[i + 1] = nbr_start_[i] + nbr_count_[i];
   nbr_packed_.resize(static_cast<std::size_t>(nbr_start_[n_]));
-  for (int i = 0; i < n_; ++i)
+  for_each_index(n_, parallel_, [&](int i) {
     std::copy_n(&nbr_[static_cast<std::size_t>(i) * nbr_cap_], nbr_count_[i], &nbr_packed_[nbr_start_[i]]);
+  });
 }
 
 namespace {
