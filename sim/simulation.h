@@ -207,7 +207,7 @@ class Simulation {
   std::vector<int> id_, index_of_;    // internal index -> particle id, and back
   // ball
   double bx_[3] = {0, 0, 0}, bv_[3] = {0, 0, 0}, ba_[3] = {0, 0, 0};
-  // neighbour list (full, fixed capacity per particle)
+  // neighbour list (full: each pair from both sides; filled into fixed-capacity blocks, then packed)
   double skin_ = 0, cutoff_ = 0;
   int nbr_cap_ = 48;
   std::vector<int> nbr_, nbr_count_;  // fill scratch: nbr_cap_ entries per body
