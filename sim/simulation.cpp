@@ -509,7 +509,7 @@ void Simulation::fill_neighbour_lists() {
   for (int i = 0; i < n_; ++i) nbr_start_[i + 1] = nbr_start_[i] + nbr_count_[i];
   nbr_packed_.resize(static_cast<std::size_t>(nbr_start_[n_]));
   for_each_index(n_, parallel_, [&](int i) {
-    std::copy_n(&nbr_[static_cast<std::size_t>(i) * nbr_cap_], nbr_count_[i], &nbr_packed_[nbr_start_[i]]);
+    std::copy_n(nbr_.data() + static_cast<std::size_t>(i) * nbr_cap_, nbr_count_[i], nbr_packed_.data() + nbr_start_[i]);
   });
 }
 
@@ -595,7 +595,7 @@ void Simulation::particle_particle_contacts(int i, ContactForce& f, double& spri
   const double kpp = pp_.kappa_kg_s2, gpp = pp_.gamma_kg_s;
   const double xi = x_[i], yi = y_[i], zi = z_[i];
   const double vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
-  const int* nb = &nbr_packed_[nbr_start_[i]];
+  const int* nb = nbr_packed_.data() + nbr_start_[i];  // (the packed lists may be empty: no operator[])
   const int cnt = nbr_start_[i + 1] - nbr_start_[i];
   for (int k = 0; k < cnt; ++k) {
     const int j = nb[k];
