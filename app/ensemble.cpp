@@ -23,6 +23,7 @@
 #include "io.h"
 #include "pipeline.h"
 #include "progress.h"
+#include "run.h"
 #include "run_folder.h"
 
 namespace millviz {
@@ -53,8 +54,8 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
   std::size_t all = 0;
   for (const auto& t : plan.tasks) all += t.members.size();
   const long done0 = finished_runs(plan);
-  // a core to spare beside the workers' engines: each worker records its log on a thread of its own
-  const bool log_thread = static_cast<long>(jobs) * std::max(1, plan.threads) < static_cast<long>(std::thread::hardware_concurrency());
+  // a core for each worker's log beside the workers' engines: each records its log on a thread of its own
+  const bool log_thread = log_thread_default(plan.threads, jobs);
   std::vector<std::size_t> order(plan.tasks.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   // Longest first, so that the last task to finish is a short one: the longer horizon first, then the

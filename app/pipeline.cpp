@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <thread>
 #include <cmath>
 
 #include "frames.h"
@@ -156,18 +155,15 @@ RunPlan plan_run(const RunRequest& req) {
   return p;
 }
 
-int threads_before_log(const RunRequest& req) {
-  // the log's core is idle until the log starts (Trajectory::set_threads_before_log)
-  const bool spare = req.log_thread && req.engine_on_log_core &&
-                     req.threads + 1 <= static_cast<int>(std::thread::hardware_concurrency());
-  return spare ? req.threads + 1 : req.threads;
-}
-
 Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajectory& traj, const fs::path& store_file,
                               VideoPipe* video) {
   Advance a;
   traj.set_log_thread(req.log_thread);
-  if (const int t = threads_before_log(req); t != req.threads) traj.set_threads_before_log(t);  // the same bits
+  // The core kept for the log's thread (RunRequest::log_thread) is idle until the log starts: the engine
+  // steps on it too until then, when the run asks (the same bits; no effect once the log has started).
+  a.threads_before_log = req.threads;
+  if (req.log_thread && req.engine_on_log_core && traj.set_threads_before_log(req.threads + 1))
+    a.threads_before_log = req.threads + 1;
   long video_done = -1;  // last step whose frame went to the video
   auto feed_video = [&](long upto) {  // ignitions up to `upto` are final: the replay is causal
     if (!video) return;
@@ -392,7 +388,7 @@ nlohmann::ordered_json manifest_json(const ManifestInputs& in, const std::vector
   m["particle_steps_per_s"] =
       in.adv.dem_wall_s > 0 && simulated_now > 0 ? (scene.particle_count + 1.0) * simulated_now / in.adv.dem_wall_s : 0.0;
   m["threads"] = in.req.threads;
-  m["threads_before_log"] = threads_before_log(in.req);  // engine threads until the proximity log started
+  m["threads_before_log"] = in.adv.threads_before_log;  // engine threads until the proximity log started
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   m["peak_memory_bytes"] = static_cast<long>(ru.ru_maxrss) * 1024;  // of the whole process so far

@@ -55,14 +55,12 @@ struct Advance {
   std::string failure;
   double replay_ms = 0, dem_wall_s = 0;
   bool extended = false;
+  int threads_before_log = 1;  // engine threads until the proximity log started, in this advance
 };
 // Extends `traj` in chunks, replaying the reaction after each, until the end is decided; saves a
 // checkpoint to `store_file` every req.checkpoint_every_s wall seconds.
 // Frames whose colour is final (every ignition up to their time is known) go to `video` as they are
 // recorded, so that the video is drawn beside the simulation.
-// Engine threads until the proximity log starts: req.threads, or one more when the log's own core is idle
-// until then (RunRequest::engine_on_log_core).
-int threads_before_log(const RunRequest& req);
 Advance advance_until_decided(const RunRequest& req, const RunPlan& plan, Trajectory& traj,
                               const std::filesystem::path& store_file, VideoPipe* video);
 

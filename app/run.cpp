@@ -88,8 +88,9 @@ RunSummary run_scene(const RunRequest& req) {
   return sum;
 }
 
-bool log_thread_default(int engine_threads) {
-  return static_cast<long>(std::max(engine_threads, 1)) < static_cast<long>(std::thread::hardware_concurrency());
+bool log_thread_default(int engine_threads, int processes) {
+  const long cores_needed = static_cast<long>(std::max(processes, 1)) * (std::max(engine_threads, 1) + 1);
+  return cores_needed <= static_cast<long>(std::thread::hardware_concurrency());
 }
 
 int run_command(const RunRequest& req) {

@@ -33,9 +33,9 @@ struct RunRequest {
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
 };
 
-// True when a core beyond the engine's threads is there for the proximity log's thread (commands that run
-// one process).
-bool log_thread_default(int engine_threads = 1);
+// True when each of `processes` processes stepping `engine_threads` engine threads can also have a core
+// of its own for its proximity log's thread.
+bool log_thread_default(int engine_threads = 1, int processes = 1);
 
 // Exit status of the CLI.
 enum ExitCode { kOk = 0, kRuntimeFailure = 1, kBadInput = 2, kRefused = 3, kNonFinite = 4, kNoIgnition = 5 };

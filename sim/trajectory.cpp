@@ -122,8 +122,10 @@ void Trajectory::set_log_thread(bool on) {
   if (prox_) prox_->set_own_thread(on);
 }
 
-void Trajectory::set_threads_before_log(int threads) {
-  if (!prox_) sim_->set_threads(threads);
+bool Trajectory::set_threads_before_log(int threads) {
+  if (prox_) return false;
+  sim_->set_threads(threads);
+  return true;
 }
 
 void Trajectory::record_indicators(const Simulation& sim) {

@@ -91,8 +91,8 @@ class Trajectory {
   void set_log_thread(bool on);
   // Until the proximity log starts, the engine steps on `threads` threads (the core kept for the log's
   // thread is idle until then), and on the trajectory's own count from the log's first step on; the
-  // trajectory is the same bit for bit. No effect once the log has started.
-  void set_threads_before_log(int threads);
+  // trajectory is the same bit for bit. No effect once the log has started: then returns false.
+  bool set_threads_before_log(int threads);
 
  private:
   // The observers of the recording, in this order: impacts, ignition candidates, proximity log (from
