@@ -300,10 +300,13 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
     }
     write_file_atomic(dir / "index.md", idx.str());
   }
+  const std::vector<ClaimRow> claims = ensemble_claims(res.rows);
   write_file_atomic(out / "validate.md",
                     "# Checks against the paper, over " + std::to_string(req.seeds) + " seeds\n\nWritten by `millviz figures --seeds` from the "
-                    "ensemble in " + e.out.string() + " (its ensemble.md has the per-run medians and intervals).\n" +
-                    ensemble_claims_md(res.rows));
+                    "ensemble in " + e.out.string() + " (its ensemble.md has the per-run medians and intervals) by the claims module "
+                    "(validation/claims.h, docs/claims.md); claims.json holds the same rows. Bold: the primary definition, whose verdict "
+                    "is the claim's; the others are the alternatives the paper's words allow.\n\n" + claims_markdown(claims));
+  write_file_atomic(out / "claims.json", claims_json(claims));
   std::printf("wrote %s/seeds-*/ and validate.md (figures over %d seeds) in %.1f s\n", out.string().c_str(), req.seeds, seconds_since(t0));
   return res.status;
 }
@@ -316,32 +319,63 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   std::set<std::string> names;
   for (const auto& r : figure_recipes())
     if (want.count(r.number)) names.insert(r.runs.begin(), r.runs.end());
+  if (want.size() == figure_recipes().size()) names.insert("run03");  // `figures all`: every run the claims compare
   const auto runs = sharing_order(std::vector<std::string>(names.begin(), names.end()));
   const auto t0 = Clock::now();
   TrajectoryStore store(TrajectoryStore::default_dir());
   std::map<std::string, RunData> data;
-  std::ostringstream runs_md;
+  std::ostringstream runs_md, seeds_md;
   // progress over the runs and then the figures (a figure takes seconds; a run up to minutes)
   CommandProgress cp("figures", runs.size() + want.size(), progress);
+  std::vector<RunRecord> records;
   for (const auto& [n, s] : runs) {
-    RunRequest r;
-    r.scene_arg = n;
-    r.threads = threads;
-    r.out_dir = out / "runs" / n;
-    r.verbose = false;
-    r.keep_trajectory = true;
-    r.log_thread = log_thread_default(threads);
-    r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
-    r.store = &store;
-    r.progress = progress;
-    r.command = &cp;
-    cp.start("run " + n);
-    const RunSummary sum = run_scene(r);
-    cp.finish();
-    if (sum.status != kOk) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
-    data.emplace(n, load_run(n, r.out_dir));
+    // A run that dies out with the scene's seed is drawn with the first seed that spreads (the scene's,
+    // then 1, 2, ... up to kFallbackSeeds tried), and says so (index.md "Seeds").
+    constexpr int kFallbackSeeds = 16;
+    std::vector<int> tried;
+    RunSummary sum;
+    fs::path dir;
+    for (int k = 0; k < kFallbackSeeds; ++k) {
+      const int seed = k == 0 ? static_cast<int>(s.seed) : (k <= static_cast<int>(s.seed) - 1 ? k : k + 1);
+      RunRequest r;
+      dir = out / "runs" / (k == 0 ? n : n + "-seed" + std::to_string(seed));
+      r.scene_arg = n;
+      if (k > 0) {  // a variant scene file: the run with another seed
+        ensure_writable_dir(dir);
+        write_file_atomic(dir / "scene.toml", "base = \"" + n + "\"\n\n[integration]\nseed = " + std::to_string(seed) + "\n");
+        r.scene_arg = (dir / "scene.toml").string();
+      }
+      r.threads = threads;
+      r.out_dir = dir;
+      r.verbose = false;
+      r.keep_trajectory = true;
+      r.log_thread = log_thread_default(threads);
+      r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
+      r.store = &store;
+      r.progress = progress;
+      r.command = &cp;
+      cp.start("run " + n + (k ? " seed " + std::to_string(seed) : ""));
+      sum = run_scene(r);
+      cp.finish();
+      if (sum.status != kOk && sum.status != kNoIgnition) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
+      tried.push_back(seed);
+      if (!dies_out(sum.ignited)) break;
+    }
+    RunData d = load_run(n, dir);
+    d.scene.seed = static_cast<std::uint64_t>(tried.back());
+    if (tried.size() > 1)
+      d.seed_note = "seed " + std::to_string(tried.back()) + "; dies out in " + std::to_string(tried.size() - 1 + dies_out(sum.ignited)) +
+                    " of the " + std::to_string(tried.size()) + " seeds tried";
+    if (!d.seed_note.empty()) seeds_md << "- " << n << ": " << d.seed_note << " (tried in this order:" << [&] {
+        std::string t;
+        for (int x : tried) t += " " + std::to_string(x);
+        return t;
+      }() << ")\n";
+    records.push_back(read_run_record(d.scene, n, tried.back(), dir));
+    data.emplace(n, std::move(d));
     runs_md << "| " << n << " | " << s.frequency_hz << " | " << s.rate_constant_per_s << " | " << s.ignition_gap_m << " | "
-            << s.alpha_min << " | " << sum.source << " | " << fmt(std::round(sum.wall_s * 10) / 10) << " | " << sum.end_reason << " |\n";
+            << s.alpha_min << " | " << tried.back() << " | " << sum.source << " | " << fmt(std::round(sum.wall_s * 10) / 10) << " | "
+            << sum.end_reason << " |\n";
   }
   std::ostringstream idx;
   idx << "# millviz figures\n\nmillviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION "). Paper: Cincotti et al., Figures 2-6. "
@@ -354,16 +388,21 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
     for (const auto& f : o.files) idx << " [" << f << "](" << f << ")";
     idx << "\n\n";
   }
-  idx << "## Runs used\n\n| run | nu [Hz] | k [1/s] | d_ig [m] | alpha_min | trajectory | wall time [s] | end |\n"
-         "|---|---|---|---|---|---|---|---|\n" << runs_md.str() << "\nRun outputs (manifests with every parameter): `runs/<run>/`. "
+  idx << "## Seeds\n\nEach run is drawn with the embedded scenes' seed; a run that dies out with it (fewer than "
+      << kDiesOutBelowIgnited << " particles ignited) is drawn with the first seed that spreads, trying the scenes' seed, "
+         "then 1, 2, 3, ... (at most 16 seeds), and its label says so.\n\n" << (seeds_md.str().empty() ? std::string("No run died out.\n") : seeds_md.str())
+      << "\n## Runs used\n\n| run | nu [Hz] | k [1/s] | d_ig [m] | alpha_min | seed | trajectory | wall time [s] | end |\n"
+         "|---|---|---|---|---|---|---|---|---|\n" << runs_md.str() << "\nRun outputs (manifests with every parameter): `runs/<run>/`. "
          "Checks against the paper: [validate.md](validate.md).\n";
   write_file_atomic(out / "index.md", idx.str());
-  std::ostringstream v;
-  v << "# Checks against the paper\n\nWhat the paper says and what millviz measured on the runs of these figures. Where they "
-       "differ, see README \"Model\" for the reading of the model; the trajectories are chaotic, so single-run numbers "
-       "carry the randomness of one seed.\n\n| claim | paper | millviz | verdict |\n|---|---|---|---|\n";
-  for (const auto& c : claims(data)) v << "| " << c.claim << " | " << c.paper << " | " << c.measured << " | " << c.verdict << " |\n";
-  write_file_atomic(out / "validate.md", v.str());
+  const std::vector<ClaimRow> claims = evaluate_claims(records);
+  write_file_atomic(out / "validate.md",
+                    "# Checks against the paper, one seed\n\nThe paper's claims measured on the runs of these figures (the seeds in "
+                    "index.md) by the claims module (validation/claims.h, docs/claims.md), the same code that scores an ensemble; "
+                    "claims.json holds the same rows. One seed is one chaotic realisation: a rule that needs an interval over seeds "
+                    "says \"single realisation\" (run `millviz figures all --seeds 16`). Bold: the primary definition, whose verdict "
+                    "is the claim's.\n\n" + claims_markdown(claims));
+  write_file_atomic(out / "claims.json", claims_json(claims));
   std::printf("wrote %s/ (index.md, validate.md, %zu figures) in %.1f s\n", out.string().c_str(), want.size(), seconds_since(t0));
   return kOk;
 }

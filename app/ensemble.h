@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "claims.h"
 #include "scene.h"
 
 namespace millviz {
@@ -24,7 +25,7 @@ struct SlurmOptions {
 struct EnsembleRequest {
   std::vector<std::string> scenes;  // names, paths, or "table1" (runs 1-16)
   int seeds = 8;                    // seeds 1..seeds
-  std::vector<std::string> readings = {"literal"};  // the default scenes' reading
+  std::vector<std::string> readings = {"design"};  // the default scenes' reading
   int jobs = 1;                     // worker processes
   int threads = 1;                  // engine threads per worker
   std::filesystem::path out;        // default out/ensemble
@@ -55,14 +56,7 @@ struct EnsembleRow {
   int ignited = 0, first_candidates = 0;
   double t_first_s;                  // [s] NaN: never ignited
   double simulated_s = 0;            // [s]
-  std::vector<double> t_ig_s;        // [s] ignition times (ignition.csv)
-  struct MainImpact {
-    double t_s, speed_m_s, restitution;
-  };
-  std::vector<MainImpact> main_impacts;  // ball-base impacts above 0.5 m/s after two swings (impacts.csv)
-  std::filesystem::path dir;             // the run folder (snapshots, compactness.csv)
-  double dt_s = 0, lattice_spacing_m = 0, vial_length_m = 0;  // [s], [m], [m] of the scene
-  std::vector<double> snapshot_times_s, histogram_times_s;    // [s] of the scene
+  RunRecord record;                  // what the claims (validation/claims.h) read of the run folder
 };
 
 // ---- The plan (app/ensemble_plan.cpp) ----
@@ -174,11 +168,11 @@ struct EnsembleResult {
 EnsembleResult run_ensemble(const EnsembleRequest& req);
 
 EnsembleRow read_member(const Scene& scene, const std::string& run, const std::string& reading, int seed, const std::filesystem::path& dir);
-// The paper's claims over the seeds (Markdown table, one column per reading, each verdict by the rule in
-// its row): the second part of ensemble.md and the body of `figures --seeds`'s validate.md.
-std::string ensemble_claims_md(const std::vector<EnsembleRow>& rows);
+// The claims rows (validation/claims.h) of the members.
+std::vector<ClaimRow> ensemble_claims(const std::vector<EnsembleRow>& rows);
 // ensemble_runs.csv (one row per seed and run), ensemble_summary.csv (per reading and run),
-// ensemble_pooled.csv (per reading and frequency, pooled over seeds), ensemble.md.
+// ensemble_pooled.csv (per reading and frequency, pooled over seeds), ensemble.md (with the claims and the
+// typical seed of each reading), claims.json.
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const std::filesystem::path& out);
 
 }  // namespace millviz

@@ -372,14 +372,48 @@ class Report {
     body_ << "</p>\n</section>\n";
   }
 
+  // The claims rows (validation/claims.h) as a table: one row per claim, one column per reading; the
+  // primary definition in bold, the alternatives below it.
+  static std::string claims_table(const std::vector<ClaimRow>& rows) {
+    std::vector<std::string> readings, ids;
+    for (const auto& r : rows) {
+      if (std::find(readings.begin(), readings.end(), r.reading) == readings.end()) readings.push_back(r.reading);
+      if (std::find(ids.begin(), ids.end(), r.id) == ids.end()) ids.push_back(r.id);
+    }
+    std::ostringstream o;
+    o << "<table class=\"claims\"><thead><tr><th>claim</th><th>the paper's words</th><th>rule</th>";
+    for (const auto& rd : readings) o << "<th>" << esc(rd) << " reading</th>";
+    o << "</tr></thead><tbody>\n";
+    for (const auto& id : ids) {
+      const auto first = std::find_if(rows.begin(), rows.end(), [&](const ClaimRow& r) { return r.id == id; });
+      o << "<tr><td>" << esc(first->claim) << "</td><td>&ldquo;" << esc(first->quote) << "&rdquo; <small>(" << esc(first->where)
+        << ")</small></td><td>" << esc(first->rule) << "</td>";
+      for (const auto& rd : readings) {
+        o << "<td>";
+        for (const auto& r : rows) {
+          if (r.id != id || r.reading != rd) continue;
+          for (const auto& v : r.values)
+            o << (v.primary ? "<strong>" : "<br>") << esc(v.definition) << ": " << esc(v.text) << "; " << esc(v.verdict)
+              << (v.primary ? "</strong>" : "");
+          if (!r.note.empty()) o << "<br><small>(" << esc(r.note) << ")</small>";
+        }
+        o << "</td>";
+      }
+      o << "</tr>\n";
+    }
+    o << "</tbody></table>\n";
+    return o.str();
+  }
+
   void validation() {
     body_ << "<section id=\"validation\"><h2>Checks against the paper</h2>\n";
-    const fs::path v = out_ / "figures" / "validate.md";
+    const fs::path v = out_ / "figures" / "claims.json";
     if (fs::exists(v)) {
-      body_ << "<p>From <a href=\"" << esc(url(v, dir_)) << "\">figures/validate.md</a> (seed 1).</p>\n";
-      body_ << Markdown(v.parent_path(), dir_, 2).html(strip_title(read_file(v)));
+      body_ << "<p>From <a href=\"" << esc(url(v, dir_)) << "\">figures/claims.json</a> (the figures' runs, one seed each; "
+            << "<a href=\"" << esc(url(out_ / "figures" / "validate.md", dir_)) << "\">validate.md</a>).</p>\n"
+            << claims_table(read_claims_json(v));
     } else {
-      missing("the validation table (figures/validate.md)", cmd_.with("figures all", "figures"));
+      missing("the validation table (figures/claims.json)", cmd_.with("figures all", "figures"));
     }
     const fs::path e = out_ / "ensemble" / "ensemble.md";
     body_ << "<h3 id=\"ensemble\">Over seeds (ensemble)</h3>\n";
@@ -387,7 +421,11 @@ class Report {
       body_ << "<p>From <a href=\"" << esc(url(e, dir_)) << "\">ensemble/ensemble.md</a>; data:";
       for (const char* f : {"ensemble_runs.csv", "ensemble_summary.csv", "ensemble_pooled.csv"})
         if (fs::exists(e.parent_path() / f)) body_ << " <a href=\"" << esc(url(e.parent_path() / f, dir_)) << "\">" << f << "</a>";
-      body_ << ".</p>\n" << Markdown(e.parent_path(), dir_, 2).html(strip_title(read_file(e)));
+      std::string md = strip_title(read_file(e));
+      md = md.substr(0, md.find("\n## The paper's claims"));  // the claims come from claims.json below
+      body_ << ".</p>\n" << Markdown(e.parent_path(), dir_, 2).html(md);
+      const fs::path cj = e.parent_path() / "claims.json";
+      if (fs::exists(cj)) body_ << "<h3>The paper's claims over the seeds</h3>\n" << claims_table(read_claims_json(cj));
     } else {
       missing("the ensemble over seeds (ensemble/ensemble.md)", cmd_.with("ensemble table1 --seeds 8", "ensemble"));
     }

@@ -2,4 +2,4 @@
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-ft cairo-svg freetype2)
 add_library(millviz_figures STATIC plot.cpp figures.cpp bands.cpp)
 target_include_directories(millviz_figures PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(millviz_figures PUBLIC millviz_output millviz_render millviz_scenes PRIVATE PkgConfig::CAIRO nlohmann_json::nlohmann_json)
+target_link_libraries(millviz_figures PUBLIC millviz_validation millviz_output millviz_render millviz_scenes PRIVATE PkgConfig::CAIRO nlohmann_json::nlohmann_json)

@@ -207,7 +207,8 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
   f.panels = {a, b};
   o.caption = "Figure 4: (a) alpha(t) of three particles that are nearest neighbours in the initial lattice, (b) alpha_cum(t); run01 (" +
               label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ", seed " + std::to_string(s.seed) + ")." +
-              (dies_out(r.ignited) ? " It died out in this seed: see --seeds N." : "");
+              (dies_out(r.ignited) ? " It died out in this seed: see --seeds N." : "") +
+              (r.seed_note.empty() ? "" : " (" + r.seed_note + ")");
 }
 
 // Figure 5: cumulative distribution of ignition times and its derivative, with the inversion points.
@@ -229,6 +230,7 @@ void draw_figure5(const Runs& runs, FigureDraft& d) {
     Panel u, d;
     u.title = std::string(letters[k]) + " " + name + ", " + label_k(r.scene.rate_constant_per_s);
     if (t.size() < 2) u.title += " (died out after the first ignition)";
+    if (!r.seed_note.empty()) u.title += " (" + r.seed_note + ")";
     u.xlabel = d.xlabel = "t [s]";
     u.ylabel = "F(t_ig) [-]";
     d.ylabel = "dF/dt [1/s]";
@@ -296,6 +298,7 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
       else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
       std::string label = lab;
       if (dies_out(r.ignited)) label += " (died out: " + std::to_string(r.ignited) + " ignited)";
+      if (!r.seed_note.empty()) label += " (" + r.seed_note + ")";
       p.series.push_back(curve(label, r.ac_t, r.ac, c++));
       for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
       if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));
@@ -338,148 +341,6 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
   write_file_atomic(out / (d.stem + ".csv"), d.csv.str());
   d.output.files.insert(d.output.files.begin(), {d.stem + ".png", d.stem + ".svg", d.stem + ".pdf", d.stem + ".csv"});
   return d.output;
-}
-
-namespace {
-
-using Claims = std::vector<Claim>;
-
-// Ball-base impacts per swing, the ball's effective restitution and the single-particle reaction time (run01).
-void impact_claims(const RunData& r, Claims& c) {
-  const double T = r.scene.period_s();
-  // main ball-base impacts: normal speed above 0.5 m/s, after two swings
-  int n = 0;
-  std::vector<double> e;
-  double t_first = -1;
-  for (const auto& im : r.impacts) {
-    if (im.wall == 2 || im.t_s < 2 * T || im.speed_m_s < 0.5) continue;
-    ++n;
-    if (t_first < 0) t_first = im.t_s;
-      if (im.ke_before_j > 0) e.push_back(std::sqrt(std::max(0.0, im.ke_after_j / im.ke_before_j)));
-  }
-  const double swings = t_first >= 0 ? (horizon(r) - 2 * T) / T : 0;
-  char b[256];
-  std::snprintf(b, sizeof b, "%.2f main impacts per swing (%d impacts above 0.5 m/s in %.2f swings after relaxation)",
-                swings > 0 ? n / swings : 0.0, n, swings);
-  c.push_back({"ball impacts with the bases", "about two main impacts per swing (impact frequency 2 nu)", b,
-               swings > 0 && std::abs(n / swings - 2) < 0.75 ? "agrees" : "differs"});
-  std::sort(e.begin(), e.end());
-  const double med = e.empty() ? 0 : e[e.size() / 2];
-  std::snprintf(b, sizeof b, "median sqrt(KE_after / KE_before) = %.3f over %zu main impacts (ball kinetic energy in the vial frame)", med, e.size());
-  c.push_back({"effective restitution of the ball with powder", "about 0.5", b, std::abs(med - 0.5) <= 0.1 ? "agrees" : "differs"});
-  const double t99 = jmak_time(r.scene.rate_constant_per_s, r.scene.avrami_exponent, 0.99);
-  std::snprintf(b, sizeof b, "alpha = 0.99 reached %.4f s after ignition (Eq. 2, k = %g 1/s, n = %g)", t99,
-                r.scene.rate_constant_per_s, r.scene.avrami_exponent);
-  c.push_back({"single-particle reaction time", "complete in about 6e-2 s at k = 684.5 1/s", b,
-               t99 > 0.03 && t99 < 0.09 ? "agrees (0.99 taken as complete)" : "differs"});
-}
-
-// Relaxation: share of the initial nearest-neighbour pairs still neighbours at the snapshot times (run01).
-Claim relaxation_claim(const RunData& r) {
-  std::vector<SnapshotFile> later;
-  std::vector<double> times;
-  for (double t : r.scene.snapshot_times_s) {
-    const long st = std::lround(t / r.scene.dt_s);
-    if (t <= 0 || !r.has_snapshot(st)) continue;
-    later.push_back(r.snapshot(st));
-    times.push_back(t);
-  }
-  const std::vector<double> kept = neighbour_pairs_kept(r.snapshot(0), later, r.scene.lattice_spacing_m);
-  std::ostringstream m;
-  double last = 1;
-  for (std::size_t k = 0; k < kept.size(); ++k) {
-    last = kept[k];
-    char b[128];
-    std::snprintf(b, sizeof b, "%s%.1f %% at t = %g s (%.2f swings)", k ? ", " : "", 100 * last, times[k], times[k] / r.scene.period_s());
-    m << b;
-  }
-  return {"relaxation", "information about the starting conditions lost within two swings",
-                       "initial nearest-neighbour pairs still neighbours: " + m.str(), last < 0.2 ? "agrees" : "differs"};
-}
-
-// Ignition bursts near the inversion points (runs 4, 6, 10, 13).
-void burst_claims(const Runs& runs, Claims& c) {
-  auto has = [&](const std::string& n) { return runs.count(n) > 0; };
-  // bursts near inversion points
-  for (const std::string n : {"run04", "run06", "run10", "run13"}) {
-    if (!has(n)) continue;
-    const RunData& r = runs.at(n);
-    const double half = 0.5 * r.scene.period_s(), w = 0.1;  // window: +-10 % of a half swing
-    int in = 0, all = 0;
-    std::vector<int> ph_hist(10, 0);  // ignitions per tenth of a half swing (phase 0 = inversion point)
-    double t_first = std::numeric_limits<double>::infinity();
-    for (double t : r.t_ig)
-      if (std::isfinite(t)) t_first = std::min(t_first, t);
-    for (double t : r.t_ig) {
-      if (!std::isfinite(t) || t == t_first) continue;
-      const double ph = t / half - std::floor(t / half);  // phase within a half swing, 0 = inversion
-      ++all;
-      in += (ph < w || ph > 1 - w);
-      ph_hist[std::min(9, static_cast<int>(ph * 10))]++;
-    }
-    const int peak = static_cast<int>(std::max_element(ph_hist.begin(), ph_hist.end()) - ph_hist.begin());
-    char b[320];
-    std::snprintf(b, sizeof b, "%s: %.1f %% of %d ignitions within +-%.0f %% of a half swing of an inversion point (uniform timing: %.0f %%); "
-                  "densest tenth of the half swing: phase %.1f-%.1f after an inversion (%.1f %% of ignitions)",
-                  n.c_str(), all ? 100.0 * in / all : 0.0, all, 100 * w, 200 * w, peak / 10.0, (peak + 1) / 10.0,
-                  all ? 100.0 * ph_hist[peak] / all : 0.0);
-    const bool near = all && in > 2 * w * all * 1.2, burst = all && ph_hist[peak] > 0.2 * all;
-    c.push_back({"ignition bursts at or near the inversion points", "a significant number of ignitions at or near the inversion points", b,
-                 near ? "agrees" : (burst ? "bursts agree; their phase differs (see the densest tenth)" : "differs")});
-  }
-}
-
-// Propagation against k, nu and d_ig: t(alpha_cum = 0.5).
-void propagation_claims(const Runs& runs, Claims& c) {
-  auto has = [&](const std::string& n) { return runs.count(n) > 0; };
-  // propagation against k, nu, d_ig: t(alpha_cum = 0.5)
-  std::ostringstream k, nu, d;
-  auto t05 = [&](const std::string& n) {
-    if (!has(n)) return std::string("not run");
-    char b[32];
-    std::snprintf(b, sizeof b, "%.4g s", runs.at(n).t05_s);
-    return runs.at(n).t05_s > 0 ? std::string(b) : std::string("not reached by the horizon");
-  };
-  k << "t(alpha_cum = 0.5): run01 (k = 684.5) " << t05("run01") << ", run05 (68.45) " << t05("run05") << ", run09 (6.845) " << t05("run09");
-  nu << "t(alpha_cum = 0.5): run16 (11.6 Hz) " << t05("run16") << ", run01 (14.6 Hz) " << t05("run01") << ", run02 (21.6 Hz) " << t05("run02");
-  d << "t(alpha_cum = 0.5): run04 (d_ig = 7e-5 m) " << t05("run04") << ", run01 (7e-4 m) " << t05("run01");
-  c.push_back({"propagation against k", "accelerates strongly as k increases", k.str(), "see numbers"});
-  c.push_back({"propagation against nu", "accelerates only slightly as nu increases", nu.str(), "see numbers"});
-  c.push_back({"propagation against d_ig", "accelerates only slightly as d_ig increases", d.str(), "see numbers"});
-}
-
-}  // namespace
-
-std::vector<double> neighbour_pairs_kept(const SnapshotFile& s0, const std::vector<SnapshotFile>& later, double spacing_m) {
-  const double a = 1.05 * spacing_m, a2 = a * a;  // [m] nearest neighbours of the initial lattice
-  const std::size_t n = s0.xyz.size() / 3;
-  auto close = [&](const SnapshotFile& s, std::size_t i, std::size_t j) {
-    const double dx = s.xyz[3 * i] - s.xyz[3 * j], dy = s.xyz[3 * i + 1] - s.xyz[3 * j + 1], dz = s.xyz[3 * i + 2] - s.xyz[3 * j + 2];
-    return dx * dx + dy * dy + dz * dz <= a2;
-  };
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j)
-      if (close(s0, i, j)) pairs.emplace_back(i, j);
-  std::vector<double> shares;
-  for (const auto& s1 : later) {
-    if (s1.xyz.size() != s0.xyz.size()) throw std::runtime_error("neighbour_pairs_kept: snapshots of different particle counts");
-    long kept = 0;
-    for (auto [i, j] : pairs) kept += close(s1, i, j);
-    shares.push_back(pairs.empty() ? 0 : static_cast<double>(kept) / pairs.size());
-  }
-  return shares;
-}
-
-std::vector<Claim> claims(const std::map<std::string, RunData>& runs) {
-  Claims c;
-  if (runs.count("run01")) {
-    impact_claims(runs.at("run01"), c);
-    c.insert(c.begin(), relaxation_claim(runs.at("run01")));
-  }
-  burst_claims(runs, c);
-  propagation_claims(runs, c);
-  return c;
 }
 
 }  // namespace millviz

@@ -1,6 +1,5 @@
 // The paper's Figures 2-6 (README "Figures"): each recipe names the runs it needs, draws its figure from
-// their output folders and writes the CSV of exactly the plotted data; claims() compares the paper's
-// statements with what the runs measured (validate.md).
+// their output folders and writes the CSV of exactly the plotted data. The claims are validation/'s.
 #pragma once
 
 #include <filesystem>
@@ -8,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "claims.h"
 #include "run_folder.h"
 #include "scene.h"
 
@@ -35,19 +35,5 @@ FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs,
 // (`runs`: run name -> its seeds). Writes fig<N>_seeds.png/.svg/.pdf/.csv (fig4b_seeds for Figure 4).
 FigureOutput make_band_figure(int number, const std::map<std::string, std::vector<RunData>>& runs,
                               const std::filesystem::path& out);
-
-struct Claim {
-  std::string claim, paper, measured, verdict;
-};
-std::vector<Claim> claims(const std::map<std::string, RunData>& runs);
-
-// A run dies out when fewer than 10 particles ignite (issue rule for ensembles and figures).
-constexpr int kDiesOutBelowIgnited = 10;
-inline bool dies_out(int ignited) { return ignited < kDiesOutBelowIgnited; }
-
-// Relaxation (the paper: "information about starting conditions is lost within two cycles"): of the
-// particle pairs that are nearest neighbours in `initial` (centre distance <= 1.05 `spacing_m`), the share
-// [-] still that close in each of `later`.
-std::vector<double> neighbour_pairs_kept(const SnapshotFile& initial, const std::vector<SnapshotFile>& later, double spacing_m);
 
 }  // namespace millviz

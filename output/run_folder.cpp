@@ -1,5 +1,6 @@
 #include "run_folder.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -40,14 +41,15 @@ void RunFolder::write(const std::string& name, std::string_view content) {
 
 std::string impacts_csv(const std::vector<Impact>& impacts, double t_last_s) {
   std::ostringstream o;
-  o << "t_start_s,t_end_s,wall,normal_speed_m_s,ke_before_J,ke_after_J,min_gap_m,n_compressed,compressed_ids\n";
+  o << "t_start_s,t_end_s,wall,normal_speed_m_s,ke_before_J,ke_after_J,min_gap_m,n_compressed,compressed_ids,"
+       "normal_speed_after_m_s\n";
   for (const auto& im : impacts) {
     if (im.t_end_s > t_last_s) break;
     o << fmt(im.t_start_s) << ',' << fmt(im.t_end_s) << ',' << wall_name(im.wall) << ',' << fmt(im.normal_speed_m_s)
       << ',' << fmt(im.ke_before_j) << ',' << fmt(im.ke_after_j) << ',' << fmt(im.min_gap_m) << ','
       << im.compressed.size() << ',';
     for (std::size_t k = 0; k < im.compressed.size(); ++k) o << (k ? " " : "") << im.compressed[k];
-    o << '\n';
+    o << ',' << fmt(im.normal_speed_after_m_s) << '\n';
   }
   return o.str();
 }
@@ -65,11 +67,12 @@ std::string energy_csv(const std::vector<IndicatorRow>& rows, long last_step, do
 
 std::string compactness_csv(const std::vector<IndicatorRow>& rows, long last_step, double dt_s) {
   std::ostringstream e;
-  e << "t_s,near_wall_fraction,x_extent90_m\n";
+  e << "t_s,near_wall_fraction,x_extent90_m,near_wall2_fraction,wall_contact_fraction\n";
   for (const auto& r : rows) {
     if (r.step > last_step) break;
     if (r.near_wall_fraction < 0) continue;  // not recorded
-    e << fmt(static_cast<double>(r.step) * dt_s) << ',' << fmt(r.near_wall_fraction) << ',' << fmt(r.x_extent90_m) << '\n';
+    e << fmt(static_cast<double>(r.step) * dt_s) << ',' << fmt(r.near_wall_fraction) << ',' << fmt(r.x_extent90_m) << ','
+      << fmt(r.near_wall2_fraction) << ',' << fmt(r.wall_contact_fraction) << '\n';
   }
   return e.str();
 }
@@ -240,6 +243,56 @@ namespace {
 double num(const std::string& s) { return s.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(s); }
 
 }  // namespace
+
+CsvTable::CsvTable(fs::path path, std::vector<std::string> header, std::vector<std::vector<std::string>> rows)
+    : path_(std::move(path)), header_(std::move(header)), rows_(std::move(rows)) {}
+
+bool CsvTable::has(const std::string& column) const {
+  return std::find(header_.begin(), header_.end(), column) != header_.end();
+}
+
+std::size_t CsvTable::index(const std::string& name) const {
+  const auto it = std::find(header_.begin(), header_.end(), name);
+  if (it == header_.end()) throw std::runtime_error(path_.string() + ": no column \"" + name + "\" in its header");
+  return static_cast<std::size_t>(it - header_.begin());
+}
+
+std::vector<std::string> CsvTable::text_column(const std::string& name) const {
+  const std::size_t k = index(name);
+  std::vector<std::string> v;
+  v.reserve(rows_.size());
+  for (const auto& r : rows_) v.push_back(k < r.size() ? r[k] : std::string());  // a trailing empty cell is not split off
+  return v;
+}
+
+std::vector<double> CsvTable::column(const std::string& name) const {
+  const auto text = text_column(name);
+  std::vector<double> v;
+  v.reserve(text.size());
+  for (std::size_t q = 0; q < text.size(); ++q) {
+    try {
+      std::size_t used = 0;
+      v.push_back(text[q].empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(text[q], &used));
+      if (!text[q].empty() && used != text[q].size()) throw std::invalid_argument("trailing characters");
+    } catch (const std::exception&) {
+      throw std::runtime_error(path_.string() + ":" + std::to_string(q + 2) + ": column \"" + name + "\": \"" + text[q] + "\" is not a number");
+    }
+  }
+  return v;
+}
+
+CsvTable read_csv_table(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error(p.string() + ": missing (the run did not write it)");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::string cell;
+  std::istringstream hs(line);
+  while (std::getline(hs, cell, ',')) header.push_back(cell);
+  in.close();
+  return CsvTable(p, std::move(header), read_csv_rows(p));
+}
 
 SnapshotFile RunData::snapshot(long step) const { return read_vtk_snapshot(dir / run_files::snapshot(step)); }
 bool RunData::has_snapshot(long step) const { return fs::exists(dir / run_files::snapshot(step)); }

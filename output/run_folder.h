@@ -76,11 +76,30 @@ struct RunData {
   double t05_s = -1;                        // manifest: t at alpha_cum = 0.5
   bool grows_past_end = false;              // manifest: the run stopped at its horizon while still spreading
   int ignited = 0;                          // particles ignited (ignition.csv)
+  std::string seed_note;                    // set by `figures` when a dying default seed was replaced, e.g. "seed 3; dies out in 2 of the 3 seeds tried"
   SnapshotFile snapshot(long step) const;   // snapshots/<run_files::snapshot(step)>
   bool has_snapshot(long step) const;
 };
 RunData load_run(const std::string& name, const std::filesystem::path& dir);
 // The rows of a run folder's CSV file after its header, split at commas; throws naming a missing file.
 std::vector<std::vector<std::string>> read_csv_rows(const std::filesystem::path& p);
+
+// A CSV file of a run folder read by its header's column names (a missing column or a value that is not
+// a number throws, naming the file, the column and the line).
+class CsvTable {
+ public:
+  CsvTable(std::filesystem::path path, std::vector<std::string> header, std::vector<std::vector<std::string>> rows);
+  bool has(const std::string& column) const;
+  std::vector<double> column(const std::string& name) const;            // [the column's unit]
+  std::vector<std::string> text_column(const std::string& name) const;
+  std::size_t rows() const { return rows_.size(); }
+
+ private:
+  std::size_t index(const std::string& name) const;
+  std::filesystem::path path_;
+  std::vector<std::string> header_;
+  std::vector<std::vector<std::string>> rows_;
+};
+CsvTable read_csv_table(const std::filesystem::path& p);
 
 }  // namespace millviz

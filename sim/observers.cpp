@@ -41,6 +41,7 @@ void ImpactLog::after_step(const Simulation& sim) {
     if (gap > gap_m_) {
       im.t_end_s = t;
       im.ke_after_j = sim.ball_kinetic_energy_j();
+      im.normal_speed_after_m_s = -sim.ball_wall_normal_speed(w);
       std::sort(im.compressed.begin(), im.compressed.end());
       for (int i : im.compressed) mark_[static_cast<std::size_t>(w) * n + i] = 0;
       done_.push_back(std::move(im));
@@ -52,14 +53,14 @@ void ImpactLog::after_step(const Simulation& sim) {
 
 namespace {
 void put_impact(ByteWriter& w, const Impact& im) {
-  w.pod(im.t_start_s), w.pod(im.t_end_s), w.pod(im.wall), w.pod(im.normal_speed_m_s), w.pod(im.ke_before_j),
-      w.pod(im.ke_after_j), w.pod(im.min_gap_m);
+  w.pod(im.t_start_s), w.pod(im.t_end_s), w.pod(im.wall), w.pod(im.normal_speed_m_s), w.pod(im.normal_speed_after_m_s),
+      w.pod(im.ke_before_j), w.pod(im.ke_after_j), w.pod(im.min_gap_m);
   w.vec(im.compressed);
 }
 Impact get_impact(ByteReader& r) {
   Impact im;
   im.t_start_s = r.pod<double>(), im.t_end_s = r.pod<double>(), im.wall = r.pod<int>();
-  im.normal_speed_m_s = r.pod<double>(), im.ke_before_j = r.pod<double>(), im.ke_after_j = r.pod<double>();
+  im.normal_speed_m_s = r.pod<double>(), im.normal_speed_after_m_s = r.pod<double>(), im.ke_before_j = r.pod<double>(), im.ke_after_j = r.pod<double>();
   im.min_gap_m = r.pod<double>();
   im.compressed = r.vec<int>();
   return im;
@@ -141,16 +142,19 @@ Compactness compactness(const Scene& scene, const Simulation& sim) {
   const double R = scene.vial_radius_m, H = scene.half_length_m(), r = scene.particle_radius_m(), d = scene.particle_diameter_m;
   const auto X = sim.x(), Y = sim.y(), Z = sim.z();
   std::vector<double> xs(static_cast<std::size_t>(n));
-  long near = 0;
+  long near = 0, near2 = 0, contact = 0;
   for (int id = 0; id < n; ++id) {
     const double x = X[id], y = Y[id], z = Z[id];
     const double lateral = R - std::sqrt(y * y + z * z) - r, base = H - std::abs(x) - r;  // surface gaps [m]
-    near += std::min(lateral, base) <= d;
+    const double gap = std::min(lateral, base);
+    near += gap <= d, near2 += gap <= 2 * d, contact += gap <= 0;
     xs[static_cast<std::size_t>(id)] = x;  // by id: the quantiles do not depend on the storage order
   }
   Compactness c;
   if (n == 0) return c;
   c.near_wall_fraction = static_cast<double>(near) / n;
+  c.near_wall2_fraction = static_cast<double>(near2) / n;
+  c.wall_contact_fraction = static_cast<double>(contact) / n;
   const double q05 = quantile_select(xs, 0.05), q95 = quantile_select(xs, 0.95);
   c.x_extent90_m = q95 - q05;
   return c;

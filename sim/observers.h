@@ -55,7 +55,9 @@ Histogram x_histogram(const Scene& scene, const SnapshotRecord& snap, double bin
 // them"): the fraction of particles whose surface lies within one particle diameter of a wall, and the
 // x-extent holding the central 90 % of them.
 struct Compactness {
-  double near_wall_fraction = 0;  // [-] gap to the nearest wall <= d (lateral: R - sqrt(y^2 + z^2) - r; base: H - |x| - r)
+  double near_wall_fraction = 0;   // [-] gap to the nearest wall <= d (lateral: R - sqrt(y^2 + z^2) - r; base: H - |x| - r)
+  double near_wall2_fraction = 0;  // [-] gap to the nearest wall <= 2 d
+  double wall_contact_fraction = 0;  // [-] gap to the nearest wall <= 0 (overlapping a wall: in contact)
   double x_extent90_m = 0;        // [m] 95 % minus 5 % quantile of the particles' x (type 7)
 };
 Compactness compactness(const Scene& scene, const Simulation& sim);

@@ -21,6 +21,12 @@ const char* wall_name(int wall) {
   return "?";
 }
 
+int wall_index(const std::string& name) {
+  for (int w = 0; w < 3; ++w)
+    if (name == wall_name(w)) return w;
+  throw std::runtime_error("unknown wall \"" + name + "\" (accepted: base-, base+, lateral)");
+}
+
 VialMotionParams vial_motion_params(const Scene& s) {
   VialMotionParams p;
   p.frequency_hz = s.frequency_hz;

@@ -57,11 +57,13 @@ struct Impact {
   double t_start_s = 0, t_end_s = 0;   // [s]
   int wall = 0;                        // 0: base x = -L/2, 1: base x = +L/2, 2: lateral surface
   double normal_speed_m_s = 0;         // [m/s] ball speed towards the wall when the impact opens
+  double normal_speed_after_m_s = 0;   // [m/s] ball speed away from the wall when the impact closes
   double ke_before_j = 0, ke_after_j = 0;  // [J] ball kinetic energy (vial frame) at open and close
   double min_gap_m = 0;                // [m] smallest ball-wall surface gap (negative: overlap)
   std::vector<int> compressed;         // particle ids overlapping both the ball and that wall
 };
 const char* wall_name(int wall);
+int wall_index(const std::string& name);  // inverse of wall_name; throws on an unknown name
 
 // Energy balance (README "Output files", error indicators): E = kinetic + spring energy; W = work of the
 // fictitious forces; D = dashpot dissipation. Residual = (E - E0) - W + D.

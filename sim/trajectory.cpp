@@ -141,6 +141,7 @@ void Trajectory::record_indicators(const Simulation& sim) {
   if (needs_.compactness) {
     const Compactness c = compactness(scene_, sim);
     r.near_wall_fraction = c.near_wall_fraction, r.x_extent90_m = c.x_extent90_m;
+    r.near_wall2_fraction = c.near_wall2_fraction, r.wall_contact_fraction = c.wall_contact_fraction;
   }
   rows_.push_back(r);
 }
@@ -291,7 +292,9 @@ void Trajectory::check_loaded(const ByteReader& r, long step) const {
   for (const auto& row : rows_)
     if (row.step < 0 || row.step > step) r.fail("field indicator rows: step " + std::to_string(row.step));
   for (const auto& row : rows_)
-    if (!(row.near_wall_fraction >= -1 && row.near_wall_fraction <= 1) || !std::isfinite(row.x_extent90_m))
+    if (!(row.near_wall_fraction >= -1 && row.near_wall_fraction <= 1) || !std::isfinite(row.x_extent90_m) ||
+        !(row.near_wall2_fraction >= -1 && row.near_wall2_fraction <= 1) ||
+        !(row.wall_contact_fraction >= -1 && row.wall_contact_fraction <= 1))
       r.fail("field indicator rows: compactness at step " + std::to_string(row.step));
 }
 

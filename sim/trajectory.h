@@ -26,8 +26,9 @@ struct CandidateRecord {
   std::vector<int> ids;
 };
 
-// The first 8 bytes of a saved trajectory: its format (02: compactness in the indicator rows).
-inline constexpr char kTrajectoryMagic[8] = {'M', 'V', 'T', 'R', 'A', 'J', '0', '2'};
+// The first 8 bytes of a saved trajectory: its format (02: compactness in the indicator rows; 03: the
+// fractions within two diameters of a wall and in contact with it, the ball's normal speed after an impact).
+inline constexpr char kTrajectoryMagic[8] = {'M', 'V', 'T', 'R', 'A', 'J', '0', '3'};
 
 // Error indicators every 0.1 ms of simulated time.
 struct IndicatorRow {
@@ -37,6 +38,7 @@ struct IndicatorRow {
   double max_overlap[kPairClassCount] = {0, 0, 0, 0};
   long neighbour_builds = 0;
   double near_wall_fraction = -1, x_extent90_m = -1;  // [-], [m] (observers.h Compactness); -1: not recorded
+  double near_wall2_fraction = -1, wall_contact_fraction = -1;  // [-] (observers.h Compactness); -1: not recorded
 };
 
 // What a command needs of the mechanics.

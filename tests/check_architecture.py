@@ -12,9 +12,10 @@ ALLOWED = {
     "scenes": {"util"},
     "sim": {"scenes", "util"},
     "output": {"sim", "scenes", "util"},
+    "validation": {"output", "sim", "scenes", "util"},
     "render": {"util"},
-    "figures": {"output", "render", "scenes", "util", "sim"},
-    "app": {"figures", "render", "output", "sim", "scenes", "util"},
+    "figures": {"validation", "output", "render", "scenes", "util", "sim"},
+    "app": {"figures", "validation", "render", "output", "sim", "scenes", "util"},
     "bench": {"render", "output", "sim", "scenes", "util"},
 }
 # figures/ reads runs through output/ and may take from sim/ only these include-light headers
