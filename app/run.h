@@ -61,7 +61,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
 struct FiguresSeedsRequest {
   std::vector<std::string> which;
   int seeds = 8, jobs = 1, threads = 1;
-  std::vector<std::string> readings = {"literal"};  // the default scenes' reading
+  std::vector<std::string> readings = {"design"};  // the default scenes' reading
   std::filesystem::path out, ensemble;  // defaults out/figures, out/ensemble
   bool progress = true;
 };
