@@ -117,7 +117,7 @@ Sample run_sample(const Study& st, const std::string& scheme, double dt, double 
   if (smp.status != "ok") return smp;
   const auto w0 = Clock::now();
   Simulation sim(s, opt);
-  sim.load_state(std::lround(t0 / dt), state0);
+  sim.load_state(std::lround(t0 / dt), state0, std::lround(t0 / base.dt_s));
   ImpactLog impacts(s.impact_gap_m);
   OnlineReaction reaction(rp, s.particle_count, s.particle_radius_m(), s.seed);
   const long n_short = std::lround((t0 + h_short) / dt), n_end = std::lround((t0 + horizon) / dt);

@@ -822,7 +822,8 @@ std::vector<double> Simulation::save_state() const {
   return s;
 }
 
-void Simulation::load_state(long step, const std::vector<double>& s) {
+void Simulation::load_state(long step, const std::vector<double>& s, long saved_step) {
+  if (saved_step < 0) saved_step = step;
   const std::size_t expect = 1 + static_cast<std::size_t>(n_) * 14 + 9 + kPairClassCount +
                              (opt_.energy_balance ? static_cast<std::size_t>(n_) * 6 + 12 : 0);
   if (s.size() != expect)
@@ -843,7 +844,13 @@ void Simulation::load_state(long step, const std::vector<double>& s) {
     id_[i] = static_cast<int>(v);
     seen[static_cast<std::size_t>(v)] = 1;
   }
-  for (int i = 0; i < n_; ++i) ball_contact_step_[i] = whole(s[k++], -1, static_cast<double>(step), "ball contact step");
+  for (int i = 0; i < n_; ++i) {
+    const long v = whole(s[k++], -1, static_cast<double>(saved_step), "ball contact step");
+    // the same time at the new step count; "in contact at the saved step" stays "in contact now"
+    ball_contact_step_[i] = v < 0 || saved_step == step ? v
+                            : v == saved_step        ? step
+                                                     : std::min(step - 1, std::lround(static_cast<double>(v) * step / saved_step));
+  }
   for (int i = 0; i < n_; ++i) index_of_[id_[i]] = i;
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_})
     for (auto& e : *v) e = s[k++];

@@ -146,7 +146,9 @@ class Simulation {
 
   // Raw state for checkpoints: every array that determines the future, in a fixed order.
   std::vector<double> save_state() const;
-  void load_state(long step, const std::vector<double>& state);
+  // `saved_step`: the step the state was saved at when it differs from `step` (a state branched to another
+  // dt: `convergence`); the per-particle ball-contact steps are checked against it and moved to the new count.
+  void load_state(long step, const std::vector<double>& state, long saved_step = -1);
 
  private:
   // Per-block results of each pass over the powder (blocks of kBlock bodies, summed in block order so

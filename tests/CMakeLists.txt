@@ -37,6 +37,10 @@ target_compile_definitions(millviz_image_tests PRIVATE MILLVIZ_IMAGE_TEST_DIR="$
 gtest_discover_tests(millviz_image_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS image ENVIRONMENT MILLVIZ_TEST_GL=osmesa)
 gtest_discover_tests(millviz_image_tests TEST_PREFIX egl. DISCOVERY_TIMEOUT 60 PROPERTIES LABELS image ENVIRONMENT MILLVIZ_TEST_GL=egl)
 
+add_test(NAME cli_convergence COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_convergence.sh $<TARGET_FILE:millviz>
+                                      ${CMAKE_CURRENT_BINARY_DIR}/convergence_scratch)
+set_tests_properties(cli_convergence PROPERTIES LABELS unit)
+
 add_test(NAME cli_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/resume_scratch)
 set_tests_properties(cli_resume PROPERTIES LABELS unit)
 # CLI tests never touch the user's cache
