@@ -100,10 +100,10 @@ for r in run01 run04; do
   printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.4\n[output]\nsnapshot_times_s = []\nhistogram_times_s = [0.2]\n' "$r" > "$r-small.toml"
 done
 scenes="run01-small.toml run04-small.toml"
-MILLVIZ_CACHE_DIR="$tmp/cache-local" "$bin" ensemble $scenes --seeds 4 --jobs 2 --out local --no-progress > local.log 2>&1 ||
+MILLVIZ_CACHE_DIR="$tmp/cache-local" "$bin" ensemble $scenes --seeds 4 --reading literal --jobs 2 --out local --no-progress > local.log 2>&1 ||
   { cat local.log; fail "local ensemble"; }
 s=$tmp/s
-"$bin" ensemble $scenes --seeds 4 --slurm "$s" --partition test --time 10 --cpus-per-task 1 --max-running 2 \
+"$bin" ensemble $scenes --seeds 4 --reading literal --slurm "$s" --partition test --time 10 --cpus-per-task 1 --max-running 2 \
   --checkpoint-every 0 > plan.log 2>&1 || { cat plan.log; fail "ensemble --slurm"; }
 grep -q -- '--array=0-3%2' "$s/sweep.sbatch" || { cat "$s/sweep.sbatch"; fail "sweep.sbatch is not the array 0-3%2"; }
 grep -q -- '--threads 1$' "$s/sweep.sbatch" || fail "sweep.sbatch does not pass --cpus-per-task to --threads"
@@ -112,7 +112,7 @@ seed4=$(sed -n 's/.*"out": "\(runs\/literal\/seed4\/[^"]*\)".*/\1/p' "$s/plan.js
 [ -n "$seed4" ] || fail "no seed-4 run in the plan"
 mkdir -p "$(dirname "$s/$seed4")"; : > "$s/$seed4"
 # the plan again with --submit: the same plan (nothing rewritten), submitted
-"$bin" ensemble $scenes --seeds 4 --slurm "$s" --partition test --time 10 --cpus-per-task 1 --max-running 2 \
+"$bin" ensemble $scenes --seeds 4 --reading literal --slurm "$s" --partition test --time 10 --cpus-per-task 1 --max-running 2 \
   --checkpoint-every 0 --submit > submit.log 2>&1 || { cat submit.log; fail "ensemble --slurm --submit"; }
 job=$(sed -n 's/^slurm job \([0-9][0-9]*\) submitted.*/\1/p' submit.log)
 [ -n "$job" ] || { cat submit.log; fail "--submit printed no job id"; }

@@ -1,5 +1,6 @@
 #!/bin/sh
-# millviz ensemble (README "Ensembles"): two runs sharing a trajectory, three seeds, two workers. A run
+# millviz ensemble (README "Ensembles"): two runs sharing a trajectory, three seeds, two workers, the literal
+# reading (its small charge spreads within the short horizon in a seed; stated, not the default). A run
 # killed halfway and resumed gives the same outputs, bit for bit, as one in one go; the seeds give other
 # realisations; finished trajectories leave the cache; the same ensemble as a plan (--plan), its tasks run
 # with millviz task and merged with millviz collect, gives the same files. Usage: cli_ensemble.sh <millviz> <scratch folder>
@@ -9,11 +10,11 @@ rm -rf "$tmp"; mkdir -p "$tmp"; cd "$tmp"
 for r in run01 run04; do
   printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.25\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$r" > "$r-small.toml"
 done
-MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out a --no-progress > a.log 2>&1
+MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --reading literal --jobs 2 --out a --no-progress > a.log 2>&1
 # the same, checkpointing after every chunk of the trajectory (--checkpoint-every 0), killed (with its
 # workers) once a trajectory checkpoint is in the cache, then resumed: at least one trajectory must be
 # extended from its checkpoint
-MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress --checkpoint-every 0 > b1.log 2>&1 &
+MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --reading literal --jobs 2 --out b --no-progress --checkpoint-every 0 > b1.log 2>&1 &
 pid=$!
 i=0; while [ -z "$(find cache-b -name '*.traj' 2> /dev/null | head -1)" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
 kill -TERM "$pid" 2>/dev/null || true
@@ -24,7 +25,7 @@ ck=$(find cache-b -name '*.traj' 2> /dev/null | wc -l)
 echo "killed with $n of 6 runs done and $ck trajectory checkpoints in the cache"
 [ "$n" -lt 6 ] || { echo "FAIL: the ensemble finished before it was killed; the test proves nothing"; exit 1; }
 [ "$ck" -ge 1 ] || { cat b1.log; echo "FAIL: no trajectory checkpoint in the cache when killed; nothing to resume"; exit 1; }
-MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --jobs 2 --out b --no-progress > b2.log 2>&1
+MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --reading literal --jobs 2 --out b --no-progress > b2.log 2>&1
 grep -l '"source": "cache, extended by this run"' $(find b/runs -name manifest.json) > /dev/null ||
   { echo "FAIL: no run of the resumed ensemble was extended from a checkpoint"; exit 1; }
 for f in ensemble_runs.csv ensemble_summary.csv ensemble_pooled.csv; do
@@ -47,7 +48,7 @@ fi
 left=$(find cache-a -name '*.traj' | wc -l)
 [ "$left" -eq 0 ] || { echo "FAIL: $left trajectories left in the cache after their runs were written"; exit 1; }
 # the same ensemble as a plan, its tasks run one by one with millviz task, then collected: the same files
-"$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --plan p > p.log 2>&1 || { cat p.log; echo "FAIL: ensemble --plan"; exit 1; }
+"$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --reading literal --plan p > p.log 2>&1 || { cat p.log; echo "FAIL: ensemble --plan"; exit 1; }
 [ -e p/runs ] && { echo "FAIL: ensemble --plan ran something"; exit 1; }
 grep -q '"cache": "cache"' p/plan.json || { echo "FAIL: the plan's cache is not DIR/cache"; exit 1; }
 "$bin" collect p > c0.log 2>&1 && { echo "FAIL: collect of a plan with no task run exited 0"; exit 1; }

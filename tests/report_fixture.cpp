@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "claims.h"
 #include "figures.h"
 #include "io.h"
 #include "run_folder.h"
@@ -43,10 +44,13 @@ int main(int argc, char** argv) {
       idx << "\n\n";
     }
     write_file_atomic(out / "index.md", idx.str());
-    std::ostringstream v;
-    v << "# Checks against the paper\n\nTest fixture: one small run.\n\n| claim | paper | millviz | verdict |\n|---|---|---|---|\n";
-    for (const auto& c : claims(runs)) v << "| " << c.claim << " | " << c.paper << " | " << c.measured << " | " << c.verdict << " |\n";
-    write_file_atomic(out / "validate.md", v.str());
+    // the claims (validation/claims.h) of the one run standing for every run the claims name
+    std::vector<RunRecord> records;
+    for (const char* n : {"run01", "run02", "run03", "run04", "run05", "run09", "run16"})
+      records.push_back(read_run_record(d.scene, n, static_cast<int>(d.scene.seed), run));
+    const auto claims = evaluate_claims(records);
+    write_file_atomic(out / "validate.md", "# Checks against the paper\n\nTest fixture: one small run.\n\n" + claims_markdown(claims));
+    write_file_atomic(out / "claims.json", claims_json(claims));
     // the figures over seeds (figures/seeds-design/): two "seeds", the run and a copy of it
     std::map<std::string, std::vector<RunData>> seeds;
     for (const auto& [n, r] : runs) seeds[n] = {r, r};

@@ -43,16 +43,18 @@ TEST(Scenes, EmbeddedScenesCarryTable1) {
   }
 }
 
-// The default scenes use the literal reading (README "Which reading reproduces the paper"): the wall set
-// for every wall contact. The design reading gives the powder's walls the particle set.
+// The default scenes use the design reading (README "Model": the one the paper's Verlet at 5 us can run):
+// the wall set for the ball's walls, the particle set for every powder contact. The literal reading gives
+// the powder's walls the wall set too.
 TEST(Scenes, ReadingsAssignTheContactSets) {
-  const Scene l = load_scene("run01");
+  EXPECT_EQ(load_scene("run01").reading, "design");
+  const Scene l = parse_scene({"literal.toml", "base = \"run01\"\n[contacts]\nreading = \"literal\"\n"});
   EXPECT_EQ(l.reading, "literal");
   EXPECT_DOUBLE_EQ(l.pair[int(PairClass::BallWall)].kappa_kg_s2, 4.14e6);
   EXPECT_DOUBLE_EQ(l.pair[int(PairClass::ParticleWall)].kappa_kg_s2, 4.14e6);
   EXPECT_DOUBLE_EQ(l.pair[int(PairClass::ParticleWall)].gamma_kg_s, 55.452);
   EXPECT_DOUBLE_EQ(l.pair[int(PairClass::ParticleParticle)].kappa_kg_s2, 362.2);
-  const Scene d = parse_scene({"design.toml", "base = \"run01\"\n[contacts]\nreading = \"design\"\n"});
+  const Scene d = load_scene("run01");
   EXPECT_DOUBLE_EQ(d.pair[int(PairClass::BallWall)].kappa_kg_s2, 4.14e6);
   EXPECT_DOUBLE_EQ(d.pair[int(PairClass::ParticleWall)].kappa_kg_s2, 362.2);
   EXPECT_DOUBLE_EQ(d.pair[int(PairClass::ParticleWall)].gamma_kg_s, 4.85e-3);
