@@ -221,6 +221,10 @@ def check(out, tmp, expect_missing):
             fail("broken link %s (%s does not exist)" % (href, target))
     v = state["video"]
     mp4 = os.path.join(out, "run01", "run01.mp4")
+    if expect_missing and not os.path.exists(mp4):  # the outputs made here include run01's video
+        fail("%s missing: the run with --video wrote no video" % mp4)
+    if expect_missing and v is None:
+        fail("the page has no <video>")
     if os.path.exists(mp4):
         if v is None:
             fail("run01.mp4 exists but the page has no <video>")

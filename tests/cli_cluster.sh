@@ -9,7 +9,7 @@
 # checkpoint; then the collected outputs equal a local `millviz ensemble` of the same inputs bit for bit.
 # Usage: cli_cluster.sh <millviz binary> <scratch folder>
 set -u
-bin=$1; tmp=$2
+bin=$1; tmp=$2; here=$(cd "$(dirname "$0")" && pwd)
 case $bin in /*) ;; *) bin=$PWD/$bin ;; esac
 case $tmp in /*) ;; *) tmp=$PWD/$tmp ;; esac
 fail() { echo "FAIL: $*"; exit 1; }
@@ -175,4 +175,5 @@ done
 (cd local && find runs -type f | sort) > files_local; (cd "$s" && find runs -type f | sort) > files_slurm
 cmp -s files_local files_slurm || { diff files_local files_slurm | head; fail "the Slurm ensemble's run files are not the local ensemble's"; }
 [ $bad = 0 ] || exit 1
+python3 "$here/check_summary.py" "$s" || fail "the collected ensemble_summary.csv is not what its runs give"
 echo "ok: $n files of the Slurm ensemble (one task cancelled, one failed, both resubmitted) equal the local ensemble's"

@@ -5,7 +5,7 @@
 # realisations; finished trajectories leave the cache; the same ensemble as a plan (--plan), its tasks run
 # with millviz task and merged with millviz collect, gives the same files. Usage: cli_ensemble.sh <millviz> <scratch folder>
 set -eu
-bin=$1; tmp=$2
+bin=$1; tmp=$2; here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$tmp"; mkdir -p "$tmp"; cd "$tmp"
 for r in run01 run04; do
   printf 'base = "%s"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.25\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$r" > "$r-small.toml"
@@ -31,11 +31,12 @@ grep -l '"source": "cache, extended by this run"' $(find b/runs -name manifest.j
 for f in ensemble_runs.csv ensemble_summary.csv ensemble_pooled.csv; do
   cmp a/$f b/$f || { echo "FAIL: $f differs between the uninterrupted and the resumed ensemble"; exit 1; }
 done
-for d in $(cd a/runs && find . -name manifest.json | xargs -n1 dirname); do
-  for f in alpha_cum.csv ignition.csv impacts.csv; do
-    cmp "a/runs/$d/$f" "b/runs/$d/$f" || { echo "FAIL: $d/$f differs after resumption"; exit 1; }
-  done
+# every file of every run folder (manifests without their timing and provenance fields)
+python3 "$here/compare_runs.py" a/runs b/runs || { echo "FAIL: the resumed ensemble's run folders differ"; exit 1; }
+for f in ensemble.md claims.json; do
+  cmp a/$f b/$f || { echo "FAIL: $f differs between the uninterrupted and the resumed ensemble"; exit 1; }
 done
+python3 "$here/check_summary.py" a || { echo "FAIL: ensemble_summary.csv is not what its runs give"; exit 1; }
 rows=$(tail -n +2 a/ensemble_runs.csv | wc -l)
 [ "$rows" -eq 6 ] || { echo "FAIL: $rows rows in ensemble_runs.csv, expected 6"; exit 1; }
 # the comparisons above cover a spreading reaction only if some run spread (with this scene: seed 3's run01)

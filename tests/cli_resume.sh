@@ -20,12 +20,8 @@ kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 MILLVIZ_CACHE_DIR="$tmp/cache-b" "$bin" run "$tmp/resume.toml" --out "$tmp/b" --no-progress > /dev/null || { echo "FAIL: resumed run"; exit 1; }
 grep -q '"source": "cache, extended by this run"' "$tmp/b/manifest.json" || { echo "FAIL: the second run did not resume from the checkpoint"; grep '"source"' "$tmp/b/manifest.json"; exit 1; }
 fail=0
-for f in impacts.csv energy.csv x_histograms.csv alpha_cum.csv ignition.csv snapshots/snap_000020000.vtk; do
-  cmp -s "$tmp/a/$f" "$tmp/b/$f" || { echo "FAIL: $f differs between the uninterrupted and the resumed run"; fail=1; }
-done
-strip() { grep -v -E '"(wall_time_s|dem_wall_time_s|particle_steps_per_s|replay_ms|peak_memory_bytes|source|file|steps_simulated_by_this_run|steps_recorded|proximity_intervals)"' "$1"; }
-strip "$tmp/a/manifest.json" > "$tmp/ma"; strip "$tmp/b/manifest.json" > "$tmp/mb"
-cmp -s "$tmp/ma" "$tmp/mb" || { echo "FAIL: manifests differ beyond timing and provenance"; diff "$tmp/ma" "$tmp/mb" | head; fail=1; }
+# every file of the run folder, the manifest without its timing and provenance fields
+python3 "$(dirname "$0")/compare_runs.py" "$tmp/a" "$tmp/b" || { echo "FAIL: the resumed run's folder differs from the uninterrupted one's"; fail=1; }
 # a second command on the same trajectory replays without simulating
 printf 'base = "resume.toml"\n[reaction]\nrate_constant_per_s = 2000\n' > "$tmp/faster.toml"
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" run "$tmp/faster.toml" --out "$tmp/c" --no-progress > /dev/null || { echo "FAIL: run on the cached trajectory"; exit 1; }

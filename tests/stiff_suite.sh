@@ -49,6 +49,7 @@ case_() {
       if [ -z "$bounds" ]; then echo "FAIL: $name runs but states no outcome bounds"; fail=1; outcome="FAIL (no checks)"
       elif python3 "$checks" "$tmp/out_$name" $bounds > "$tmp/$name.checks" 2>&1; then sed 's/^/    /' "$tmp/$name.checks"
       else echo "FAIL: $name: outcome checks"; sed 's/^/    /' "$tmp/$name.checks"; fail=1; outcome="FAIL (checks)"; fi
+    elif [ -n "$bounds" ]; then echo "FAIL: $name states outcome bounds but wrote no manifest to check them on"; fail=1; outcome="FAIL (no manifest)"
     else outcome="refused (exit $rc): $(grep -m1 -E "$pat" "$tmp/$name.log" | sed 's/|/\\|/g' | cut -c1-220)"; fi
   fi
   rows="$rows| $what | $outcome |\n"
@@ -98,17 +99,21 @@ for r in rows:
 assert len(rows) > 10
 PY
 scene k_small 1000 "$fast""rate_constant_per_s = 1.0e-3\n"
-bounds="2e-4 $pile window stop=0.1"
+# tau(0.3) = 35 s at k = 1e-3 1/s: no window opens within the horizon, so only the first particle ignites and
+# there is no delay to check; the case checks that the run ends at its horizon (the window rule is k_big's,
+# amin0's and amin049's)
+bounds="2e-4 $pile stop=0.1"
 case_ k_small 0 "horizon reached" "k = 1e-3 1/s (ends at its horizon with a note)" -- run "$tmp/k_small.toml" --t-end 0.1 --out "$tmp/out_k_small"
 scene amin0 1000 "$fast""alpha_min = 0.0\n"
 # alpha_min = 0: the window opens at ignition (delays from one step) and never closes: delays longer than
 # tau(0.95) occur, and the mechanics stop only when every particle has ignited (or at the horizon)
 bounds="2e-4 $pile window stop=0.15 no-close spreads=10"
 case_ amin0 0 - "alpha_min = 0" -- run "$tmp/amin0.toml" --t-end 0.15 --out "$tmp/out_amin0"
-scene amin049 1000 "$fast""alpha_min = 0.49\n"
+scene amin049 1000 "$fast""alpha_min = 0.49\nignition_gap_m = 5.0e-3\n"
 # alpha_min = 0.49: window [tau(0.49), tau(0.51)] = [15.0, 15.5] ms after ignition; every ignition inside
-# it, and the mechanics stop at the first step after it closes
-bounds="2e-4 $pile window stop=0.15"
+# it, and the mechanics stop at the first step after the last window closes. d_ig = 5e-3 m so that the
+# reaction spreads and there are delays to check (at least 10 ignitions)
+bounds="2e-4 $pile window stop=0.15 spreads=10"
 case_ amin049 0 - "alpha_min = 0.49" -- run "$tmp/amin049.toml" --t-end 0.15 --out "$tmp/out_amin049"
 scene amin05 1000 "$fast""alpha_min = 0.5\n"
 case_ amin05 2 "empty ignition window.*alpha_min < 0.5" "alpha_min = 0.5" -- run "$tmp/amin05.toml" --out "$tmp/out_amin05"
