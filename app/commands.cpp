@@ -119,6 +119,12 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   // Sixteen runs over three trajectories (one per frequency). With --no-cache, a private cache folder under
   // the output folder still lets the runs of one frequency share their trajectory.
   const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
+  if (!keys_file.empty()) {  // every key checked before anything is created (the output folder included)
+    if (!fs::is_regular_file(keys_file)) throw SceneError(keys_file + ": no such keys file (table1 --keys)");
+    const std::string keys = read_file(keys_file);
+    for (const auto& n : embedded_scene_names())
+      if (n.rfind("run", 0) == 0) load_scene_over(n, SceneText{keys_file, keys}, n);
+  }
   ensure_writable_dir(out);
   if (no_cache) fs::remove_all(out / "table1-cache");
   TrajectoryStore store(no_cache ? out / "table1-cache" : TrajectoryStore::default_dir());

@@ -21,7 +21,21 @@ using namespace millviz;
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "task", "collect", "convergence", "list", "check", "bench", "report", "help"};
-  if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) args.insert(args.begin(), "run");
+  if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) {
+    // `millviz <scene> ...` is `millviz run <scene> ...` for an embedded scene or a scene file; anything
+    // else is an unknown command
+    const auto& names = embedded_scene_names();
+    const bool scene = std::find(names.begin(), names.end(), args[0]) != names.end() || args[0].find('/') != std::string::npos ||
+                       (args[0].size() > 5 && args[0].compare(args[0].size() - 5, 5, ".toml") == 0);
+    if (!scene) {
+      std::string list;
+      for (const auto& c : commands) list += (list.empty() ? "" : ", ") + c;
+      std::fprintf(stderr, "millviz: unknown command \"%s\"; commands: %s; or an embedded scene (millviz list) or a .toml scene file "
+                           "as short for millviz run\n", args[0].c_str(), list.c_str());
+      return kBadInput;
+    }
+    args.insert(args.begin(), "run");
+  }
 
   CLI::App app{"millviz: DEM of one ball and powder in a SPEX 8000 vial, with a mechanically activated "
                "self-sustaining reaction (Cincotti et al. 2020)"};
@@ -230,8 +244,18 @@ int main(int argc, char** argv) {
     }
     if (*render_cmd) {
       still.out_dir = still_out;
+      // the stills must lie within the scene's horizon, as run's --at must ([reaction] max_time_s, or
+      // [integration] t_end_s without the reaction); the run stops at the last still
+      const Scene sc = load_scene(still.scene_arg);
+      const double horizon = sc.reaction_enabled ? sc.max_time_s : sc.t_end_s;
       double last = 0;
-      for (double t : still.still_times_s) last = std::max(last, t);
+      for (double t : still.still_times_s) {
+        if (t > horizon + 0.5 * sc.dt_s)
+          throw SceneError("--at " + fmt_sig(t, 12) + " is beyond the scene's horizon " + fmt_sig(horizon, 12) + " s (" +
+                           (sc.reaction_enabled ? "[reaction] max_time_s" : "[integration] t_end_s") + "); accepted range: 0 <= value <= " +
+                           fmt_sig(horizon, 12) + " [s]");
+        last = std::max(last, t);
+      }
       still.t_end_s = last;
       return run_command(still);
     }

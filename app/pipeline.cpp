@@ -130,7 +130,7 @@ RunPlan plan_run(const RunRequest& req) {
   // Only now, with every input checked, the output folders.
   p.out = req.out_dir.empty() ? fs::path("out") / scene.name : req.out_dir;
   ensure_writable_dir(p.out);
-  if (!scene.snapshot_times_s.empty()) ensure_writable_dir(p.out / run_files::kSnapshotDir);
+  // snapshots/ is created when its first file is written (an interrupted run leaves no empty folder)
   // What the outputs need of the mechanics.
   p.params = ReactionParams::from(scene);
   p.snapshot_steps = steps_for_times(scene.snapshot_times_s, dt);
@@ -227,6 +227,7 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
     std::vector<double> alpha;
     if (rr) alpha = rr->alphas(static_cast<double>(st) * scene.dt_s);  // Eq. (2) per particle
     const SnapshotRecord& snap = traj.snapshots().at(st);
+    if (series.empty()) ensure_writable_dir(folder.dir() / run_files::kSnapshotDir);
     folder.write(run_files::snapshot(st), vtk_snapshot(scene, snap, rr ? &alpha : nullptr));
     folder.write(run_files::snapshot_xml(st), vtp_snapshot(scene, snap, rr ? &alpha : nullptr));
     series.emplace_back(snap.t_s, fs::path(run_files::snapshot_xml(st)).filename().string());
@@ -255,7 +256,7 @@ std::string reaction_end_reason(const RunPlan& p, const Advance& a, const Reacti
            std::to_string(p.scene.particle_count - rr.ignited_count()) + " particles never ignited";
   return "horizon reached before alpha_cum reached 1 - 1e-6 (" + std::to_string(rr.ignited_count()) + " of " +
          std::to_string(p.scene.particle_count) +
-         " particles ignited; a longer [reaction] max_time_s or --t-end continues it)";
+         " particles ignited; a longer [reaction] max_time_s, or millviz run --t-end, continues it)";
 }
 
 }  // namespace

@@ -28,7 +28,7 @@ std::string snapshot_xml(long step) {
 }
 std::string still(double t_s) {
   char name[64];
-  std::snprintf(name, sizeof name, "still_t%.6f.png", t_s);
+  std::snprintf(name, sizeof name, "still_t%s.png", fmt_sig(t_s, 9).c_str());  // 9 digits: the step's time without float noise
   return name;
 }
 std::string video(const std::string& scene_name) { return scene_name + ".mp4"; }
@@ -184,7 +184,7 @@ std::string pvd_collection(const std::vector<std::pair<double, std::string>>& ti
   o << "<?xml version=\"1.0\"?>\n<!-- millviz snapshots: timestep = simulated time [s] -->\n"
        "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n";
   for (const auto& [t, f] : time_file)
-    o << "<DataSet timestep=\"" << fmt(t) << "\" group=\"\" part=\"0\" file=\"" << f << "\"/>\n";
+    o << "<DataSet timestep=\"" << fmt_sig(t, 12) << "\" group=\"\" part=\"0\" file=\"" << f << "\"/>\n";
   o << "</Collection>\n</VTKFile>\n";
   return o.str();
 }

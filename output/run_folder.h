@@ -28,7 +28,7 @@ inline constexpr const char* kNonFiniteCheckpoint = "nonfinite-checkpoint.traj";
 std::string snapshot(long step);          // "snapshots/snap_<step, 9 digits>.vtk" (legacy VTK)
 std::string snapshot_xml(long step);      // "snapshots/snap_<step, 9 digits>.vtp" (VTK XML, listed in the .pvd)
 inline constexpr const char* kSnapshotSeries = "snapshots/snapshots.pvd";  // ParaView time series of the .vtp files
-std::string still(double t_s);            // "still_t<t, 6 decimals>.png"
+std::string still(double t_s);            // "still_t<t, 9 significant digits, trailing zeros dropped>.png", e.g. still_t0.1.png
 std::string video(const std::string& scene_name);  // "<scene>.mp4"
 }  // namespace run_files
 

@@ -120,6 +120,19 @@ class Reader {
                        const char* unit) {
     return collect([&] { return integer_or_throw(table, key, lo, hi, unit); }, lo);
   }
+  // An even integer (frame sizes: H.264 video with 4:2:0 chroma needs even widths and heights, and stills
+  // are drawn at the same size as the video's frames).
+  std::int64_t even_integer(const std::string& table, const std::string& key, std::int64_t lo, std::int64_t hi,
+                            const char* unit, const char* why) {
+    return collect([&] {
+      const std::int64_t v = integer_or_throw(table, key, lo, hi, unit);
+      std::string file;
+      const auto& n = require(table, key, unit, &file);
+      if (v % 2) fail(&n, file, "key " + name(table, key) + " = " + std::to_string(v) + " must be even (" + why + "); accepted: even values " +
+                                    std::to_string(lo) + " <= value <= " + std::to_string(hi) + " [" + unit + "]");
+      return v;
+    }, lo);
+  }
   bool boolean(const std::string& table, const std::string& key) {
     return collect([&] { return boolean_or_throw(table, key); }, false);
   }
@@ -424,8 +437,9 @@ void read_output_render_video(Reader& r, Scene& s) {
   s.alpha_cum_interval_s = r.real("output", "alpha_cum_interval_s", 0.0, 10.0, "s", true);
   // [render]
   s.camera = r.string("render", "camera", {"side", "oblique", "axial"});
-  s.width_px = static_cast<int>(r.integer("render", "width_px", 16, 8192, "px"));
-  s.height_px = static_cast<int>(r.integer("render", "height_px", 16, 8192, "px"));
+  const char* even_why = "H.264 video frames with 4:2:0 chroma have even sizes, and stills share the video's size";
+  s.width_px = static_cast<int>(r.even_integer("render", "width_px", 16, 8192, "px", even_why));
+  s.height_px = static_cast<int>(r.even_integer("render", "height_px", 16, 8192, "px", even_why));
   s.msaa_samples = static_cast<int>(r.integer("render", "msaa_samples", 0, 16, "samples per pixel"));
   // [video]
   s.frame_interval_s = r.real("video", "frame_interval_s", 0.0, 10.0, "s", true);

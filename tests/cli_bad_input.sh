@@ -38,6 +38,19 @@ check 2 "--vial scaled needs --particles N" bench --vial scaled
 check 2 "--vial: wide not in" bench --particles 10 --vial wide
 check 2 "--gl: vulkan not in" run run01 --gl vulkan --out "$tmp/out13"
 nothing "$tmp/out13"
+# an odd frame size: the key, the file and its line, nothing created
+printf 'base = "run01"\n[render]\nwidth_px = 1281\n' > "$tmp/odd.toml"
+check 2 "odd.toml:3: key [render] width_px = 1281 must be even" run "$tmp/odd.toml" --video --out "$tmp/out14"
+nothing "$tmp/out14"
+# table1 --keys with a bad key: reported in the keys file at its line, no output folder
+printf '[charge]\nparticle_cont = 10\n' > "$tmp/badkeys.toml"
+check 2 "badkeys.toml:2: unknown key [charge] particle_cont" table1 --keys "$tmp/badkeys.toml" --out "$tmp/out15"
+nothing "$tmp/out15"
+# render --at beyond the scene's horizon is refused as run --at is
+check 2 "--at 5 is beyond the scene's horizon 2 s" render run01 --at 5 --out "$tmp/out16"
+nothing "$tmp/out16"
+# an unknown command is reported as such, not as an unknown scene
+check 2 "unknown command \"frobnicate\"" frobnicate
 # report: an outputs folder that does not exist
 check 2 "--out $tmp/out12: no such folder" report --out "$tmp/out12"
 nothing "$tmp/out12"

@@ -15,7 +15,7 @@ done
 fail=0
 n=$(($(wc -l < "$tmp/t1/ignition.csv") - 1))
 [ "$n" -ge 20 ] || { echo "FAIL: only $n particles ignited: the test checks too little of the reaction"; fail=1; }
-for f in impacts.csv energy.csv x_histograms.csv alpha_cum.csv ignition.csv snapshots/snap_000004000.vtk snapshots/snap_000010000.vtk snapshots/snap_000004000.vtp snapshots/snap_000010000.vtp snapshots/snapshots.pvd small.mp4 still_t0.060000.png; do
+for f in impacts.csv energy.csv x_histograms.csv alpha_cum.csv ignition.csv snapshots/snap_000004000.vtk snapshots/snap_000010000.vtk snapshots/snap_000004000.vtp snapshots/snap_000010000.vtp snapshots/snapshots.pvd small.mp4 still_t0.06.png; do
   cmp -s "$tmp/t1/$f" "$tmp/t2/$f" || { echo "FAIL: $f differs between 1 and 2 threads"; fail=1; }
 done
 strip() { grep -v -E '"(wall_time_s|dem_wall_time_s|replay_ms|peak_memory_bytes|particle_steps_per_s|threads|threads_before_log|render_ms_per_frame|encode_ms_per_frame|png_ms_per_frame)"' "$1"; }

@@ -2,14 +2,15 @@
 # Four millviz processes on one cache at once, two per key (README "Trajectory cache"): each key is
 # simulated once (the second process waits on the entry's lock and replays on what the first saved), no
 # process reads a torn file, and the two runs of a key give the same outputs. Usage: cli_shared_cache.sh <millviz> <scratch>
-# The design reading: with 1000 particles it ignites within its 0.2 s (the literal reading does not).
+# The design reading with d_ig = 3e-3 m and alpha_min = 0.05: with 1000 particles the reaction spreads (at
+# least 20 ignitions per key, checked) within its 0.2 s, so the compared outputs hold a propagation.
 set -u
 bin=$1; tmp=$2
 rm -rf "$tmp"; mkdir -p "$tmp"
 export MILLVIZ_CACHE_DIR="$tmp/cache"
 fail=0
 for s in 1 2; do
-  printf 'base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n[integration]\nseed = %s\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$s" > "$tmp/key$s.toml"
+  printf 'base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n[integration]\nseed = %s\n[reaction]\nmax_time_s = 0.2\nignition_gap_m = 3.0e-3\nalpha_min = 0.05\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' "$s" > "$tmp/key$s.toml"
 done
 pids=""
 for s in 1 2; do
@@ -22,6 +23,8 @@ for p in $pids; do wait "$p" || { echo "FAIL: a process exited with $?"; fail=1;
 for s in 1 2; do
   n=$(grep -l '"source": "simulated by this run"' "$tmp/out-$s-a/manifest.json" "$tmp/out-$s-b/manifest.json" | wc -l)
   [ "$n" -eq 1 ] || { echo "FAIL: key $s was simulated by $n processes, expected 1"; fail=1; }
+  ig=$(($(wc -l < "$tmp/out-$s-a/ignition.csv") - 1))
+  [ "$ig" -ge 20 ] || { echo "FAIL: key $s: $ig ignitions, the test needs a spreading reaction (>= 20)"; fail=1; }
   for f in alpha_cum.csv ignition.csv impacts.csv; do
     cmp -s "$tmp/out-$s-a/$f" "$tmp/out-$s-b/$f" || { echo "FAIL: key $s: $f differs between the two processes"; fail=1; }
   done
