@@ -1,4 +1,4 @@
-// `millviz bench`: DEM throughput, the proximity log's overhead, and the replay time (README "Speed").
+// `millviz bench`: DEM throughput, the proximity log's overhead, and the replay time (docs/speed.md).
 #include <sys/resource.h>
 
 #include <algorithm>

@@ -147,7 +147,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   // trajectories' runs run one after another beside it on a second thread at a lower priority (nice +3),
   // their logs on their engines' threads, in what the first leaves of the cores. Each trajectory's runs
   // are computed by one thread in the same order either way, so the outputs are the same; only the wall
-  // time changes (README "Speed").
+  // time changes (docs/speed.md).
   std::vector<std::size_t> first(runs.size()), beside;
   std::iota(first.begin(), first.end(), std::size_t{0});
   if (threads <= 1 && log_thread_default() && by_trajectory.size() > 1) {
@@ -177,7 +177,7 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
   if (!beside.empty())
     other = std::thread([&] {
       // this thread only (Linux: nice is per thread; a refusal leaves it at the default); +3 measured best of
-      // 0, +3 and +10 (README "Speed")
+      // 0, +3 and +10 (docs/speed.md)
       setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 3);
       try {
         TrajectoryStore own(store.dir());  // the same folder; the trajectories it holds in memory are its own

@@ -1,4 +1,4 @@
-// `millviz convergence` (README "Accuracy and stability"): error against wall time over a range of time
+// `millviz convergence` (docs/accuracy.md): error against wall time over a range of time
 // steps for each wall scheme, against a reference, for one scene. All runs branch from one relaxed state.
 #include <algorithm>
 #include <chrono>
@@ -61,7 +61,7 @@ double order(const std::vector<std::pair<double, double>>& pts) {
   return sxx > 0 ? sxy / sxx : std::nan("");
 }
 
-// The study's common ground: every run branches from one relaxed state at t0 (README "Accuracy and stability").
+// The study's common ground: every run branches from one relaxed state at t0 (docs/accuracy.md).
 struct Study {
   Scene base;
   double t0 = 0;              // [s] branch point

@@ -1,4 +1,4 @@
-// `millviz ensemble` (README "Ensembles"): N seeds of each run, for one or both contact readings. Every
+// `millviz ensemble` (docs/clusters.md): N seeds of each run, for one or both contact readings. Every
 // (reading, seed, frequency) is one trajectory shared by the reaction parameter sets that use it: one task
 // of the plan (app/ensemble_plan.cpp). Locally the command makes the plan, runs its tasks in worker
 // processes and collects them; with --plan or --slurm it writes the plan (and the sbatch file) only.

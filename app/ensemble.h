@@ -1,5 +1,5 @@
-// `millviz ensemble` (README "Ensembles"): seeds of each run, their per-seed results, and summaries over
-// the seeds (median and the 2.5-97.5 % percentile interval). An ensemble is a plan (README "On a
+// `millviz ensemble` (docs/clusters.md): seeds of each run, their per-seed results, and summaries over
+// the seeds (median and the 2.5-97.5 % percentile interval). An ensemble is a plan (docs/clusters.md "On a
 // cluster"): one task per trajectory, written to DIR/plan.json, run by `millviz task DIR <index>` (on this
 // machine by worker processes, or on a cluster as a Slurm array job), and merged by `millviz collect DIR`.
 #pragma once
@@ -14,7 +14,7 @@
 
 namespace millviz {
 
-// How a plan's tasks go to Slurm (README "On a cluster"). Nothing else of a site goes into the sbatch file.
+// How a plan's tasks go to Slurm (docs/clusters.md "On a cluster"). Nothing else of a site goes into the sbatch file.
 struct SlurmOptions {
   std::string partition;  // empty: the cluster's default partition
   std::string time;       // wall-time limit of one task in Slurm's format ("30", "2:00:00", "1-12"); empty: the partition's
@@ -106,7 +106,7 @@ EnsemblePlan load_plan(const std::filesystem::path& dir, bool with_scenes);
 // Loads the scenes of one task (and checks their input hashes).
 void load_task_scenes(const EnsemblePlan& plan, PlanTask& task);
 
-// Runs task `index` (README "On a cluster"): its members' run folders under DIR/runs/, each finished one
+// Runs task `index` (docs/clusters.md "On a cluster"): its members' run folders under DIR/runs/, each finished one
 // kept (a manifest marks it), the trajectory resumed from its checkpoint in the plan's cache; then
 // DIR/tasks/<index>/done.json, written last. A failure writes DIR/tasks/<index>/failed.json (status and
 // message) instead. Returns the task's exit status; verbose: lines on stderr for a log.

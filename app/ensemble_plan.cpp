@@ -1,4 +1,4 @@
-// The plan of an ensemble (README "On a cluster"): DIR/plan.json lists one task per trajectory (its
+// The plan of an ensemble (docs/clusters.md "On a cluster"): DIR/plan.json lists one task per trajectory (its
 // members, seed, reading, horizon, proximity thresholds); `millviz task DIR <i>` runs task i through
 // run_scene and marks it done with DIR/tasks/<i>/done.json, written last; `millviz collect DIR` merges
 // the finished tasks into the ensemble's outputs. The local `millviz ensemble` is the same three steps.
@@ -131,7 +131,7 @@ bool finished(const fs::path& out) {
   }
 }
 
-// The exit status main() gives an exception (README "Commands").
+// The exit status main() gives an exception (docs/commands.md).
 int exit_status_of(const std::exception& e) {
   if (dynamic_cast<const SceneError*>(&e) || dynamic_cast<const CorruptFileError*>(&e)) return kBadInput;
   if (dynamic_cast<const WriteError*>(&e)) return kRuntimeFailure;
@@ -540,7 +540,7 @@ Collected collect_plan(const EnsemblePlan& p) {
     if (s.done) builds.insert(s.build);
   }
   if (!c.missing.empty()) return c;
-  if (builds.size() > 1) {  // the bits are those of one binary (README "Trajectory cache"); say so, do not refuse
+  if (builds.size() > 1) {  // the bits are those of one binary (docs/outputs.md "Trajectory cache, reaction replay and resumption"); say so, do not refuse
     std::string list;
     for (const auto& b : builds) list += (list.empty() ? "" : ", ") + b;
     std::fprintf(stderr, "millviz: note: the tasks of %s ran on %zu millviz builds (%s); bit-for-bit equality with a local run holds for one build only\n",

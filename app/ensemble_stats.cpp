@@ -1,4 +1,4 @@
-// The ensemble's statistics (README "Ensembles"): per seed, per run over the seeds, and pooled per
+// The ensemble's statistics (docs/clusters.md): per seed, per run over the seeds, and pooled per
 // frequency. Intervals are the 2.5 and 97.5 % empirical quantiles of the seeds' values (type 7): the
 // spread of single realisations, which is what a single paper run is one draw of.
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Drawing of recorded frames (README "Video and stills"): the conversion degree of each particle at the
+// Drawing of recorded frames (docs/outputs.md "Video and stills"): the conversion degree of each particle at the
 // frame's time from the ignition times (Eq. 2), the renderer, PNG stills and the MP4.
 #pragma once
 
@@ -26,7 +26,7 @@ struct DrawTimes {
 
 class VideoWriter;
 
-// Renders and encodes video frames on its own thread while the engine advances (README "Video and
+// Renders and encodes video frames on its own thread while the engine advances (docs/outputs.md "Video and
 // stills"). push() blocks while `queue_frames` frames wait to be drawn, so memory stays bounded. The
 // MP4 is byte for byte the one that drawing the same frames after the run gives (checked on run01).
 class VideoPipe {

@@ -72,7 +72,7 @@ class Progress {
 }  // namespace
 
 // Proximity thresholds recorded by default: every d_ig of the embedded scenes that share this scene's
-// trajectory, and the scene's own (README "Trajectory cache").
+// trajectory, and the scene's own (docs/outputs.md "Trajectory cache, reaction replay and resumption").
 std::vector<double> shared_proximity_thresholds(const Scene& scene) {
   std::vector<double> d = {scene.ignition_gap_m};
   const std::string h = mechanical_input_hash(scene);
@@ -285,7 +285,7 @@ ReactionOutputs write_reaction_outputs(const RunPlan& p, const Advance& a, const
   rj["mechanics_stopped_at_s"] = a.reaction_end >= 0 && a.reaction_end <= a.end
                                      ? nlohmann::ordered_json(static_cast<double>(a.reaction_end) * p.scene.dt_s)
                                      : nlohmann::ordered_json(nullptr);
-  rj["computed_by"] = "replay over the proximity log (README \"Reaction replay\")";
+  rj["computed_by"] = "replay over the proximity log (docs/outputs.md \"Trajectory cache, reaction replay and resumption\")";
   rj["replay_ms"] = a.replay_ms;
   return o;
 }

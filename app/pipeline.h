@@ -80,7 +80,7 @@ nlohmann::ordered_json write_images(const RunRequest& req, const RunPlan& plan, 
                                     const Advance& adv, const ReactionResult* rr, long cached_steps, VideoPipe* video,
                                     RunFolder& folder);
 
-// The manifest (README "Output files"): version, parameters, hashes, wall time, trajectory provenance,
+// The manifest (docs/outputs.md): version, parameters, hashes, wall time, trajectory provenance,
 // error indicators, reaction, images, outputs.
 struct ManifestInputs {
   const RunRequest& req;

@@ -1,4 +1,4 @@
-// `millviz report` (README "Report"): one HTML page over the outputs folder, to open in a browser.
+// `millviz report` (docs/report.md): one HTML page over the outputs folder, to open in a browser.
 // It reads what the other commands wrote (table1.csv and the run folders, figures/, ensemble/, run01's
 // video) and writes DIR/report/index.html and the video's poster frame. The page is offline: every link
 // is relative, into the outputs folder beside it, and it has no script, font or style sheet from

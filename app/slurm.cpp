@@ -1,4 +1,4 @@
-// A plan's tasks as a Slurm array job (README "On a cluster"): the sbatch file and its submission.
+// A plan's tasks as a Slurm array job (docs/clusters.md "On a cluster"): the sbatch file and its submission.
 // The file holds only what the flags give (partition, time, CPUs per task, the %M throttle), the plan's
 // folder and the millviz binary, both by absolute path; nothing else of a site.
 #include <sys/wait.h>
@@ -88,7 +88,7 @@ std::string sbatch_text(const EnsemblePlan& plan, const SlurmOptions& o, const s
   std::ostringstream s;
   s << "#!/bin/sh\n"
     << "# millviz " MILLVIZ_VERSION ": tasks of " << (dir / "plan.json").string() << " as a Slurm array job, one array index per\n"
-    << "# task (README \"On a cluster\"). The binary and the folder must be at these paths on every node.\n"
+    << "# task (docs/clusters.md \"On a cluster\"). The binary and the folder must be at these paths on every node.\n"
     << "# Submit: sbatch <this file>. When it has ended: millviz collect " << dir.string() << "\n"
     << "#SBATCH --job-name=millviz-" << name << "\n"
     << "#SBATCH --array=" << array_spec(indices);

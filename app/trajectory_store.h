@@ -1,4 +1,4 @@
-// The trajectory store (README "Trajectory cache"): cached trajectories in one folder, keyed by the
+// The trajectory store (docs/outputs.md "Trajectory cache, reaction replay and resumption"): cached trajectories in one folder, keyed by the
 // mechanical inputs, the impact gap (it defines the ignition candidates) and the binary; and the
 // trajectories one command holds in memory between its runs (table1, figures). The folder is chosen by
 // the caller and passed in; the core (sim/) knows nothing of it.

@@ -45,7 +45,7 @@ struct Scene {
   double vial_radius_m = 0;  // [m] inner radius
   double vial_length_m = 0;  // [m] inner length (bases at x = +-length/2)
 
-  // [kinematics] README "Model", vial motion: R(t) = R_Y(theta) R_Z(alpha).
+  // [kinematics] docs/model.md, vial motion: R(t) = R_Y(theta) R_Z(alpha).
   double frequency_hz = 0;              // [Hz] swing frequency nu
   double theta0_rad = 0;                // [rad] vertical swing amplitude theta0
   double alpha0_rad = 0;                // [rad] horizontal swing amplitude alpha0
@@ -85,7 +85,7 @@ struct Scene {
 
   // [reaction] Eqs. (2)-(3) and the propagation rules of the paper.
   bool reaction_enabled = true;     // run the reaction model with the mechanics
-  double rate_constant_per_s = 0;   // [1/s] k of Eq. (2) (applied to time in s, see README)
+  double rate_constant_per_s = 0;   // [1/s] k of Eq. (2) (applied to time in s, docs/model.md "Reaction")
   double avrami_exponent = 0;       // [-] n of Eq. (2)
   double ignition_gap_m = 0;        // [m] d_ig, surface gap
   double alpha_min = 0;             // [-] lower window threshold; alpha_max = 1 - alpha_min
@@ -103,7 +103,7 @@ struct Scene {
   bool compactness_log = true;            // write compactness.csv (near-wall fraction, x-extent, every 0.1 ms)
   double alpha_cum_interval_s = 0;        // [s] time grid of alpha_cum.csv
 
-  // [render] images and video frames (README "Video and stills")
+  // [render] images and video frames (docs/outputs.md "Video and stills")
   std::string camera = "side";            // "side", "oblique" or "axial"
   int width_px = 1280, height_px = 720;   // [px]
   int msaa_samples = 0;                   // [samples per pixel] 0: off

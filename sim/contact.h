@@ -8,7 +8,7 @@
 namespace millviz {
 
 // Repulsive normal force [N] for overlap delta [m] (> 0) and overlap rate delta_dot [m/s].
-// no_attraction clips the force at zero (README "Model", contact end).
+// no_attraction clips the force at zero (docs/model.md, contact end).
 inline double normal_force(double kappa, double gamma, double delta, double delta_dot, bool no_attraction) {
   const double f = kappa * delta + gamma * delta_dot;  // Eq. (1), sign: positive pushes the bodies apart
   return (no_attraction && f < 0.0) ? 0.0 : f;

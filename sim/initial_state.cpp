@@ -59,7 +59,7 @@ void check_ball(const Scene& s, const InitialState& st, std::vector<std::string>
   if (ball_overlaps > 0) notes.push_back(std::to_string(ball_overlaps) + " particles start overlapping the ball");
 }
 
-// The seed's realisation (README "Seeds"): every body (particles by id, then the ball) displaced by a
+// The seed's realisation (docs/results.md "What a seed does"): every body (particles by id, then the ball) displaced by a
 // uniform random offset in [-jitter, jitter) per axis [m], from the counter-based stream InitialJitter.
 void jitter(const Scene& s, InitialState& st) {
   if (s.initial_jitter_m <= 0) return;

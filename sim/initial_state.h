@@ -1,4 +1,4 @@
-// The initial state of a scene (README "Model", initial state): the ordered array of particles at rest,
+// The initial state of a scene (docs/model.md, initial state): the ordered array of particles at rest,
 // layers along x each filling a disc, and the ball. Cheap and include-light, so that tools (the figures)
 // can recover the initial lattice without building a simulation.
 #pragma once

@@ -1,4 +1,4 @@
-// Vial kinematics of the SPEX 8000 (README "Model", vial motion): the vial rotates rigidly about the
+// Vial kinematics of the SPEX 8000 (docs/model.md, vial motion): the vial rotates rigidly about the
 // fulcrum O, R(t) = R_Y(theta) R_Z(alpha), theta = theta0 cos(w t), alpha = alpha0 cos(k_alpha w t + phi),
 // w = 2 pi nu. A body point r (vial axes) sits at R(t) (L e_z + r) in the inertial frame.
 // Stateless: every quantity is a function of time.

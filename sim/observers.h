@@ -1,4 +1,4 @@
-// Observers hang off the step loop and run only when an output needs them (README "Numerical
+// Observers hang off the step loop and run only when an output needs them (docs/model.md "Numerical
 // scheme"). Each reads the simulation after a step; none changes it.
 #pragma once
 

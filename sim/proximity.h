@@ -1,9 +1,9 @@
-// Proximity log for the reaction replay (README "Reaction replay"): for every step from `start_step` on
+// Proximity log for the reaction replay (docs/outputs.md "Trajectory cache, reaction replay and resumption"): for every step from `start_step` on
 // and each surface-gap threshold d_k, the intervals of consecutive steps during which a pair's surface gap
 // is <= d_k (overlap counts as within). The gap is computed with exactly the expression of the online
 // reaction, so the replay decides "in range" bit for bit as the online check does.
 //
-// How it stays cheap (README "Speed"):
+// How it stays cheap (docs/speed.md):
 // - Candidate pairs: every pair within 2 r + d_max + skin [m] when the list was last built, found by a
 //   sweep of a cell grid. Each body's position relative to the powder's mean position is kept from that
 //   build; once one body is more than half a skin from its kept position, the list is built again. Until
@@ -36,7 +36,7 @@ struct ProximityInterval {
 class ProximityRecorder {
  public:
   // thresholds_m ascending; `skin_m`: candidate-list margin [m] (the list is built again once a body has
-  // moved half of it; 6e-4 m: fewest builds before the longer list costs more, README "Speed").
+  // moved half of it; 6e-4 m: fewest builds before the longer list costs more, docs/speed.md).
   // The vial (half length along x, radius) [m] bounds the build's grid; bodies outside it fall in its
   // edge cells.
   ProximityRecorder(std::vector<double> thresholds_m, double particle_radius_m, int particle_count,

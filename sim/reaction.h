@@ -1,5 +1,5 @@
 // Mechanically activated self-sustaining reaction (paper Eqs. (2)-(3) and its two propagation rules;
-// README "Model", reaction). The online implementation runs inside the step loop: ignition at the first
+// docs/model.md, reaction). The online implementation runs inside the step loop: ignition at the first
 // ball-base impact after relaxation that compresses particles, Johnson-Mehl-Avrami kinetics per particle,
 // propagation by surface gap and conversion window at every check.
 #pragma once

@@ -1,4 +1,4 @@
-// The replay (README "Reaction replay"): the earliest-arrival computation over a
+// The replay (docs/outputs.md "Trajectory cache, reaction replay and resumption"): the earliest-arrival computation over a
 // trajectory's proximity log that gives, for the trajectory's check schedule, exactly the ignition times of
 // the online reaction (paper Eqs. 2-3 and its two rules; DESIGN "One-way coupling").
 #pragma once

@@ -1,4 +1,4 @@
-// Counter-based random numbers (README "Numerical scheme", determinism): a value is a pure function of
+// Counter-based random numbers (docs/model.md "Numerical scheme", determinism): a value is a pure function of
 // (stream, seed, step, index), so thread scheduling and run history cannot change it.
 // The mixing function is SplitMix64's finaliser (Steele, Lea, Flood 2014).
 #pragma once

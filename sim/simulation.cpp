@@ -139,7 +139,7 @@ void Simulation::init_contacts() {
 }
 
 void Simulation::init_state() {
-  // Initial ordered array and ball (README "Model", initial state); ids equal internal indices at first.
+  // Initial ordered array and ball (docs/model.md, initial state); ids equal internal indices at first.
   InitialState st = initial_state(scene_);
   x_ = std::move(st.x);
   y_ = std::move(st.y);
@@ -573,8 +573,8 @@ inline double wall_contacts(const BodyValues& b, const ExplicitWall& w, bool app
   return overlap;
 }
 
-// Fictitious acceleration [m/s^2] of a body at rho = (x, y, z) moving at v in the vial frame (README
-// "Model"): m dv/dt = F - m[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] (+ m g), evaluated as
+// Fictitious acceleration [m/s^2] of a body at rho = (x, y, z) moving at v in the vial frame (docs/model.md
+// "Vial motion"): m dv/dt = F - m[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] (+ m g), evaluated as
 // the affine map a_f = c + A rho + B v of the step (B has a zero diagonal).
 struct Accel {
   double x, y, z;
@@ -672,7 +672,7 @@ void Simulation::powder_forces_block(int b, const FictitiousMap& F) {
   double w_new = 0, d_new = 0;  // [m^2/s^2] per unit particle mass, scaled below
   for (int i = i0; i < i1; ++i) {
     const BodyValues body{x_[i], y_[i], z_[i], vx_[i], vy_[i], vz_[i]};
-    // README "Model": a_f = -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] [m/s^2]
+    // docs/model.md: a_f = -[Omega_dot x rho + Omega x (Omega x rho) + 2 Omega x v] [m/s^2]
     const Accel af = fictitious_accel(F, body);
     ContactForce f;
     particle_particle_contacts<Energy>(i, f, acc.spring_j, mo.particle_particle_m);
@@ -720,7 +720,7 @@ void Simulation::ball_forces(const VialFrameState& vs) {
     mo.particle_ball_m = std::max(mo.particle_ball_m, overlap_blocks_[b].particle_ball_m);
     mo.particle_wall_m = std::max(mo.particle_wall_m, overlap_blocks_[b].particle_wall_m);
   }
-  // Fictitious force on the ball (README "Model") and its wall contacts, Eq. (1).
+  // Fictitious force on the ball (docs/model.md) and its wall contacts, Eq. (1).
   const Eigen::Vector3d af =
       fictitious_acceleration(motion_, vs, Eigen::Vector3d(bx_[0], bx_[1], bx_[2]), Eigen::Vector3d(bv_[0], bv_[1], bv_[2]));
   const BodyValues ball{bx_[0], bx_[1], bx_[2], bv_[0], bv_[1], bv_[2]};

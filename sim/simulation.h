@@ -1,4 +1,4 @@
-// The DEM engine: one ball and N powder particles in the vial frame (README "Model").
+// The DEM engine: one ball and N powder particles in the vial frame (docs/model.md).
 // State is structure-of-arrays; the step loop is a short named sequence (kick-drift, neighbour
 // decision, forces, kick, observers) and every observer is switched on only when an output needs it.
 #pragma once
@@ -65,7 +65,7 @@ struct Impact {
 const char* wall_name(int wall);
 int wall_index(const std::string& name);  // inverse of wall_name; throws on an unknown name
 
-// Energy balance (README "Output files", error indicators): E = kinetic + spring energy; W = work of the
+// Energy balance (docs/outputs.md, error indicators): E = kinetic + spring energy; W = work of the
 // fictitious forces; D = dashpot dissipation. Residual = (E - E0) - W + D.
 struct EnergyBalance {
   double kinetic_j = 0, spring_j = 0;       // [J] at the current step

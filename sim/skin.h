@@ -1,4 +1,4 @@
-// Verlet-list skin test (README "Model", neighbour search): a pair missing from a list built with cutoff
+// Verlet-list skin test (docs/model.md, neighbour search): a pair missing from a list built with cutoff
 // c + skin can have come within c only if the two bodies together moved more than the skin since the
 // build, and the two largest displacements bound that sum for every pair. The monitor keeps those two
 // (as squared displacements [m^2]); blocks of bodies keep one each and merge them in a fixed order.

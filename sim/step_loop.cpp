@@ -56,7 +56,7 @@ void StepLoop::advance(Simulation& sim, long to_step, const std::function<void(S
                        const std::function<void(long)>& after_step) {
   while (sim.step_index() < to_step) {
     if (before_step) before_step(sim);
-    sim.step();  // velocity Verlet: kick-drift, neighbour decision, forces, kick (README "Numerical scheme")
+    sim.step();  // velocity Verlet: kick-drift, neighbour decision, forces, kick (docs/model.md "Numerical scheme")
     observe(sim);
     if (after_step) after_step(sim.step_index());
   }

@@ -1,4 +1,4 @@
-// A recorded trajectory (README "Trajectory cache"): what the reaction replay, the outputs and the images
+// A recorded trajectory (docs/outputs.md "Trajectory cache, reaction replay and resumption"): what the reaction replay, the outputs and the images
 // need of one mechanical run, plus the live state from which it can be extended bit for bit. The reaction
 // does not act on the mechanics, so every scene with the same mechanical inputs shares it.
 #pragma once

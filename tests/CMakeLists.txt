@@ -52,6 +52,8 @@ set_tests_properties(stiff_suite PROPERTIES LABELS stiff)
 # The dependency direction of ARCHITECTURE.md: each folder includes only what it may
 add_test(NAME architecture_includes COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(architecture_includes PROPERTIES LABELS unit)
+add_test(NAME doc_citations COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_refs.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(doc_citations PROPERTIES LABELS unit)
 
 add_test(NAME cli_ensemble COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_ensemble.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/ensemble_scratch)
 set_tests_properties(cli_ensemble PROPERTIES LABELS unit)

@@ -63,7 +63,7 @@ printf 'base = "run01"\n[contacts]\nreading = "literal"\n[integration]\nwall_sch
 check 3 "largest stable dt = 2.52" run "$tmp/lit.toml" --out "$tmp/out6"
 check 3 "largest stable dt = 2.52" check "$tmp/lit.toml"
 nothing "$tmp/out6" "$tmp/afile/sub"
-# plans, tasks and collect (README "On a cluster"): the flag or file and the accepted range, nothing written
+# plans, tasks and collect (docs/clusters.md "On a cluster"): the flag or file and the accepted range, nothing written
 check 2 "--max-running: Value 0 not in range 1 to 100000" ensemble run01 --seeds 2 --slurm "$tmp/s1" --max-running 0
 check 2 "--time \"2h\" is not a Slurm time" ensemble run01 --seeds 2 --slurm "$tmp/s2" --time 2h
 check 2 "--partition requires --slurm" ensemble run01 --seeds 2 --partition short --out "$tmp/s3"

@@ -1,5 +1,5 @@
 #!/bin/sh
-# An ensemble through a real one-node Slurm cluster on localhost (README "On a cluster"), started and
+# An ensemble through a real one-node Slurm cluster on localhost (docs/clusters.md "On a cluster"), started and
 # stopped by this script (its own munged, slurmctld and slurmd, by pid, in a trap that also runs on
 # failure; a private munge socket and free ports, so a cluster already running here is left alone).
 # Four trajectories (two runs sharing each, 300 particles, 0.4 s): the plan goes to Slurm with --submit;

@@ -1,5 +1,5 @@
 #!/bin/sh
-# millviz ensemble (README "Ensembles"): two runs sharing a trajectory, three seeds, two workers, the literal
+# millviz ensemble (docs/clusters.md): two runs sharing a trajectory, three seeds, two workers, the literal
 # reading (its small charge spreads within the short horizon in a seed; stated, not the default). A run
 # killed halfway and resumed gives the same outputs, bit for bit, as one in one go; the seeds give other
 # realisations; finished trajectories leave the cache; the same ensemble as a plan (--plan), its tasks run

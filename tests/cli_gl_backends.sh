@@ -1,5 +1,5 @@
 #!/bin/sh
-# The GL back ends from the command line (README "Video and stills"): --gl osmesa and --gl egl give the
+# The GL back ends from the command line (docs/outputs.md "Video and stills"): --gl osmesa and --gl egl give the
 # same still and video bytes and say in the manifest which drew; where libOSMesa cannot be loaded (as on
 # Mesa >= 25.1; here a broken libOSMesa first on LD_LIBRARY_PATH) --gl auto falls back to EGL with the same
 # bytes, and --gl osmesa fails (exit 1) naming libOSMesa. Usage: cli_gl_backends.sh <millviz> <scratch>

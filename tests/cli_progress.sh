@@ -1,5 +1,5 @@
 #!/bin/sh
-# Progress over a whole command (README "Progress") and numbers in messages. An ensemble of two small
+# Progress over a whole command (docs/commands.md "Progress") and numbers in messages. An ensemble of two small
 # runs: in a log (stderr not a terminal) one line per change, "0 of 2 done" first and "2 of 2 done" last,
 # no carriage return; on a terminal (script(1) gives one) a line refreshed in place; --no-progress: none.
 # A run's summary line prints its simulated time with sensible digits. Usage: cli_progress.sh <millviz> <scratch>

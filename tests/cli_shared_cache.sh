@@ -1,5 +1,5 @@
 #!/bin/sh
-# Four millviz processes on one cache at once, two per key (README "Trajectory cache"): each key is
+# Four millviz processes on one cache at once, two per key (docs/outputs.md "Trajectory cache, reaction replay and resumption"): each key is
 # simulated once (the second process waits on the entry's lock and replays on what the first saved), no
 # process reads a torn file, and the two runs of a key give the same outputs. Usage: cli_shared_cache.sh <millviz> <scratch>
 # The design reading with d_ig = 3e-3 m and alpha_min = 0.05: with 1000 particles the reaction spreads (at

@@ -1,5 +1,5 @@
 #!/bin/sh
-# `millviz table1 --keys` on a small charge (README "Commands"): sixteen runs from three trajectories, each
+# `millviz table1 --keys` on a small charge (docs/commands.md): sixteen runs from three trajectories, each
 # trajectory simulated once, and the same outputs whether the runs go one after another with two engine
 # threads (--threads 2) or, with one engine thread, the 14.6 Hz trajectory's runs beside the other two
 # trajectories' on a second thread; a keys file that names a missing file, has a base key or a bad value

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Stiff and extreme cases (CTest label `stiff`, README "Accuracy and stability"): each case either runs
+# Stiff and extreme cases (CTest label `stiff`, docs/accuracy.md): each case either runs
 # stably, with its error indicators reported, or is refused before running with a clear message.
 # Prints a Markdown table of the outcomes. Usage: stiff_suite.sh <millviz binary> <scratch folder>
 set -u
@@ -26,9 +26,9 @@ PY
 }
 # Outcome checks of a case that runs (tests/stiff_checks.py): set `bounds` before case_ to
 # "<residual/D> <p-w> <p-p> <p-b> <b-w> [rules...]". The bounds are the values measured on this suite
-# (README table) times 1.5 to 3, rounded up: the runs are bitwise reproducible, but an honest change to the
+# (docs/accuracy.md, the stiff cases) times 1.5 to 3, rounded up: the runs are bitwise reproducible, but an honest change to the
 # engine (another summation order, another neighbour schedule) changes these chaotic trajectories and moves
-# the indicators by tens of percent (README "Accuracy and stability"); a bound is never the measured value.
+# the indicators by tens of percent (docs/accuracy.md); a bound is never the measured value.
 checks="$(dirname "$0")/stiff_checks.py"
 bounds=""
 # case <name> <expected exit status> <pattern expected in stdout+stderr, or -> <description> -- <millviz args...>
@@ -57,7 +57,7 @@ case_() {
 }
 mech='[reaction]\nenabled = false\n'
 # Powder at 14.6 Hz (design reading, measured p-w 0.98, p-p 0.59, p-b 1.17, b-w 0.011 over these cases): the
-# pile pushes particles about one diameter into a base and the ball through particles (README: up to 1.2);
+# pile pushes particles about one diameter into a base and the ball through particles (docs/accuracy.md: up to 1.2);
 # b-w is the stiff wall set at ball speeds of ~4 m/s.
 pile="1.5 1.0 1.8 0.02"
 # Literal reading: stiff powder walls, so p-w stays tiny (measured 1.8e-4; the case's claim); residual 3.9e-5.
@@ -72,13 +72,13 @@ below=$(python3 -c "print(0.9 * $limit)"); above=$(python3 -c "print(1.1 * $limi
 start_on_base='[initial]\nblock_x_min_m = -0.0292\n'
 reading=literal scene expl_090 1000 "$mech$start_on_base[integration]\nwall_scheme = \"explicit\"\ndt_s = $below\n" "$(python3 -c "print(5000 * $below)")"
 # Starts at p-w 1.17 (centres 0.2 mm past the base); stable means it sinks no deeper than 1.3. In 0.11 ms
-# nothing else touches (measured 0). Residual 7.6e-4: explicit damping near the limit is off (README).
+# nothing else touches (measured 0). Residual 7.6e-4: explicit damping near the limit is off (docs/accuracy.md).
 bounds="2e-3 1.3 0.01 0.01 0.01"
 case_ expl_090 0 - "explicit walls at 0.9 x their stability limit ($below s), particles starting pressed into a base" -- run "$tmp/expl_090.toml" --t-end $(python3 -c "print(5000 * $below)") --out "$tmp/out_expl_090"
 reading=literal scene expl_110 1000 "$mech$start_on_base[integration]\nwall_scheme = \"explicit\"\ndt_s = $above\n"
 case_ expl_110 3 "largest stable dt" "explicit walls at 1.1 x their stability limit ($above s)" -- run "$tmp/expl_110.toml" --t-end $(python3 -c "print(400 * $above)") --out "$tmp/out_expl_110"
 scene nu40 1000 "$mech[kinematics]\nfrequency_hz = 40.0\n" 0.05
-# 168 g: measured p-w 2.51, p-p 0.92, p-b 2.51, b-w 0.031, residual 7e-5 (README: nothing escapes)
+# 168 g: measured p-w 2.51, p-p 0.92, p-b 2.51, b-w 0.031, residual 7e-5 (docs/model.md "Walls": nothing escapes)
 bounds="2e-4 3.5 1.5 3.5 0.06"
 case_ nu40 0 - "nu = 40 Hz" -- run "$tmp/nu40.toml" --t-end 0.05 --out "$tmp/out_nu40"
 fast='[reaction]\nrelaxation_periods = 0.5\n'

@@ -59,7 +59,7 @@ TEST(Claims, RestitutionFromTheNormalVelocityOfAHandIntegratedCollision) {
   } while (eps > 0);
   const double vn1 = -v;
   const double e_analytic = analyse_contact(kappa, gamma, m, 5e-6).restitution;
-  EXPECT_NEAR(e_analytic, 0.616, 0.001);  // README "Model": the printed set gives 0.616 at m_eff = m, 0.5 at m/2
+  EXPECT_NEAR(e_analytic, 0.616, 0.001);  // docs/model.md: the printed set gives 0.616 at m_eff = m, 0.5 at m/2
   EXPECT_NEAR(analyse_contact(kappa, gamma, 0.5 * m, 5e-6).restitution, 0.5, 0.001);
   const double ke0 = 0.5 * m * (vn0 * vn0 + vt * vt), ke1 = 0.5 * m * (vn1 * vn1 + vt * vt);
   const std::vector<WallImpact> im = {{1.0, 0, vn0, vn1, ke0, ke1}};

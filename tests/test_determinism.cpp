@@ -1,4 +1,4 @@
-// Determinism (README "Numerical scheme"): same scene, same seed, same binary: bitwise-identical state for 1 and
+// Determinism (docs/model.md "Numerical scheme"): same scene, same seed, same binary: bitwise-identical state for 1 and
 // 2 threads, and across repeated runs; also an extreme scene in which nothing escapes the vial.
 #include <gtest/gtest.h>
 

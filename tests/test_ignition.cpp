@@ -1,4 +1,4 @@
-// The first ignition (IgnitionEvent, paper Section 1.1) and the seeds (README "Seeds"): the first
+// The first ignition (IgnitionEvent, paper Section 1.1) and the seeds (docs/results.md "What a seed does"): the first
 // particle is drawn from every particle compressed between ball and base during the first such impact
 // after relaxation, and only from those; a seed changes the trajectory, and the same seed repeats it.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Vial kinematics against finite differences of R(t) (README "Model", vial motion).
+// Vial kinematics against finite differences of R(t) (docs/model.md, vial motion).
 #include <gtest/gtest.h>
 
 #include <cmath>

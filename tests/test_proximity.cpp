@@ -20,7 +20,7 @@ namespace {
 
 using Key = std::tuple<int, int, long, long>;  // i, j, first, last
 
-// Every pair, every step, with the online check's expression for the gap (README "Reaction replay").
+// Every pair, every step, with the online check's expression for the gap (docs/outputs.md "Trajectory cache, reaction replay and resumption").
 class BruteForceLog {
  public:
   BruteForceLog(std::vector<double> d, double r, int n) : d_(std::move(d)), r_(r), n_(n), k0_(n * n, d_.size()), start_(n * n * d_.size()) {}

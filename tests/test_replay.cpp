@@ -1,4 +1,4 @@
-// Replay over the proximity log against the online reaction (README "Reaction replay"): identical
+// Replay over the proximity log against the online reaction (docs/outputs.md "Trajectory cache, reaction replay and resumption"): identical
 // ignition times and igniters for every particle of a 1000-particle scene, for parameter sets that cover
 // alpha_min = 0.05, both Table 1 d_ig values and a check interval > 1; and a trajectory saved, reloaded
 // and extended gives the same log as one recorded in one go.

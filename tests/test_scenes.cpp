@@ -43,7 +43,7 @@ TEST(Scenes, EmbeddedScenesCarryTable1) {
   }
 }
 
-// The default scenes use the design reading (README "Model": the one the paper's Verlet at 5 us can run):
+// The default scenes use the design reading (docs/model.md: the one the paper's Verlet at 5 us can run):
 // the wall set for the ball's walls, the particle set for every powder contact. The literal reading gives
 // the powder's walls the wall set too.
 TEST(Scenes, ReadingsAssignTheContactSets) {

@@ -1,6 +1,6 @@
 // libFuzzer harness: the scene loader (TOML, inheritance from the embedded scenes, every validation).
 // Anything but a SceneError naming the file is a bug: a crash, a leak, undefined behaviour or another
-// exception. README "Tests", label fuzz.
+// exception. docs/testing.md, label fuzz.
 #include <cstddef>
 #include <cstdint>
 #include <string>

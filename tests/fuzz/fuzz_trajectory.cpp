@@ -1,6 +1,6 @@
 // libFuzzer harness: the trajectory loader (cache files and checkpoints). The input is the payload; the
 // harness adds the magic and a matching SHA-256, so the fuzzer reaches every field check past the
-// checksum. Anything but a CorruptFileError is a bug. README "Tests", label fuzz.
+// checksum. Anything but a CorruptFileError is a bug. docs/testing.md, label fuzz.
 #include <unistd.h>
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-// Image-checksum regression tests (CTest label `image`, README "Tests"). The renderer configuration is
+// Image-checksum regression tests (CTest label `image`, docs/testing.md). The renderer configuration is
 // pinned before the first context is created. Each image's SHA-256 over its raw RGBA pixels is compared
 // with tests/image/baselines.json; when GL_RENDERER or GL_VERSION differ from the recorded ones, the image
 // is compared with the stored reference PNG under a named tolerance instead, and the test says so.
