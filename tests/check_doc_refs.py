@@ -22,7 +22,7 @@ def main(root):
     bad, n = [], 0
     for f in files:
         p = root / f
-        if not p.is_file() or p.suffix in (".png", ".pdf", ".mp4", ".traj") or "corpus" in f:
+        if not p.is_file() or p.suffix in (".png", ".pdf", ".mp4", ".traj") or "corpus" in f or f == "tests/check_doc_refs.py":
             continue
         try:
             text = p.read_text(encoding="utf-8")
