@@ -3,6 +3,7 @@
 // after relaxation, and only from those; a seed changes the trajectory, and the same seed repeats it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -21,7 +22,9 @@ namespace {
 
 // A vial at rest; the ball, 0.2 mm from base- (inside the impact gap), moves slowly onto three particles
 // lying on that base, so that it presses them over many steps; particle 3 touches only the ball (on its
-// far side) and particle 4 only the base (far from the ball).
+// far side) and particle 4 only the base (far from the ball). Particle 0, nearest the axis and pressed
+// first, slides outward at 10 m/s (no tangential force holds it) and leaves the press before particle 2,
+// the farthest, is reached: no single step has all three compressed.
 struct Press {
   Scene scene;
   std::unique_ptr<Simulation> sim;
@@ -40,10 +43,11 @@ Press press_scene(double relaxation_periods) {
   const double xp = -H + r - 1e-6;  // resting on base-, slightly pressed into it
   for (int i = 0; i < 3; ++i) {
     const double a = 2.0943951 * i, rho = 0.5e-3 + 0.4e-3 * i;  // around the contact point, 0.5 to 1.3 mm off the axis:
-    p.sim->set_body(i, {xp, rho * std::cos(a), rho * std::sin(a)}, {0, 0, 0});  // the ball reaches them one by one
+    const double v_out = i == 0 ? 10.0 : 0.0;  // [m/s] particle 0 slides out of the press
+    p.sim->set_body(i, {xp, rho * std::cos(a), rho * std::sin(a)}, {0, v_out * std::cos(a), v_out * std::sin(a)});  // the ball reaches them one by one
   }
   p.sim->set_body(3, {xb + Rb + r - 1e-6, 0.0, 0.0}, {-0.2, 0.0, 0.0});  // on the ball's far side
-  p.sim->set_body(4, {xp, 0.01, 0.0}, {0, 0, 0});                          // on the base, 10 mm away
+  p.sim->set_body(4, {xp, 0.0, 0.01}, {0, 0, 0});                          // on the base, 10 mm away (off particle 0's path)
   p.sim->refresh();
   return p;
 }
@@ -58,12 +62,18 @@ TEST(Ignition, DrawnAmongAllParticlesCompressedDuringTheImpact) {
     seeds.push_back(std::make_unique<OnlineReaction>(ReactionParams::from(p.scene), 5, p.scene.particle_radius_m(), seed));
   StepLoop loop;
   long first_compressed = -1, steps_compressed = 0;
-  std::size_t at_first = 0;  // compressed at the first compressing step
+  std::size_t at_first = 0, most_at_once = 0;  // compressed at the first compressing step; at any one step
+  long first_of[5] = {-1, -1, -1, -1, -1}, last_of[5] = {-1, -1, -1, -1, -1};  // steps each particle was compressed
   loop.add(Trigger::always(), [&](const Simulation& sm) {
     impacts.after_step(sm);
     if (!impacts.compressed_now(0).empty()) {
       if (first_compressed < 0) first_compressed = sm.step_index(), at_first = impacts.compressed_now(0).size();
       ++steps_compressed;
+      most_at_once = std::max(most_at_once, impacts.compressed_now(0).size());
+      for (int i : impacts.compressed_now(0)) {
+        if (first_of[i] < 0) first_of[i] = sm.step_index();
+        last_of[i] = sm.step_index();
+      }
     }
     for (auto& r : seeds) r->after_step(sm, &impacts);
   });
@@ -74,6 +84,9 @@ TEST(Ignition, DrawnAmongAllParticlesCompressedDuringTheImpact) {
   EXPECT_GT(steps_compressed, 5) << "the press should last several steps";
   EXPECT_LT(at_first, 3u) << "the three should be reached at different steps, or this test cannot tell the rule from one "
                              "that draws at the first compressing step";
+  EXPECT_LT(most_at_once, 3u) << "no step may have all three compressed, or this test cannot tell the rule from one that draws "
+                                 "among those compressed at one step (the last, or the most pressed)";
+  EXPECT_LT(last_of[0], first_of[2]) << "particle 0 must leave the press before particle 2 is reached";
   std::set<int> drawn;
   for (auto& r : seeds) {
     ASSERT_TRUE(r->ignited());
@@ -85,12 +98,13 @@ TEST(Ignition, DrawnAmongAllParticlesCompressedDuringTheImpact) {
     drawn.insert(e.particle);
   }
   EXPECT_EQ(drawn, (std::set<int>{0, 1, 2})) << "each compressed particle is drawn for some seed";
-  std::printf("press: compressed from step %ld over %ld steps, impact ends at %.6g s\n", first_compressed, steps_compressed,
-              im.t_end_s);
+  std::printf("press: compressed from step %ld over %ld steps (particle 0: steps %ld-%ld, particle 2 from %ld; at most %zu at once), "
+              "impact ends at %.6g s\n", first_compressed, steps_compressed, first_of[0], last_of[0], first_of[2], most_at_once, im.t_end_s);
 }
 
 TEST(Ignition, NoneBeforeTheRelaxationTime) {
-  // relaxation after the press has ended: that impact cannot ignite, and no later one compresses anything
+  // relaxation (0.05 s) after the press has ended: that impact cannot ignite. The run goes on past the
+  // relaxation time, to 0.08 s, so that a rule that ignored it would have ignited from the press.
   const double T = 1.0 / 14.6;
   Press p = press_scene(0.05 / T);
   ImpactLog impacts(p.scene.impact_gap_m);
@@ -100,9 +114,12 @@ TEST(Ignition, NoneBeforeTheRelaxationTime) {
     impacts.after_step(sm);
     r.after_step(sm, &impacts);
   });
-  loop.advance(*p.sim, std::lround(0.02 / p.scene.dt_s));
+  loop.advance(*p.sim, std::lround(0.08 / p.scene.dt_s));
   ASSERT_FALSE(impacts.impacts().empty());
-  EXPECT_FALSE(r.ignited()) << "ignited at " << r.first_ignition().t_s << " s, before the relaxation time 0.05 s";
+  ASSERT_LT(impacts.impacts().front().t_end_s, 0.05) << "the press must end before the relaxation time";
+  EXPECT_TRUE(!r.ignited() || r.first_ignition().t_s >= 0.05)
+      << "ignited at " << r.first_ignition().t_s << " s, before the relaxation time 0.05 s";
+  if (r.ignited()) EXPECT_GT(r.first_ignition().t_s, impacts.impacts().front().t_end_s) << "the press ignited";
 }
 
 TEST(Seeds, ChangeTheTrajectoryAndRepeatIt) {

@@ -67,6 +67,8 @@ TEST(Replay, IdenticalToOnlineForEveryParticle) {
     const auto on = online[k]->result();
     ASSERT_TRUE(on.ignited());
     EXPECT_EQ(rep.result.first.particle, on.first.particle);
+    EXPECT_EQ(rep.result.first.candidates, on.first.candidates) << "the replay's ignition candidates are the online ones";
+    EXPECT_DOUBLE_EQ(rep.result.first.t_s, on.first.t_s);
     EXPECT_GT(on.ignited_count(), 20) << "too few ignitions to test propagation";
     EXPECT_EQ(rep.result.ignited_count(), on.ignited_count());
     int diff = 0;
