@@ -25,6 +25,7 @@ option(MILLVIZ_SANITIZE "build with AddressSanitizer and UndefinedBehaviorSaniti
 if(MILLVIZ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(MILLVIZ_SANITIZE=1)  # e.g. the ensemble's workers run LeakSanitizer before _exit
 endif()
 
 find_package(OpenMP REQUIRED)

@@ -19,6 +19,10 @@
 #include <thread>
 #include <nlohmann/json.hpp>
 
+#if defined(MILLVIZ_SANITIZE)
+#include <sanitizer/lsan_interface.h>  // workers end with _exit, which skips LeakSanitizer's check at exit
+#endif
+
 #include "ensemble.h"
 #include "io.h"
 #include "pipeline.h"
@@ -87,6 +91,9 @@ int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
         std::fprintf(stderr, "millviz: ensemble worker %d: %s\n", j, e.what()), code = kRuntimeFailure;
       }
       std::fflush(nullptr);
+#if defined(MILLVIZ_SANITIZE)
+      if (__lsan_do_recoverable_leak_check() != 0 && code == kOk) code = kRuntimeFailure;  // a leak fails the worker
+#endif
       _exit(code);
     }
     kids.push_back(pid);

@@ -1,4 +1,4 @@
-// Google Benchmark of the image path at 1280x720 with 5000 particles (README "Speed"): render (draw and
+// Google Benchmark of the image path at 1280x720 with 5000 particles (docs/speed.md): render (draw and
 // read back), PNG encoding (stb_image_write) and H.264 encoding, per frame.
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// Figures 3, 4(b), 5 and 6 over seeds (README "Figures", "Ensembles"): the median over the seeds and a
+// Figures 3, 4(b), 5 and 6 over seeds (docs/figures.md, "Ensembles"): the median over the seeds and a
 // band from the 5 % to the 95 % quantile (linear between order statistics), each on a common grid.
 // alpha_cum(t) is recomputed from each seed's ignition times (Eq. 3), so the seeds share one time grid;
 // past a run's end it continues in closed form when the run had stopped spreading (extinct or complete)

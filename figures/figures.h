@@ -1,4 +1,4 @@
-// The paper's Figures 2-6 (README "Figures"): each recipe names the runs it needs, draws its figure from
+// The paper's Figures 2-6 (docs/figures.md): each recipe names the runs it needs, draws its figure from
 // their output folders and writes the CSV of exactly the plotted data. The claims are validation/'s.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Plots with cairo (README "Figures"): panels with axes, "nice" ticks (linear or log), labels with units,
+// Plots with cairo (docs/figures.md): panels with axes, "nice" ticks (linear or log), labels with units,
 // legends, vertical marker lines, or an embedded image; written as PNG, SVG and PDF. Text uses DejaVu Sans
 // loaded by path through cairo-ft with fixed font options (grey antialiasing, no hinting), so the bytes do
 // not depend on the machine's font configuration.

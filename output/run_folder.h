@@ -1,4 +1,4 @@
-// The run folder (README "Output files"): every file name a run writes, the folder being written, and
+// The run folder (docs/outputs.md): every file name a run writes, the folder being written, and
 // the readers that figures/ and the tests use to read a run back (the writers are in run_writers.h).
 // Nothing else in millviz spells a run file's name or layout. Include-light: scenes/ and util/ only.
 #pragma once

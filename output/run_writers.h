@@ -1,4 +1,4 @@
-// Writers of the run folder's files (README "Output files"): each returns the file's text; the header
+// Writers of the run folder's files (docs/outputs.md): each returns the file's text; the header
 // names every column and its unit. File names are in run_folder.h.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Vial-frame renderer (README "Video and stills"): powder particles as ray-cast sphere impostors coloured
+// Vial-frame renderer (docs/outputs.md "Video and stills"): powder particles as ray-cast sphere impostors coloured
 // by conversion degree, the ball as a shaded mesh, the vial as a cut-away cylinder (back half opaque,
 // front half removed, both bases outlined), a colour bar and an overlay with time and swing phase.
 // Takes plain frame data; knows nothing of the simulation.

@@ -1,4 +1,4 @@
-// Narrow video interface (README "Video and stills"): H.264 (libx264 through libavcodec), yuv420p with
+// Narrow video interface (docs/outputs.md "Video and stills"): H.264 (libx264 through libavcodec), yuv420p with
 // BT.709 matrix, primaries and transfer tags, MP4 with the index moved to the front (faststart), an
 // explicit encoder thread count. Frames are RGBA rows top to bottom. Without FFmpeg at build time every
 // function throws RenderError saying so.

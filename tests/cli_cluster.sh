@@ -136,7 +136,8 @@ grep -q CANCELLED "$s/logs/task-1.log" || { cat "$s/logs/task-1.log"; fail "task
 for t in 0 2; do [ -e "$s/tasks/$t/done.json" ] || { cat "$s/logs/task-$t.log"; fail "task $t did not finish"; }; done
 
 # collect names the two missing tasks, with their reasons, and writes nothing
-"$bin" collect "$s" > collect1.out 2> collect1.err && fail "collect exited 0 with tasks 1 and 3 missing"
+rc=0; "$bin" collect "$s" > collect1.out 2> collect1.err || rc=$?
+[ "$rc" -eq 1 ] || fail "collect exited $rc with tasks 1 and 3 missing, expected 1 (a runtime failure; anything else may be a crash)"
 cat collect1.err
 grep -q '^  task 1 (.*CANCELLED' collect1.err || fail "collect does not name task 1 with its log's cancellation"
 grep -q '^  task 3 (.*failed with exit status 2: .*seed4' collect1.err || fail "collect does not name task 3 with its exit status and message"
@@ -149,7 +150,8 @@ done
 
 # resubmit only those; run it with sbatch --wait
 rm -f "$s/$seed4"
-"$bin" collect "$s" --resubmit > resubmit.out 2>&1 && fail "collect --resubmit exited 0 before the outputs were collected"
+rc=0; "$bin" collect "$s" --resubmit > resubmit.out 2>&1 || rc=$?
+[ "$rc" -eq 1 ] || fail "collect --resubmit exited $rc before the outputs were collected, expected 1"
 grep -q -- '^#SBATCH --array=1,3%2$' "$s/resubmit.sbatch" || { cat "$s/resubmit.sbatch"; fail "resubmit.sbatch is not the array 1,3%2"; }
 sbatch --wait "$s/resubmit.sbatch" > resubmit_job.out 2>&1 || { cat resubmit_job.out "$s"/logs/task-1.log "$s"/logs/task-3.log; fail "the resubmitted array failed"; }
 "$bin" collect "$s" > collect2.out 2>&1 || { cat collect2.out; fail "collect after the resubmission"; }

@@ -52,7 +52,8 @@ left=$(find cache-a -name '*.traj' | wc -l)
 "$bin" ensemble run01-small.toml run04-small.toml --seeds 3 --reading literal --plan p > p.log 2>&1 || { cat p.log; echo "FAIL: ensemble --plan"; exit 1; }
 [ -e p/runs ] && { echo "FAIL: ensemble --plan ran something"; exit 1; }
 grep -q '"cache": "cache"' p/plan.json || { echo "FAIL: the plan's cache is not DIR/cache"; exit 1; }
-"$bin" collect p > c0.log 2>&1 && { echo "FAIL: collect of a plan with no task run exited 0"; exit 1; }
+rc=0; "$bin" collect p > c0.log 2>&1 || rc=$?
+[ "$rc" -eq 1 ] || { cat c0.log; echo "FAIL: collect of a plan with no task run exited $rc, expected 1"; exit 1; }
 n=$(grep -c '"index"' p/plan.json)
 [ "$n" -eq 3 ] || { echo "FAIL: $n tasks in the plan, expected 3 (one per seed)"; exit 1; }
 for i in 2 0 1; do "$bin" task p $i > t$i.log 2>&1 || { cat t$i.log; echo "FAIL: millviz task p $i"; exit 1; }; done

@@ -66,7 +66,7 @@ std::string claims_json(const std::vector<ClaimRow>& rows);
 std::vector<ClaimRow> read_claims_json(const std::filesystem::path& p);
 std::vector<ClaimRow> read_claims_json_text(const std::string& text);
 
-// The typical seed of a reading (README "Default seed"): over the Table 1 runs whose t(alpha_cum = 0.5)
+// The typical seed of a reading (docs/results.md "Default seed"): over the Table 1 runs whose t(alpha_cum = 0.5)
 // median over all seeds is reached, the seed with the smallest sum of |ln(t05(seed) / median)|; a seed that
 // does not reach 0.5 in such a run is not typical. Ties: the smallest seed. -1 when no seed qualifies.
 int typical_seed(const std::vector<RunRecord>& runs, const std::string& reading);
