@@ -29,8 +29,11 @@ dt = next(float(p["value"]) for p in manifest["parameters"] if p["key"] == "inte
 n = next(int(p["value"]) for p in manifest["parameters"] if p["key"] == "charge.particle_count")
 sdir = os.path.join(out, "snapshots")
 steps = sorted(int(f[5:-4]) for f in os.listdir(sdir) if f.endswith(".vtp"))
-want = [s * dt for s in steps]
+asked = [0.0, 0.04, 0.06, 0.08]  # the scene's snapshot times (above): the series must hold every one
+want = [round(t / dt) * dt for t in asked]
 errors = []
+if steps != [round(t / dt) for t in asked]:
+    errors.append("snapshot files at steps %s, the scene asks for times %s" % (steps, asked))
 reader = OpenDataFile(os.path.join(sdir, "snapshots.pvd"))
 if reader is None:
     print("FAIL: ParaView could not open snapshots.pvd")

@@ -98,6 +98,18 @@ def check(out):
         fail("no snapshots in " + sdir)
     if [f[:-4] for f in vtks] != [f[:-4] for f in vtps]:
         fail("the .vtk and .vtp snapshots differ: %s against %s" % (vtks, vtps))
+    # exactly the snapshots the scene asks for within the simulated time
+    asked = [float(x) for x in p["output.snapshot_times_s"].split(",") if x.strip()]
+    t_sim = manifest["simulated_time_s"]
+    want_steps = sorted({round(t / dt) for t in asked if t <= t_sim + 0.5 * dt})
+    got_steps = sorted(int(f[len("snap_"):-4]) for f in vtks)
+    if got_steps != want_steps:
+        fail("snapshots at steps %s, the scene asks for %s (times %s within %g s)" % (got_steps, want_steps, asked, t_sim))
+    kinetic = {}
+    with open(os.path.join(out, "energy.csv")) as f:
+        for row in csv.DictReader(f):
+            kinetic[round(float(row["t_s"]) / dt)] = float(row["kinetic_J"])
+    m_p, m_b = float(p["charge.particle_mass_kg"]), float(p["charge.ball_mass_kg"])
     outputs = set(manifest["outputs"])
     for f in vtks + vtps + ["snapshots.pvd"]:
         if "snapshots/" + f not in outputs:
@@ -137,6 +149,13 @@ def check(out):
                 fail("%s: particle %d alpha %.9g, Eq. (2) from ignition.csv gives %.9g" % (f, i, a["alpha"][i], want))
                 break
         max_alpha = max(max_alpha, float(max(a["alpha"][:n])))
+        # velocities against the energy balance's kinetic energy at the same step (energy.csv, vial frame)
+        v2 = [float(sum(c * c for c in a["velocity"][i])) for i in range(n + 1)]
+        ke = 0.5 * m_p * sum(v2[:n]) + 0.5 * m_b * v2[n]
+        if step in kinetic and not abs(ke - kinetic[step]) <= 1e-5 * max(kinetic[step], 1e-12):
+            fail("%s: kinetic energy from the snapshot's velocities %.9g J, energy.csv says %.9g J" % (f, ke, kinetic[step]))
+        if step > 0 and step not in kinetic:
+            fail("%s: energy.csv has no row at step %d to check the velocities against" % (f, step))
         for i in range(n + 1):  # no body wholly outside (the soft design contacts let a centre pass a wall a little)
             x, y, z = pa[i]
             r = r_b if i == n else r_p
