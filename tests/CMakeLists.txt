@@ -104,6 +104,15 @@ if(MILLVIZ_PARAVIEW_TESTS)
   set_tests_properties(paraview_pvd PROPERTIES LABELS paraview TIMEOUT ${MILLVIZ_TIMEOUT_300})
 endif()
 
+# The mutation check (tests/mutation.py): six deliberate faults, each built in a scratch copy, each must
+# make its guarding tests fail. Six Release builds (about 15-25 min on 2 cores): not in CI. Only with
+# -DMILLVIZ_MUTATION_TESTS=ON; label mutation.
+option(MILLVIZ_MUTATION_TESTS "add the mutation check (six faults, each built and tested)" OFF)
+if(MILLVIZ_MUTATION_TESTS)
+  add_test(NAME mutation COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mutation.py ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mutation_scratch)
+  set_tests_properties(mutation PROPERTIES LABELS mutation TIMEOUT 7200)
+endif()
+
 # The report (millviz report) of a small real run in Debian's chromium, headless, over the DevTools
 # protocol (python3-websockets); keeps browser_scratch/report.png. Label browser; in CI's default run.
 add_executable(millviz_report_fixture report_fixture.cpp)
