@@ -14,13 +14,7 @@
 #include "serial.h"
 #include "trajectory.h"
 
-namespace {
-const millviz::Scene& scene() {  // a small charge: each input builds its engine
-  static const millviz::Scene s = millviz::parse_scene(
-      {"fuzz-traj.toml", "base = \"run01\"\n[charge]\nparticle_count = 20\n[output]\nsnapshot_times_s = []\n"});
-  return s;
-}
-}  // namespace
+#include "fuzz_common.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::filesystem::path f =
@@ -28,7 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string payload(reinterpret_cast<const char*>(data), size);
   std::ofstream(f, std::ios::binary) << std::string(millviz::kTrajectoryMagic, 8) << payload << millviz::sha256_hex(payload);
   try {
-    (void)millviz::Trajectory::load(f, scene(), 1);
+    (void)millviz::Trajectory::load(f, millviz::fuzz::trajectory_scene(), 1);
   } catch (const millviz::CorruptFileError&) {
   }
   return 0;
