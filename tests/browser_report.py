@@ -265,6 +265,10 @@ def main():
         os.makedirs(tmp)
         out = os.path.join(tmp, "out")
         make_outputs(binary, out, tmp, fixture)
+        # the figures' data against independent definitions (Eq. 2, Eq. 3, the CDF, the snapshot)
+        if run([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), "check_figure_csvs.py"),
+                os.path.join(out, "figures"), os.path.join(out, "run01")]) != 0:
+            fail("the figures' CSV files do not match their definitions (check_figure_csvs.py)")
         if run([binary, "report", "--out", out]) != 0:
             fail("millviz report failed")
         elif not errors:
