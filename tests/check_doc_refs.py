@@ -37,7 +37,7 @@ def main(root):
             page = root / "docs" / (m.group(1) + ".md")
             if not page.is_file():
                 bad.append(f"{f}: cites docs/{m.group(1)}.md, which does not exist")
-            elif m.group(2) and m.group(2) not in headings(page):
+            elif m.group(2) and re.sub(r"\s+", " ", m.group(2)) not in headings(page):
                 bad.append(f'{f}: cites docs/{m.group(1)}.md "{m.group(2)}", which has no such heading')
     for b in bad:
         print(b)
