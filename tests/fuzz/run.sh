@@ -3,7 +3,7 @@
 # <seconds> on a copy of its seed corpus (tests/fuzz/corpus_*), the trajectory harness also on a seed made
 # by this build from the harness's own scene (fuzz_seed.cpp: it cannot go stale when the scene or the
 # format changes). Any crash, leak or UB report fails, and so does a run whose final coverage stays below
-# its floor (a corpus refused at its first field check covers about 330 points; a current seed 1,700).
+# its floor (a corpus refused at its first field check covers about 330 points; 30 s from a current seed reached 2,348).
 # Usage: run.sh <source folder> <build folder> <seconds per harness>
 set -eu
 src=$1; build=$2; secs=$3
@@ -20,7 +20,7 @@ for h in scene trajectory; do
     || { echo "FAIL: fuzz_$h"; tail -40 "$build/fuzz_$h.log"; exit 1; }
   grep -E 'stat::number_of_executed_units' "$build/fuzz_$h.log" | sed "s/^/fuzz_$h: /"
   cov=$(grep -oE 'cov: [0-9]+' "$build/fuzz_$h.log" | tail -1 | cut -d' ' -f2)
-  floor=$([ "$h" = trajectory ] && echo 1500 || echo 300)  # [coverage points] libFuzzer's "cov:" at the end
+  floor=$([ "$h" = trajectory ] && echo 2000 || echo 800)  # [coverage points] libFuzzer's final "cov:"; 30 s runs reached 2348 and 965
   echo "fuzz_$h: coverage $cov points (floor $floor)"
   [ -n "$cov" ] && [ "$cov" -ge "$floor" ] || { echo "FAIL: fuzz_$h covered ${cov:-no} points, below its floor $floor: the corpus is refused early"; exit 1; }
 done
