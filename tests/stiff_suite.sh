@@ -25,8 +25,9 @@ print("max overlap/diameter: p-w %.2g, p-p %.2g, b-w %.2g; energy residual/dissi
 PY
 }
 # Outcome checks of a case that runs (tests/stiff_checks.py): set `bounds` before case_ to
-# "<residual/D> <p-w> <p-p> <p-b> <b-w> [rules...]". The bounds are the values measured on this suite
-# (docs/accuracy.md, the stiff cases) times 1.5 to 3, rounded up: the runs are bitwise reproducible, but an honest change to the
+# "<residual/D> <p-w> <p-p> <p-b> <b-w> [rules...]". The bounds lie above the values measured on this suite
+# (docs/accuracy.md, the stiff cases; the measured value beside each case below), most of them 1.5 to 3
+# times it, a few only 3-11 % above it, rounded up: the runs are bitwise reproducible, but an honest change to the
 # engine (another summation order, another neighbour schedule) changes these chaotic trajectories and moves
 # the indicators by tens of percent (docs/accuracy.md); a bound is never the measured value.
 checks="$(dirname "$0")/stiff_checks.py"

@@ -59,6 +59,8 @@ TEST(EnergyConservation, ErrorFallsAsDtSquared) {
     const double order = (n * sxy - sx * sy) / (n * sxx - sx * sx);
     std::printf("%s walls: relative energy error %.3g %.3g %.3g %.3g -> observed order %.2f\n", scheme, err[0], err[1],
                 err[2], err[3], order);
+    test::report_measurement(std::string("undamped inertial-frame energy error, ") + scheme + " walls, dt 4, 2, 1, 0.5 us",
+                             test::g3(err[0]) + " ... " + test::g3(err[3]) + ", order " + test::g3(order));
     EXPECT_NEAR(order, 2.0, 0.3) << scheme;  // second order, +-0.3 for the contact kinks
     EXPECT_LT(err[0], 1e-2) << scheme;
   }

@@ -83,6 +83,9 @@ TEST(Frames, VialFrameAgreesWithInertialFrame) {
     }
     std::printf("%s dt=%g: max |X_vial - X_inertial| = %.3g m over %.0f ms, min ball-wall gap %.3g m\n", scheme, c.dt,
                 max_dev, T * 1e3, min_gap);
+    test::report_measurement(std::string("ball, vial frame vs inertial frame (RK4 0.05 us) through one impact, ") + scheme +
+                                 " walls, dt " + test::g3(c.dt * 1e6) + " us",
+                             test::g3(max_dev * 1e6) + " um over " + test::g3(T * 1e3) + " ms");
     EXPECT_LT(min_gap, 0.0) << "the window must include an impact";
     EXPECT_LT(max_dev, c.tol) << scheme << " dt " << c.dt;
   }

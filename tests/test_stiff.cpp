@@ -62,6 +62,9 @@ TEST(Stiff, PressedParticleMatchesFiveNanosecondExplicitReference) {
   std::printf("pressed particle: max penetration %.3g m, max |delta_exact - delta_ref| %.3g m, max |dx| %.3g m, "
               "max |dvx| %.3g m/s, final x %.6g vs %.6g m\n",
               max_pen, max_dpen, max_dx, max_dv, ex.x()[0], ref.x()[0]);
+  test::report_measurement("literal reading, particle pressed on a base then lifting off, 5 us exact vs 5 ns explicit",
+                           "penetration " + test::g3(max_pen) + " m, differs by " + test::g3(max_dpen) + " m; position " + test::g3(max_dx) +
+                               " m; velocity " + test::g3(max_dv) + " m/s");
   EXPECT_TRUE(lifted) << "the window must include the lift-off";
   EXPECT_GT(max_pen, 1e-11);
   // Tolerances (measured: 0.02 % of the peak, 6e-8 m, 3.4e-5 m/s): the penetration, quasi-static at
@@ -85,6 +88,6 @@ TEST(Stiff, LiteralReadingRunsStablyAtFiveMicroseconds) {
   }
   // the stiff wall holds the powder: overlaps stay far below a diameter
   EXPECT_LT(sim.max_overlap_ratio()[int(PairClass::ParticleWall)], 0.01);
-  std::printf("literal reading, 1000 particles, 60 ms: max particle-wall overlap ratio %.3g\n",
-              sim.max_overlap_ratio()[int(PairClass::ParticleWall)]);
+  test::report_measurement("literal reading, 1000 particles, 60 ms at 5 us: largest particle-wall overlap",
+                           test::g3(sim.max_overlap_ratio()[int(PairClass::ParticleWall)]) + " diameters");
 }
