@@ -317,6 +317,61 @@ int figures_seeds_command(const FiguresSeedsRequest& req) {
   return res.status;
 }
 
+namespace {
+// A run of `figures`, drawn with the scenes' seed, or, when it dies out with it (fewer than
+// kDiesOutBelowIgnited particles ignited), with the first seed that spreads: the scenes' seed, then 1, 2,
+// ... (kFallbackSeeds tried in all). When every seed tried dies out, the scenes' seed is drawn. The note
+// says which seed is drawn and how many of those tried died out (index.md "Seeds", the panels' labels).
+struct DrawnRun {
+  RunData data;
+  RunSummary sum;              // of the drawn run
+  fs::path scene_seed_dir;     // the run folder of the scenes' seed (what the one-seed claims read)
+  std::string tried_text;      // the seeds tried, in order
+};
+DrawnRun run_drawn_seed(const std::string& n, const Scene& s, const fs::path& out, int threads, bool progress,
+                        TrajectoryStore& store, CommandProgress& cp) {
+  constexpr int kFallbackSeeds = 16;
+  const int own = static_cast<int>(s.seed);
+  std::vector<std::pair<int, fs::path>> tried;  // seed, run folder
+  RunSummary first, sum;
+  for (int k = 0; k < kFallbackSeeds; ++k) {
+    const int seed = k == 0 ? own : (k < own ? k : k + 1);  // the scenes' seed, then 1, 2, ... without it
+    const fs::path dir = out / "runs" / (k == 0 ? n : n + "-seed" + std::to_string(seed));
+    RunRequest r;
+    r.scene_arg = n;
+    if (k > 0) {  // a variant scene file: the run with another seed
+      ensure_writable_dir(dir);
+      write_file_atomic(dir / "scene.toml", "base = \"" + n + "\"\n\n[integration]\nseed = " + std::to_string(seed) + "\n");
+      r.scene_arg = (dir / "scene.toml").string();
+    }
+    r.threads = threads, r.out_dir = dir, r.verbose = false, r.keep_trajectory = true;
+    r.log_thread = log_thread_default(threads);
+    r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
+    r.store = &store, r.progress = progress, r.command = &cp;
+    cp.start("run " + n + (k ? " seed " + std::to_string(seed) : ""));
+    sum = run_scene(r);
+    cp.finish();
+    if (sum.status != kOk && sum.status != kNoIgnition) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
+    if (k == 0) first = sum;
+    tried.emplace_back(seed, dir);
+    if (!dies_out(sum.ignited)) break;
+  }
+  DrawnRun d;
+  const bool spread = !dies_out(sum.ignited);
+  const auto& [seed, dir] = spread ? tried.back() : tried.front();
+  d.data = load_run(n, dir);
+  d.data.scene.seed = static_cast<std::uint64_t>(seed);
+  d.sum = spread ? sum : first;
+  d.scene_seed_dir = tried.front().second;
+  for (const auto& t : tried) d.tried_text += " " + std::to_string(t.first);
+  const std::string m = std::to_string(spread ? tried.size() - 1 : tried.size()), of = std::to_string(tried.size());
+  if (tried.size() > 1)
+    d.data.seed_note = spread ? "seed " + std::to_string(seed) + "; dies out in " + m + " of the " + of + " seeds tried"
+                              : "seed " + std::to_string(seed) + "; dies out in all " + of + " seeds tried";
+  return d;
+}
+}  // namespace
+
 int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads, bool progress) {
   const std::set<int> want = parse_figures(which);
   const fs::path out = out_dir.empty() ? fs::path("out") / "figures" : fs::path(out_dir);
@@ -335,52 +390,13 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   CommandProgress cp("figures", runs.size() + want.size(), progress);
   std::vector<RunRecord> records;
   for (const auto& [n, s] : runs) {
-    // A run that dies out with the scene's seed is drawn with the first seed that spreads (the scene's,
-    // then 1, 2, ... up to kFallbackSeeds tried), and says so (index.md "Seeds").
-    constexpr int kFallbackSeeds = 16;
-    std::vector<int> tried;
-    RunSummary sum;
-    fs::path dir;
-    for (int k = 0; k < kFallbackSeeds; ++k) {
-      const int seed = k == 0 ? static_cast<int>(s.seed) : (k <= static_cast<int>(s.seed) - 1 ? k : k + 1);
-      RunRequest r;
-      dir = out / "runs" / (k == 0 ? n : n + "-seed" + std::to_string(seed));
-      r.scene_arg = n;
-      if (k > 0) {  // a variant scene file: the run with another seed
-        ensure_writable_dir(dir);
-        write_file_atomic(dir / "scene.toml", "base = \"" + n + "\"\n\n[integration]\nseed = " + std::to_string(seed) + "\n");
-        r.scene_arg = (dir / "scene.toml").string();
-      }
-      r.threads = threads;
-      r.out_dir = dir;
-      r.verbose = false;
-      r.keep_trajectory = true;
-      r.log_thread = log_thread_default(threads);
-      r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
-      r.store = &store;
-      r.progress = progress;
-      r.command = &cp;
-      cp.start("run " + n + (k ? " seed " + std::to_string(seed) : ""));
-      sum = run_scene(r);
-      cp.finish();
-      if (sum.status != kOk && sum.status != kNoIgnition) throw std::runtime_error("run " + n + " failed: " + sum.end_reason);
-      tried.push_back(seed);
-      if (!dies_out(sum.ignited)) break;
-    }
-    RunData d = load_run(n, dir);
-    d.scene.seed = static_cast<std::uint64_t>(tried.back());
-    if (tried.size() > 1)
-      d.seed_note = "seed " + std::to_string(tried.back()) + "; dies out in " + std::to_string(tried.size() - 1 + dies_out(sum.ignited)) +
-                    " of the " + std::to_string(tried.size()) + " seeds tried";
-    if (!d.seed_note.empty()) seeds_md << "- " << n << ": " << d.seed_note << " (tried in this order:" << [&] {
-        std::string t;
-        for (int x : tried) t += " " + std::to_string(x);
-        return t;
-      }() << ")\n";
-    records.push_back(read_run_record(d.scene, n, tried.back(), dir));
-    data.emplace(n, std::move(d));
+    const DrawnRun dr = run_drawn_seed(n, s, out, threads, progress, store, cp);
+    if (!dr.data.seed_note.empty()) seeds_md << "- " << n << ": " << dr.data.seed_note << " (tried in this order:" << dr.tried_text << ")\n";
+    records.push_back(read_run_record(s, n, static_cast<int>(s.seed), dr.scene_seed_dir));  // the claims: the scenes' seed only
+    const RunSummary& sum = dr.sum;
+    data.emplace(n, dr.data);
     runs_md << "| " << n << " | " << s.frequency_hz << " | " << s.rate_constant_per_s << " | " << s.ignition_gap_m << " | "
-            << s.alpha_min << " | " << tried.back() << " | " << sum.source << " | " << fmt(std::round(sum.wall_s * 10) / 10) << " | "
+            << s.alpha_min << " | " << dr.data.scene.seed << " | " << sum.source << " | " << fmt(std::round(sum.wall_s * 10) / 10) << " | "
             << sum.end_reason << " |\n";
   }
   std::ostringstream idx;
@@ -396,7 +412,8 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   }
   idx << "## Seeds\n\nEach run is drawn with the embedded scenes' seed; a run that dies out with it (fewer than "
       << kDiesOutBelowIgnited << " particles ignited) is drawn with the first seed that spreads, trying the scenes' seed, "
-         "then 1, 2, 3, ... (at most 16 seeds), and its label says so.\n\n" << (seeds_md.str().empty() ? std::string("No run died out.\n") : seeds_md.str())
+         "then 1, 2, 3, ... (at most 16 seeds; when all die out, the scenes' seed is drawn), and its label says so. "
+         "validate.md scores the scenes' seed only.\n\n" << (seeds_md.str().empty() ? std::string("No run died out.\n") : seeds_md.str())
       << "\n## Runs used\n\n| run | nu [Hz] | k [1/s] | d_ig [m] | alpha_min | seed | trajectory | wall time [s] | end |\n"
          "|---|---|---|---|---|---|---|---|---|\n" << runs_md.str() << "\nRun outputs (manifests with every parameter): `runs/<run>/`. "
          "Checks against the paper: [validate.md](validate.md).\n";

@@ -409,7 +409,8 @@ class Report {
     body_ << "<section id=\"validation\"><h2>Checks against the paper</h2>\n";
     const fs::path v = out_ / "figures" / "claims.json";
     if (fs::exists(v)) {
-      body_ << "<p>From <a href=\"" << esc(url(v, dir_)) << "\">figures/claims.json</a> (the figures' runs, one seed each; "
+      body_ << "<p>From <a href=\"" << esc(url(v, dir_)) << "\">figures/claims.json</a> (written by the last <code>millviz figures</code>: "
+            << "one seed, or over seeds with <code>--seeds N</code>; the number of seeds is in each measurement; "
             << "<a href=\"" << esc(url(out_ / "figures" / "validate.md", dir_)) << "\">validate.md</a>).</p>\n"
             << claims_table(read_claims_json(v));
     } else {
@@ -426,6 +427,7 @@ class Report {
       body_ << ".</p>\n" << Markdown(e.parent_path(), dir_, 2).html(md);
       const fs::path cj = e.parent_path() / "claims.json";
       if (fs::exists(cj)) body_ << "<h3>The paper's claims over the seeds</h3>\n" << claims_table(read_claims_json(cj));
+      else missing("the claims over the seeds (ensemble/claims.json, written since the claims module)", "millviz collect " + (out_ / "ensemble").string());
     } else {
       missing("the ensemble over seeds (ensemble/ensemble.md)", cmd_.with("ensemble table1 --seeds 8", "ensemble"));
     }

@@ -158,7 +158,7 @@ ClaimRow restitution_row(const std::map<int, const RunRecord*>& seeds) {
     ee.push_back(quantile(restitution_energy(r->impacts, relax_s(*r)), 0.5));
   }
   const Stat a = stat(en), b = stat(ee);
-  c.values.push_back(value_of("normal velocity at the wall, v_out / v_in", true, a, with_interval(a, "%.2f"), about(a, 0.5)));
+  c.values.push_back(value_of("normal velocity entering and leaving the impact gap, v_out / v_in", true, a, with_interval(a, "%.2f"), about(a, 0.5)));
   c.values.push_back(value_of("kinetic energy, sqrt(KE_after / KE_before)", false, b, with_interval(b, "%.2f"), about(b, 0.5)));
   if (s) {
     const ContactSet& bw = s->pair[static_cast<int>(PairClass::BallWall)];
@@ -210,7 +210,7 @@ ClaimRow bursts_row(const Runs& runs) {
     for (const auto& [seed, t] : by_seed) share.push_back(share_in_phase_window(t, half, w.lo, w.hi, kNaN));
     const Stat s = stat(share);
     const double uniform = w.hi - w.lo;
-    const std::string verdict = s.n < 2 ? kSingle : (s.lo > uniform ? "agrees" : "differs");
+    const std::string verdict = s.n == 0 ? "not shown" : (s.n < 2 ? kSingle : (s.lo > uniform ? "agrees" : "differs"));
     c.values.push_back(value_of(w.name, w.primary, s, with_interval(s, "%.1f", 100) + f(" %% (uniform timing %.0f %%)", 100 * uniform), verdict));
   }
   c.note = f("phase-resolved rate over the half swing (20 bins, %.0f ignitions): peak at phase %.3f of a half swing after an "
@@ -230,11 +230,30 @@ double t05_median(const Runs& runs, const std::string& run, bool from_ignition, 
   }
   return all_seeds ? median_with_unreached(t) : quantile(t, 0.5);
 }
-Stat t05_stat(const Runs& runs, const std::string& run, bool from_ignition) {
+// The same over the seeds with its 2.5-97.5 % interval: with all_seeds a seed that never reaches 0.5
+// counts as later than every other (+inf), so the median and the bounds can be +inf ("not reached").
+Stat t05_stat(const Runs& runs, const std::string& run, bool from_ignition, bool all_seeds) {
   std::vector<double> t;
   if (runs.count(run))
-    for (const auto& [seed, r] : runs.at(run)) t.push_back(from_ignition ? r->t05_s - r->t_first_s : r->t05_s);
-  return stat(t);
+    for (const auto& [seed, r] : runs.at(run)) {
+      const double v = from_ignition ? r->t05_s - r->t_first_s : r->t05_s;
+      if (std::isfinite(v)) t.push_back(v);
+      else if (all_seeds) t.push_back(std::numeric_limits<double>::infinity());
+    }
+  Stat s;
+  s.n = static_cast<int>(t.size());
+  if (t.empty()) return s;
+  std::sort(t.begin(), t.end());
+  auto q = [&](double p) {  // type 7 with +inf allowed: inf once an order statistic it interpolates to is inf
+    const double h = (static_cast<double>(t.size()) - 1) * p;
+    const auto lo = static_cast<std::size_t>(std::floor(h));
+    const std::size_t hi = std::min(lo + 1, t.size() - 1);
+    const double w = h - static_cast<double>(lo);
+    return w == 0 || t[lo] == t[hi] ? t[lo] : (std::isinf(t[hi]) ? t[hi] : t[lo] + w * (t[hi] - t[lo]));
+  };
+  s.median = q(0.5);
+  if (t.size() > 1) s.lo = q(0.025), s.hi = q(0.975);
+  return s;
 }
 
 struct Definition {
@@ -253,14 +272,18 @@ ClaimRow k_row(const Runs& runs) {
              "accelerates as k increases", "Sec. 2, paragraph \"The variation of simulation parameters\" (Figure 6(a))",
              "agrees when t(alpha_cum = 0.5) falls as k rises and the 2.5-97.5 % intervals of neighbouring k do not overlap", "", {}, ""};
   for (const auto& d : kT05Definitions) {
-    const double m1 = t05_median(runs, "run01", d.from_ignition, d.all_seeds), m5 = t05_median(runs, "run05", d.from_ignition, d.all_seeds),
-                 m9 = t05_median(runs, "run09", d.from_ignition, d.all_seeds);
-    const Stat s1 = t05_stat(runs, "run01", d.from_ignition), s5 = t05_stat(runs, "run05", d.from_ignition), s9 = t05_stat(runs, "run09", d.from_ignition);
+    // medians and intervals of the same statistic (over all seeds, not reached counted as later, or over
+    // the seeds that reach 0.5); a median not reached is later than every reached one (+inf)
+    const Stat s1 = t05_stat(runs, "run01", d.from_ignition, d.all_seeds), s5 = t05_stat(runs, "run05", d.from_ignition, d.all_seeds),
+               s9 = t05_stat(runs, "run09", d.from_ignition, d.all_seeds);
+    const double m1 = s1.median, m5 = s5.median, m9 = s9.median;
     std::string verdict;
-    if (!std::isfinite(m1) || !std::isfinite(m5) || !std::isfinite(m9)) verdict = "not shown";
+    if (s1.n == 0 || s5.n == 0 || s9.n == 0 || std::isinf(m1)) verdict = "not shown";
     else if (s1.n < 2 || s5.n < 2 || s9.n < 2) verdict = kSingle;
     else verdict = m1 < m5 && m5 < m9 && s1.hi < s5.lo && s5.hi < s9.lo ? "agrees" : "differs";
-    c.values.push_back({d.name, d.primary, m1, kNaN, kNaN, s1.n, sec(m1) + ", " + sec(m5) + ", " + sec(m9) + " (k = 684.5, 68.45, 6.845 1/s)", verdict});
+    auto iv = [](const Stat& s) { return s.n > 1 ? " [" + sec(s.lo) + ", " + sec(s.hi) + "]" : std::string(); };
+    c.values.push_back({d.name, d.primary, m1, s1.lo, s1.hi, s1.n,
+                        sec(m1) + iv(s1) + ", " + sec(m5) + iv(s5) + ", " + sec(m9) + iv(s9) + " (k = 684.5, 68.45, 6.845 1/s)", verdict});
   }
   return c;
 }
@@ -322,11 +345,12 @@ ClaimRow alpha_min_row(const Runs& runs) {
   for (const auto& [s, x] : runs.at("run14")) f14.push_back(x->alpha_cum_final);
   for (const auto& [s, x] : runs.at("run15")) f15.push_back(x->alpha_cum_final);
   const Stat a = stat(f14), b = stat(f15);
-  const bool open = std::isfinite(r.t_first_s) && r.t_first_s + tau <= r.scene.max_time_s;
+  bool open = false;  // in some seed, run 14's first window opens within the horizon
+  for (const auto& [s, x] : runs.at("run14")) open |= std::isfinite(x->t_first_s) && x->t_first_s + tau <= x->scene.max_time_s;
   c.values.push_back(value_of("final alpha_cum of run 14 (alpha_min = 0.3) and run 15 (0.05)", true, b,
                               with_interval(a, "%.4f") + " and " + with_interval(b, "%.4f") +
                                   f("; run 14's window opens %.2f s after an ignition, horizon %.2f s", tau, r.scene.max_time_s),
-                              open ? "not shown (see the values)" : "not testable at this horizon"));
+                              open ? "not shown (the window opens within the horizon; no rule is fixed for that case)" : "not testable at this horizon"));
   return c;
 }
 
@@ -438,6 +462,7 @@ ClaimRow figure3_row(const std::map<int, const RunRecord*>& seeds) {
       scene_phases += f(k ? ", %.3f" : "%.3f", ht[k] / half - std::floor(ht[0] / half));
     }
     for (int d = 0; d < (has_scene ? 2 : 1); ++d) {
+      if (!std::isfinite(x[d][0]) || !std::isfinite(x[d][1]) || !std::isfinite(x[d][2])) continue;  // no sample at a phase
       ++n[d];
       ok[d] += x[d][1] > x[d][0] && x[d][2] < x[d][1];
       for (int k = 0; k < 3; ++k) e[d][k].push_back(x[d][k]);
