@@ -1,5 +1,5 @@
 # The millviz CLI: plans what a command needs, runs it, writes outputs. Nothing includes app/.
-add_executable(millviz main.cpp run.cpp pipeline.cpp trajectory_store.cpp commands.cpp bench.cpp ensemble.cpp ensemble_plan.cpp slurm.cpp ensemble_stats.cpp frames.cpp convergence.cpp progress.cpp report.cpp)
+add_executable(millviz main.cpp run.cpp pipeline.cpp trajectory_store.cpp commands.cpp bench.cpp ensemble.cpp ensemble_plan.cpp slurm.cpp ensemble_stats.cpp frames.cpp convergence.cpp progress.cpp report.cpp cache.cpp)
 target_link_libraries(millviz PRIVATE millviz_validation millviz_output millviz_sim millviz_render millviz_figures millviz_scenes millviz_util nlohmann_json::nlohmann_json)
 # git revision of the build (regenerated at every build, rewritten only when it changes)
 add_custom_target(millviz_git_revision

@@ -454,7 +454,7 @@ int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose, boo
     store.forget(cache_file);
     for (const auto& m : t.members)
       if (!finished(m.out)) throw std::runtime_error("run " + m.out.string() + " did not finish");
-    if (!plan.keep_logs && fs::exists(cache_file)) fs::remove(cache_file);  // its runs are written
+    if (!plan.keep_logs && fs::exists(cache_file)) TrajectoryStore::remove_entry(cache_file);  // its runs are written
     nlohmann::ordered_json d;
     d["task"] = index;
     d["digest"] = t.digest;

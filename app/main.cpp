@@ -20,7 +20,7 @@ using namespace millviz;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "task", "collect", "convergence", "list", "check", "bench", "report", "help"};
+  const std::set<std::string> commands = {"run", "render", "figures", "table1", "ensemble", "task", "collect", "convergence", "list", "check", "bench", "report", "cache", "help"};
   if (!args.empty() && args[0].rfind("-", 0) != 0 && !commands.count(args[0])) {
     // `millviz <scene> ...` is `millviz run <scene> ...` for an embedded scene or a scene file; anything
     // else is an unknown command
@@ -190,6 +190,15 @@ int main(int argc, char** argv) {
   auto* report_cmd = app.add_subcommand("report", "an HTML page over the outputs folder: DIR/report/index.html (offline)");
   report_cmd->add_option("--out", report_out, "the outputs folder of table1, figures, ensemble and run01 (default out)");
 
+  auto* cache_cmd = app.add_subcommand("cache", "what the trajectory cache holds, and cleaning it (safe while other millviz processes run)");
+  cache_cmd->require_subcommand(1);
+  auto* cache_list = cache_cmd->add_subcommand("list", "every cached trajectory: scene, seed, reading, simulated time, size, last use");
+  double cache_days = -1;
+  bool cache_all = false;
+  auto* cache_clean = cache_cmd->add_subcommand("clean", "remove cached trajectories (those another process uses are kept)");
+  auto* days_opt = cache_clean->add_option("--older-than", cache_days, "remove those not used for DAYS days")->check(CLI::Range(0.0, 1e5));
+  cache_clean->add_flag("--all", cache_all, "remove every trajectory")->excludes(days_opt);
+
   auto* list_cmd = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
 
   std::string check_scene;
@@ -294,6 +303,8 @@ int main(int argc, char** argv) {
       return collect_command(coll_dir, coll_resubmit, coll_submit, over);
     }
     if (*report_cmd) return report_command(report_out);
+    if (*cache_list) return cache_list_command();
+    if (*cache_clean) return cache_clean_command(cache_days, cache_all);
     if (*list_cmd) return list_command();
     if (*check_cmd) return check_command(check_scene, check_dt);
     if (*bench_cmd) return bench_command(bench_scene, bench_threads, bench_reading, bench_steps, bench_reps, bench_mode, bench_file,

@@ -52,7 +52,10 @@ RunSummary run_scene(const RunRequest& req) {
   std::unique_ptr<VideoPipe> video;
   if (req.video) video = std::make_unique<VideoPipe>(scene, plan.out / run_files::video(scene.name));
   const Advance adv = advance_until_decided(req, plan, traj, found.file, video.get());
-  if (adv.status == kOk && adv.extended && store.enabled()) traj.save(found.file);
+  if (adv.status == kOk && adv.extended && store.enabled()) {
+    traj.save(found.file);
+    TrajectoryStore::describe(found.file, scene, traj.steps());
+  }
   if (adv.status == kOk && !store.enabled() && fs::exists(found.file)) fs::remove(found.file);
   const fs::path inspect = plan.out / run_files::kNonFiniteCheckpoint;
   if (adv.status != kOk) traj.save(inspect);  // for inspection (Trajectory::load); the cache keeps its last good state

@@ -72,6 +72,11 @@ int table1_command(int threads, const std::string& out_dir, bool no_cache, bool 
 // DIR/report/index.html over the outputs folder DIR (default out): Table 1, Figures 2-6, run01's video,
 // the checks against the paper, the ensemble, each run's provenance; what is missing, with its command.
 int report_command(const std::string& out_dir);
+// `millviz cache list`: every trajectory in the cache (scene, seed, reading, simulated time, size, last use).
+int cache_list_command();
+// `millviz cache clean`: removes the trajectories not used for `older_than_days` (or all), leaving alone
+// any entry another millviz process holds.
+int cache_clean_command(double older_than_days, bool all);
 // mode: "step" (DEM throughput), "proximity" (the same with the proximity log recorded: its overhead),
 // "replay" (replay of the scene's reaction on its cached trajectory: time per replay, log size).
 // `trajectory_file` (replay mode): a trajectory file to replay on instead of the scene's cache entry.

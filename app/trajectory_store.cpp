@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <set>
@@ -72,7 +73,7 @@ TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
 
 }  // namespace
 
-TrajectoryStore::EntryLock::EntryLock(const fs::path& entry) : path_(entry.string() + ".lock") {
+TrajectoryStore::EntryLock::EntryLock(const fs::path& entry, bool wait) : path_(entry.string() + ".lock") {
   // The holder removes the lock file when it is done (while still holding it), so a process that waited
   // may have locked a removed file: the lock counts only when the path still names the locked file
   // (same device and inode); otherwise open the path again and retry.
@@ -80,6 +81,11 @@ TrajectoryStore::EntryLock::EntryLock(const fs::path& entry) : path_(entry.strin
     fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd_ < 0) throw OutputError(path_.string() + ": cannot create the cache lock: " + std::strerror(errno));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      if (!wait) {  // another process holds it: leave it alone (its lock file is its own)
+        ::close(fd_);
+        fd_ = -1;
+        return;
+      }
       if (!waited_)  // another process records this trajectory: wait for it, then use what it saved
         std::fprintf(stderr, "millviz: waiting for another millviz process recording %s\n", entry.string().c_str());
       waited_ = true;
@@ -104,6 +110,26 @@ TrajectoryStore::EntryLock::~EntryLock() {
   if (fd_ < 0) return;
   ::unlink(path_.c_str());  // while holding the lock: a waiter that locked this file sees it gone and retries
   ::close(fd_);             // releases the lock
+}
+
+void TrajectoryStore::describe(const fs::path& entry, const Scene& s, long steps) {
+  char when[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  std::ostringstream j;
+  j << "{\"scene\": \"" << s.name << "\", \"seed\": " << s.seed << ", \"reading\": \"" << s.reading
+    << "\", \"simulated_time_s\": " << fmt_sig(static_cast<double>(steps) * s.dt_s, 9) << ", \"last_use\": \"" << when
+    << "\", \"last_use_unix\": " << now << "}\n";
+  write_file_atomic(entry.string() + ".json", j.str());
+}
+
+bool TrajectoryStore::remove_entry(const fs::path& entry) {
+  EntryLock lock(entry, false);
+  if (!lock.held()) return false;
+  std::error_code ec;
+  fs::remove(entry, ec);
+  fs::remove(entry.string() + ".json", ec);
+  return true;  // the lock file goes with the lock
 }
 
 fs::path TrajectoryStore::default_dir() {
@@ -152,6 +178,7 @@ TrajectoryStore::Found TrajectoryStore::find(const Scene& s, TrajectoryNeeds nee
     }
   }
   if (!f.trajectory) f.trajectory = std::make_unique<Trajectory>(s, needs, threads);
+  if (enabled()) describe(f.file, s, f.trajectory->steps());  // its last use
   return f;
 }
 

@@ -30,7 +30,8 @@ class TrajectoryStore {
   // lock file is removed when the lock is released.
   class EntryLock {
    public:
-    explicit EntryLock(const std::filesystem::path& entry);  // waits for another holder
+    explicit EntryLock(const std::filesystem::path& entry, bool wait = true);  // waits for another holder
+    bool held() const { return fd_ >= 0; }  // false only when constructed with wait = false and another holds it
     ~EntryLock();
     EntryLock(const EntryLock&) = delete;
     EntryLock& operator=(const EntryLock&) = delete;
@@ -52,6 +53,12 @@ class TrajectoryStore {
   // A held or saved trajectory that serves `needs` (its future needs extended by them), else a new one
   // whose needs also cover what the unusable stored one had. `reuse` false: always a new one.
   Found find(const Scene& s, TrajectoryNeeds needs, const std::filesystem::path& fallback, int threads, bool reuse);
+  // What `millviz cache list` shows of an entry: <entry>.json beside it, rewritten when a run uses or
+  // saves it (scene, seed, reading, simulated time, last use).
+  static void describe(const std::filesystem::path& entry, const Scene& s, long steps);
+  // Removes an entry (trajectory and description) unless another process holds its lock; false then.
+  static bool remove_entry(const std::filesystem::path& entry);
+
   // Keeps a trajectory in memory for the next find() of this process.
   void hold(const std::filesystem::path& file, std::unique_ptr<Trajectory> t) { held_[file.string()] = std::move(t); }
   // Drops a held trajectory (its memory) once no later run needs it.

@@ -147,7 +147,9 @@ ClaimRow impacts_row(const std::map<int, const RunRecord*>& seeds, double nu) {
 
 ClaimRow restitution_row(const std::map<int, const RunRecord*>& seeds) {
   ClaimRow c{"restitution", "effective restitution of the ball (14.6 Hz)",
-             "the ball undergoes partially elastic impacts that can be approximately described by a restitution coefficient of about 0.5",
+             "Compressed between the surfaces of ball and reactor, they absorb part of the mechanical energy of the impact, thus "
+             "softening the collision elasticity ... the ball undergoes partially elastic impacts that can be approximately described "
+             "by a restitution coefficient of about 0.5",
              "Sec. 2, paragraph \"The ball has a disordering effect\"",
              "per seed the median over its main impacts; \"about 0.5\": the median over seeds within 0.5 +- 10 %", "", {}, ""};
   std::vector<double> en, ee;
