@@ -238,11 +238,6 @@ std::vector<std::vector<std::string>> read_csv_rows(const fs::path& p) {
   return rows;
 }
 
-namespace {
-
-double num(const std::string& s) { return s.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(s); }
-
-}  // namespace
 
 CsvTable::CsvTable(fs::path path, std::vector<std::string> header, std::vector<std::vector<std::string>> rows)
     : path_(std::move(path)), header_(std::move(header)), rows_(std::move(rows)) {}
@@ -303,20 +298,28 @@ RunData load_run(const std::string& name, const fs::path& dir) {
   r.dir = dir;
   r.scene = load_scene(name);
   r.t_ig.assign(r.scene.particle_count, std::numeric_limits<double>::infinity());
-  for (const auto& row : read_csv_rows(dir / run_files::kIgnition)) r.t_ig[std::stoi(row[0])] = num(row[1]);
-  for (const auto& row : read_csv_rows(dir / run_files::kAlphaCum)) r.ac_t.push_back(num(row[0])), r.ac.push_back(num(row[1]));
-  if (fs::exists(dir / run_files::kHistograms))
-    for (const auto& row : read_csv_rows(dir / run_files::kHistograms)) {
-      const double t = num(row[0]);
-      if (r.hists.empty() || r.hists.back().t_s != t) r.hists.push_back({t, {}, {}});
-      r.hists.back().x_m.push_back(num(row[3]));
-      r.hists.back().f_per_m.push_back(num(row[6]));
+  {  // every file read by its header's column names (CsvTable)
+    const CsvTable ig = read_csv_table(dir / run_files::kIgnition);
+    const auto id = ig.column("particle_id"), t = ig.column("t_ig_s");
+    for (std::size_t k = 0; k < id.size(); ++k) r.t_ig.at(static_cast<std::size_t>(id[k])) = t[k];
+    const CsvTable ac = read_csv_table(dir / run_files::kAlphaCum);
+    r.ac_t = ac.column("t_s"), r.ac = ac.column("alpha_cum");
+  }
+  if (fs::exists(dir / run_files::kHistograms)) {
+    const CsvTable h = read_csv_table(dir / run_files::kHistograms);
+    const auto t = h.column("t_s"), x = h.column("x_center_m"), f = h.column("f_per_m");
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      if (r.hists.empty() || r.hists.back().t_s != t[k]) r.hists.push_back({t[k], {}, {}});
+      r.hists.back().x_m.push_back(x[k]);
+      r.hists.back().f_per_m.push_back(f[k]);
     }
-  if (fs::exists(dir / run_files::kImpacts))
-    for (const auto& row : read_csv_rows(dir / run_files::kImpacts)) {
-      const int wall = row[2] == "base-" ? 0 : (row[2] == "base+" ? 1 : 2);
-      r.impacts.push_back({num(row[0]), num(row[3]), num(row[4]), num(row[5]), wall});
-    }
+  }
+  if (fs::exists(dir / run_files::kImpacts)) {
+    const CsvTable im = read_csv_table(dir / run_files::kImpacts);
+    const auto t = im.column("t_start_s"), v = im.column("normal_speed_m_s"), k0 = im.column("ke_before_J"), k1 = im.column("ke_after_J");
+    const auto wall = im.text_column("wall");
+    for (std::size_t k = 0; k < t.size(); ++k) r.impacts.push_back({t[k], v[k], k0[k], k1[k], wall_index(wall[k])});
+  }
   std::ifstream mf(dir / run_files::kManifest);
   const auto m = nlohmann::json::parse(mf);
   if (m.contains("reaction") && !m["reaction"]["t_alpha_cum_0.5_s"].is_null()) r.t05_s = m["reaction"]["t_alpha_cum_0.5_s"];

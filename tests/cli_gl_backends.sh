@@ -18,7 +18,7 @@ for b in osmesa egl; do
   [ "$(gl $b)" = "$b|$b" ] || { echo "FAIL: --gl $b: the manifest says $(gl $b)"; fail=1; }
 done
 cmp -s osmesa/small.mp4 egl/small.mp4 || { echo "FAIL: the MP4 differs between osmesa and egl"; fail=1; }
-cmp -s osmesa/still_t0.020000.png egl/still_t0.020000.png || { echo "FAIL: the still differs between osmesa and egl"; fail=1; }
+cmp -s osmesa/still_t0.02.png egl/still_t0.02.png || { echo "FAIL: the still differs between osmesa and egl"; fail=1; }
 # no loadable libOSMesa
 mkdir -p noosmesa
 for n in libOSMesa.so.8 libOSMesa.so.6 libOSMesa.so; do echo "not a library" > noosmesa/$n; done
