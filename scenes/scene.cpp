@@ -1,6 +1,7 @@
 #include "scene.h"
 #include "constants.h"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -40,11 +41,12 @@ double Scene::effective_mass_kg(PairClass c) const {
 
 namespace {
 
+// The shortest text that reads back as the same double ("0.3", "-5e-06", "7e-07"), so that messages and
+// manifests carry no float noise ("0.29999999999999999") and lose nothing.
 std::string format_double(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 std::string node_text(const toml::node& n) {

@@ -10,6 +10,7 @@
 #include "measures.h"
 #include "observers.h"
 #include "simulation.h"
+#include "stats.h"
 #include "test_util.h"
 
 namespace millviz {
@@ -98,6 +99,20 @@ TEST(Claims, PhaseMeanFoldsEveryHalfSwing) {
   EXPECT_NEAR(phase_mean(t, v, half, 0.1, 0.75, 0.05), 10.75, 0.01);
   EXPECT_NEAR(phase_mean(t, v, half, 0.1, 1.25, 0.05), 10.25, 0.01);  // 1.25 folds to 0.25
   EXPECT_TRUE(std::isnan(phase_mean(t, v, half, 1.0, 0.5, 0.05)));   // no sample after t_from
+}
+
+// The intervals over seeds: type-7 quantiles (Hyndman and Fan; R's default) on hand values.
+TEST(Claims, QuantilesOnHandValues) {
+  const std::vector<double> v = {4, 1, kNaN, 3, 2};  // NaN is not a value
+  EXPECT_DOUBLE_EQ(quantile(v, 0.5), 2.5);
+  EXPECT_DOUBLE_EQ(quantile(v, 0.025), 1.075);  // h = 3 * 0.025 = 0.075: 1 + 0.075 (2 - 1)
+  EXPECT_DOUBLE_EQ(quantile(v, 0.975), 3.925);
+  EXPECT_DOUBLE_EQ(quantile(v, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(quantile(v, 1.0), 4.0);
+  EXPECT_DOUBLE_EQ(quantile({7.0}, 0.975), 7.0);
+  EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
+  std::vector<double> w = v;
+  EXPECT_DOUBLE_EQ(quantile_select(w, 0.975), 3.925);
 }
 
 TEST(Claims, MedianCountsUnreachedAsLater) {
