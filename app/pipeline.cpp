@@ -370,6 +370,23 @@ nlohmann::ordered_json indicators_json(const ManifestInputs& in, const Indicator
 
 }  // namespace
 
+std::vector<std::string> run_warnings(const Simulation& sim) {
+  std::vector<std::string> w;
+  // A wall overlap beyond 1.5 diameters: more than a particle crushed between ball and base reaches (about
+  // 0.43 mm = 1.4 d, docs/model.md "Walls"), so the load of the pile itself has pushed a centre that far past
+  // the wall. The signed distance still pushes it back (nothing is lost), but positions at that wall are
+  // not physical.
+  constexpr double kWarnOverlap = 1.5;  // [diameters]
+  for (PairClass c : {PairClass::ParticleWall, PairClass::BallWall}) {
+    const double o = sim.max_overlap_ratio()[static_cast<int>(c)];  // [diameters] over the whole run
+    if (o > kWarnOverlap)
+      w.push_back(std::string(pair_class_name(c)) + " overlap up to " + fmt_sig(o, 3) +
+                  " diameters (more than a particle crushed by the ball reaches): the contacts are too soft for this "
+                  "acceleration and positions at the walls are not physical there (docs/accuracy.md)");
+  }
+  return w;
+}
+
 nlohmann::ordered_json manifest_json(const ManifestInputs& in, const std::vector<std::string>& outputs) {
   const Scene& scene = in.plan.scene;
   const long end = in.adv.end;
@@ -405,6 +422,7 @@ nlohmann::ordered_json manifest_json(const ManifestInputs& in, const std::vector
   for (const auto& im : in.traj.impacts()) n_impacts += im.t_end_s <= t_last;
   m["impacts"] = n_impacts;
   m["notes"] = in.traj.simulation().notes();
+  m["warnings"] = run_warnings(in.traj.simulation());
   m["outputs"] = outputs;
   return m;
 }

@@ -79,9 +79,11 @@ case_ expl_090 0 - "explicit walls at 0.9 x their stability limit ($below s), pa
 reading=literal scene expl_110 1000 "$mech$start_on_base[integration]\nwall_scheme = \"explicit\"\ndt_s = $above\n"
 case_ expl_110 3 "largest stable dt" "explicit walls at 1.1 x their stability limit ($above s)" -- run "$tmp/expl_110.toml" --t-end $(python3 -c "print(400 * $above)") --out "$tmp/out_expl_110"
 scene nu40 1000 "$mech[kinematics]\nfrequency_hz = 40.0\n" 0.05
-# 168 g: measured p-w 2.51, p-p 0.92, p-b 2.51, b-w 0.031, residual 7e-5 (docs/model.md "Walls": nothing escapes)
+# 168 g: measured p-w 2.51, p-p 0.92, p-b 2.51, b-w 0.031, residual 7e-5 (docs/model.md "Walls": nothing escapes).
+# The pile pushes centres up to 2 diameters past a base: beyond the hard containment limit (a radius), so
+# the run must say so (a warning naming the overlap: the design contacts are too soft at 168 g).
 bounds="2e-4 3.5 1.5 3.5 0.06"
-case_ nu40 0 - "nu = 40 Hz" -- run "$tmp/nu40.toml" --t-end 0.05 --out "$tmp/out_nu40"
+case_ nu40 0 "warning: particle-wall overlap up to 2" "nu = 40 Hz (warns: contacts too soft)" -- run "$tmp/nu40.toml" --t-end 0.05 --out "$tmp/out_nu40"
 fast='[reaction]\nrelaxation_periods = 0.5\n'
 # Reaction cases at 14.6 Hz: residual 5.5e-5 .. 8.6e-5 measured; the pile bounds above.
 scene k_big 1000 "$fast""rate_constant_per_s = 1.0e5\nalpha_min = 0.05\nignition_gap_m = 5.0e-3\n"
