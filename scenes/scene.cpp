@@ -548,8 +548,23 @@ Scene load_scene(const std::string& name_or_path) {
   return build(layers, name_or_path);
 }
 
-std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
-  auto d = format_double;
+namespace {
+// The text the input hashes are taken over: 17 significant digits, as the hashes have always been, so
+// that a change of how values are shown to people (format_double) does not invalidate cached
+// trajectories or ensemble plans.
+std::string hash_double(double v) {
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+std::vector<ResolvedParameter> parameters_as(const Scene& s, std::string (*d)(double));
+}  // namespace
+
+std::vector<ResolvedParameter> resolved_parameters(const Scene& s) { return parameters_as(s, format_double); }
+
+namespace {
+std::vector<ResolvedParameter> parameters_as(const Scene& s, std::string (*d)(double)) {
   std::vector<ResolvedParameter> p = {
       {"vial.radius_m", d(s.vial_radius_m), "m"},
       {"vial.length_m", d(s.vial_length_m), "m"},
@@ -619,10 +634,11 @@ std::vector<ResolvedParameter> resolved_parameters(const Scene& s) {
   p.push_back({"output.histogram_times_s", list(s.histogram_times_s), "s"});
   return p;
 }
+}  // namespace
 
 std::string mechanical_input_hash(const Scene& s) {
   std::string text;
-  for (auto& p : resolved_parameters(s)) {
+  for (auto& p : parameters_as(s, hash_double)) {
     bool mech = p.key.rfind("vial.", 0) == 0 || p.key.rfind("kinematics.", 0) == 0 ||
                 p.key.rfind("charge.", 0) == 0 || p.key.rfind("initial.", 0) == 0 ||
                 p.key.rfind("contacts.", 0) == 0 || p.key == "integration.dt_s" ||
@@ -635,7 +651,7 @@ std::string mechanical_input_hash(const Scene& s) {
 
 std::string full_input_hash(const Scene& s) {
   std::string text;
-  for (auto& p : resolved_parameters(s)) text += p.key + "=" + p.value + "\n";
+  for (auto& p : parameters_as(s, hash_double)) text += p.key + "=" + p.value + "\n";
   return sha256_hex(text);
 }
 
