@@ -16,7 +16,7 @@ FAULTS = [
     ("coriolis_sign", "sim/kinematics.cpp", "const Eigen::Matrix3d B = -2.0 * W;", "const Eigen::Matrix3d B = 2.0 * W;",
      "Kinematics|Frames"),
     ("window_off_by_one", "sim/replay.cpp", "return tau >= tau_open && tau <= tau_close;",
-     "return tau > tau_open + dt && tau <= tau_close;", "Replay"),
+     "return t_of(c - 1) - t_of(si) >= tau_open && tau <= tau_close;", "Replay"),  # the window opens a step late
     ("quantile_index", "util/stats.h", "  const double h = (static_cast<double>(v.size()) - 1) * p;\n  const auto lo = static_cast<std::size_t>(std::floor(h));\n  const std::size_t hi",
      "  const double h = static_cast<double>(v.size()) * p;\n  const auto lo = std::min(v.size() - 1, static_cast<std::size_t>(std::floor(h)));\n  const std::size_t hi",
      "cli_ensemble"),
@@ -34,7 +34,6 @@ def main():
         sys.exit(__doc__)
     src, tmp, only = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), set(sys.argv[3:])
     os.makedirs(tmp, exist_ok=True)
-    files = subprocess.check_output(["git", "-C", src, "ls-files"], text=True).split("\n")
     jobs = str(os.cpu_count() or 1)
     survived, missing = [], []
     for name, path, old, new, tests in FAULTS:
@@ -42,6 +41,7 @@ def main():
             continue
         work = os.path.join(tmp, name)
         shutil.rmtree(work, ignore_errors=True)
+        files = subprocess.check_output(["git", "-C", src, "ls-files"], text=True).split("\n")  # as they are now
         for f in filter(None, files):  # a copy of the tracked sources (no build folders, no outputs)
             os.makedirs(os.path.dirname(os.path.join(work, f)) or work, exist_ok=True)
             if os.path.isfile(os.path.join(src, f)):
@@ -58,8 +58,9 @@ def main():
         b = os.path.join(work, "build")
         ok = subprocess.run(["cmake", "-S", work, "-B", b, "-DCMAKE_BUILD_TYPE=Release"], stdout=log, stderr=log).returncode == 0 and \
             subprocess.run(["cmake", "--build", b, "-j", jobs, "--target", "millviz", "millviz_unit_tests"], stdout=log, stderr=log).returncode == 0
-        if not ok:
-            print(f"caught: {name} (the build fails)")
+        if not ok:  # a fault must compile, or it tests the compiler, not the tests
+            print(f"FAIL: {name}: the faulty copy does not build (see {work}/build.log); fix the fault")
+            missing.append(name)
             continue
         r = subprocess.run(["ctest", "--test-dir", b, "-R", tests, "-j", jobs], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         failed = [l.strip() for l in r.stdout.splitlines() if "***Failed" in l or "(Failed)" in l]
