@@ -372,16 +372,16 @@ nlohmann::ordered_json indicators_json(const ManifestInputs& in, const Indicator
 
 std::vector<std::string> run_warnings(const Simulation& sim) {
   std::vector<std::string> w;
-  // A wall overlap beyond 1.5 diameters: more than a particle crushed between ball and base reaches (about
-  // 0.43 mm = 1.4 d, docs/model.md "Walls"), so the load of the pile itself has pushed a centre that far past
-  // the wall. The signed distance still pushes it back (nothing is lost), but positions at that wall are
-  // not physical.
-  constexpr double kWarnOverlap = 1.5;  // [diameters]
+  // A wall overlap beyond 2 diameters: more than a particle crushed between ball and base reaches in any
+  // Table 1 run (design reading, 16 seeds: at most 1.75 d, at 21.6 Hz; about 1.4 d at 14.6 Hz, docs/model.md
+  // "Walls"), so the load of the pile itself has pushed a centre that far past the wall. The signed
+  // distance still pushes it back (nothing is lost), but positions at that wall are not physical.
+  constexpr double kWarnOverlap = 2.0;  // [diameters]
   for (PairClass c : {PairClass::ParticleWall, PairClass::BallWall}) {
     const double o = sim.max_overlap_ratio()[static_cast<int>(c)];  // [diameters] over the whole run
     if (o > kWarnOverlap)
       w.push_back(std::string(pair_class_name(c)) + " overlap up to " + fmt_sig(o, 3) +
-                  " diameters (more than a particle crushed by the ball reaches): the contacts are too soft for this "
+                  " diameters (more than a particle crushed by the ball reaches in Table 1's runs): the contacts are too soft for this "
                   "acceleration and positions at the walls are not physical there (docs/accuracy.md)");
   }
   return w;

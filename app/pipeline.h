@@ -96,7 +96,7 @@ struct ManifestInputs {
 };
 nlohmann::ordered_json manifest_json(const ManifestInputs& in, const std::vector<std::string>& outputs);
 // What a run's outputs should be read with care for (manifest "warnings", also printed on stderr): a wall
-// overlap beyond 1.5 diameters.
+// overlap beyond 2 diameters.
 std::vector<std::string> run_warnings(const Simulation& sim);
 
 }  // namespace millviz
