@@ -63,7 +63,7 @@ def main():
             missing.append(name)
             continue
         r = subprocess.run(["ctest", "--test-dir", b, "-R", tests, "-j", jobs], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        failed = [l.strip() for l in r.stdout.splitlines() if "***Failed" in l or "(Failed)" in l]
+        failed = [l.strip() for l in r.stdout.splitlines() if "***Failed" in l]  # one line per failed test
         ran = [l for l in r.stdout.splitlines() if " Test #" in l]
         if r.returncode == 0:
             print(f"FAIL: {name} survived: the {len(ran)} tests matching '{tests}' passed with the fault")
