@@ -28,16 +28,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 double opt(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN; }
 std::string cell(double v) { return std::isfinite(v) ? fmt(v) : std::string(); }
 
-struct Stat {
-  double median = kNaN, lo = kNaN, hi = kNaN;
-  int n = 0;
-};
-Stat stat(const std::vector<double>& all) {
-  std::vector<double> v;
-  for (double x : all)
-    if (std::isfinite(x)) v.push_back(x);
-  return {quantile(v, 0.5), quantile(v, 0.025), quantile(v, 0.975), static_cast<int>(v.size())};
-}
+using Stat = SeedInterval;
+Stat stat(const std::vector<double>& v) { return seed_interval(v); }
 
 }  // namespace
 

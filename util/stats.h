@@ -34,4 +34,17 @@ inline double quantile_select(std::vector<double>& v, double p) {
   return a + (h - static_cast<double>(lo)) * (b - a);
 }
 
+// Over realisations (seeds): the median and the 2.5 and 97.5 % quantiles of the finite values of v, and
+// how many there are; NaN where there is none (one value: all three are that value).
+struct SeedInterval {
+  double median = std::numeric_limits<double>::quiet_NaN(), lo = median, hi = median;
+  int n = 0;
+};
+inline SeedInterval seed_interval(const std::vector<double>& v) {
+  std::vector<double> f;
+  for (double x : v)
+    if (std::isfinite(x)) f.push_back(x);
+  return {quantile(f, 0.5), quantile(f, 0.025), quantile(f, 0.975), static_cast<int>(f.size())};
+}
+
 }  // namespace millviz

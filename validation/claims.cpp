@@ -77,16 +77,11 @@ namespace {
 // The seeds of one reading: run name -> seed -> record.
 using Runs = std::map<std::string, std::map<int, const RunRecord*>>;
 
-struct Stat {
-  double median = kNaN, lo = kNaN, hi = kNaN;
-  int n = 0;
-};
-Stat stat(const std::vector<double>& all) {
-  std::vector<double> v;
-  for (double x : all)
-    if (std::isfinite(x)) v.push_back(x);
-  Stat s{quantile(v, 0.5), kNaN, kNaN, static_cast<int>(v.size())};
-  if (v.size() > 1) s.lo = quantile(v, 0.025), s.hi = quantile(v, 0.975);
+using Stat = SeedInterval;
+// The claims' intervals need two seeds: with one, the value and no interval.
+Stat stat(const std::vector<double>& v) {
+  Stat s = seed_interval(v);
+  if (s.n < 2) s.lo = s.hi = kNaN;
   return s;
 }
 
