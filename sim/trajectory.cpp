@@ -28,6 +28,11 @@ bool contains_all(const std::vector<long>& have, const std::vector<long>& want, 
 
 }  // namespace
 
+Simulation& Trajectory::simulation_before_first_step() {
+  if (sim_->step_index() != 0) throw std::logic_error("Trajectory::simulation_before_first_step: the engine has stepped");
+  return *sim_;
+}
+
 Trajectory::Trajectory(const Scene& scene, const TrajectoryNeeds& needs, int threads)
     : scene_(scene), needs_(needs), impacts_(scene.impact_gap_m), threads_(threads) {
   std::sort(needs_.thresholds_m.begin(), needs_.thresholds_m.end());

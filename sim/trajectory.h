@@ -88,6 +88,9 @@ class Trajectory {
   const std::vector<Impact>& impacts() const { return impacts_.impacts(); }
   const ImpactLog& impact_log() const { return impacts_; }
   const Simulation& simulation() const { return *sim_; }
+  // Tests: the engine before its first step, to place bodies by hand (Simulation::set_body, refresh) so
+  // that a hand-built case is recorded, and replayed, like any trajectory. Throws once it has stepped.
+  Simulation& simulation_before_first_step();
   long indicator_every() const { return row_every_; }
   // Records the proximity log on a thread of its own beside the engine (the same log bit for bit).
   void set_log_thread(bool on);

@@ -12,8 +12,10 @@
 
 #include "observers.h"
 #include "reaction.h"
+#include "replay.h"
 #include "simulation.h"
 #include "step_loop.h"
+#include "trajectory.h"
 #include "test_util.h"
 
 using namespace millviz;
@@ -29,6 +31,7 @@ struct Press {
   Scene scene;
   std::unique_ptr<Simulation> sim;
 };
+void place_press(const Scene& scene, Simulation& sim);
 Press press_scene(double relaxation_periods) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
@@ -37,19 +40,23 @@ Press press_scene(double relaxation_periods) {
                 test::kVialAtRest, relaxation_periods);
   Press p{test::scene_from(buf), nullptr};
   p.sim = std::make_unique<Simulation>(p.scene, SimOptions{1, false, true});
-  const double H = p.scene.half_length_m(), r = p.scene.particle_radius_m(), Rb = p.scene.ball_radius_m();
+  place_press(p.scene, *p.sim);
+  return p;
+}
+
+void place_press(const Scene& scene, Simulation& sim) {
+  const double H = scene.half_length_m(), r = scene.particle_radius_m(), Rb = scene.ball_radius_m();
   const double xb = -H + Rb + 2.0e-4;  // ball surface 0.2 mm from base- [m]
-  p.sim->set_body(-1, {xb, 0.0, 0.0}, {-0.2, 0.0, 0.0});
+  sim.set_body(-1, {xb, 0.0, 0.0}, {-0.2, 0.0, 0.0});
   const double xp = -H + r - 1e-6;  // resting on base-, slightly pressed into it
   for (int i = 0; i < 3; ++i) {
     const double a = 2.0943951 * i, rho = 0.5e-3 + 0.4e-3 * i;  // around the contact point, 0.5 to 1.3 mm off the axis:
     const double v_out = i == 0 ? 10.0 : 0.0;  // [m/s] particle 0 slides out of the press
-    p.sim->set_body(i, {xp, rho * std::cos(a), rho * std::sin(a)}, {0, v_out * std::cos(a), v_out * std::sin(a)});  // the ball reaches them one by one
+    sim.set_body(i, {xp, rho * std::cos(a), rho * std::sin(a)}, {0, v_out * std::cos(a), v_out * std::sin(a)});  // the ball reaches them one by one
   }
-  p.sim->set_body(3, {xb + Rb + r - 1e-6, 0.0, 0.0}, {-0.2, 0.0, 0.0});  // on the ball's far side
-  p.sim->set_body(4, {xp, 0.0, 0.01}, {0, 0, 0});                          // on the base, 10 mm away (off particle 0's path)
-  p.sim->refresh();
-  return p;
+  sim.set_body(3, {xb + Rb + r - 1e-6, 0.0, 0.0}, {-0.2, 0.0, 0.0});  // on the ball's far side
+  sim.set_body(4, {xp, 0.0, 0.01}, {0, 0, 0});                          // on the base, 10 mm away (off particle 0's path)
+  sim.refresh();
 }
 
 }  // namespace
@@ -100,6 +107,33 @@ TEST(Ignition, DrawnAmongAllParticlesCompressedDuringTheImpact) {
   EXPECT_EQ(drawn, (std::set<int>{0, 1, 2})) << "each compressed particle is drawn for some seed";
   std::printf("press: compressed from step %ld over %ld steps (particle 0: steps %ld-%ld, particle 2 from %ld; at most %zu at once), "
               "impact ends at %.6g s\n", first_compressed, steps_compressed, first_of[0], last_of[0], first_of[2], most_at_once, im.t_end_s);
+}
+
+// The same press recorded as a trajectory and replayed (sim/replay.h): the replay's first ignition draws
+// among the same 3 candidates and picks the same particle at the same time as the online reaction, seed
+// by seed.
+TEST(Ignition, ReplayDrawsAmongTheSameCandidates) {
+  const Press ref = press_scene(0.0);
+  TrajectoryNeeds needs;
+  needs.thresholds_m = {ref.scene.ignition_gap_m};
+  needs.t_relax_s = 0;
+  Trajectory tr(ref.scene, needs, 1);
+  place_press(ref.scene, tr.simulation_before_first_step());
+  std::vector<std::unique_ptr<OnlineReaction>> online;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed)
+    online.push_back(std::make_unique<OnlineReaction>(ReactionParams::from(ref.scene), 5, ref.scene.particle_radius_m(), seed));
+  tr.extend(std::lround(0.02 / ref.scene.dt_s), [&](long) {
+    for (auto& o : online) o->after_step(tr.simulation(), &tr.impact_log());
+  });
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const auto rep = replay_reaction(tr, ReactionParams::from(ref.scene), ref.scene.dt_s, seed);
+    const auto on = online[seed - 1]->result();
+    ASSERT_TRUE(on.ignited()) << "seed " << seed;
+    EXPECT_EQ(on.first.candidates, 3) << "seed " << seed;
+    EXPECT_EQ(rep.result.first.candidates, on.first.candidates) << "seed " << seed;
+    EXPECT_EQ(rep.result.first.particle, on.first.particle) << "seed " << seed;
+    EXPECT_DOUBLE_EQ(rep.result.first.t_s, on.first.t_s) << "seed " << seed;
+  }
 }
 
 TEST(Ignition, NoneBeforeTheRelaxationTime) {
