@@ -79,7 +79,7 @@ RunSummary run_scene(const RunRequest& req) {
   const ManifestInputs mi{req, plan, traj, adv, found, cached_steps, t_start, ro.end_reason, rr ? &ro.json : nullptr, &images};
   const nlohmann::ordered_json m = manifest_json(mi, outputs);
   write_file_atomic(folder.path(run_files::kManifest), m.dump(2) + "\n");
-  for (const auto& w : run_warnings(traj.simulation())) std::fprintf(stderr, "millviz: warning: %s\n", w.c_str());
+  for (const auto& w : m["warnings"]) std::fprintf(stderr, "millviz: warning: %s\n", w.get<std::string>().c_str());
   sum.status = report_run(req, plan, adv, ro, rr != nullptr, inspect);
   if (sum.status == kOk && store.enabled() && req.keep_trajectory) store.hold(found.file, std::move(found.trajectory));
   sum.wall_s = seconds_since(t_start);

@@ -822,6 +822,16 @@ std::vector<double> Simulation::save_state() const {
   return s;
 }
 
+namespace {
+// A step index recorded at step `saved` of one dt, at the same time counted at step `now` of another:
+// -1 stays -1 (never), "at the saved step" stays "now", an earlier one stays earlier.
+long rebase_step(long v, long saved, long now) {
+  if (v < 0 || saved == now) return v;
+  if (v == saved) return now;
+  return std::min(now - 1, std::lround(static_cast<double>(v) * static_cast<double>(now) / static_cast<double>(saved)));
+}
+}  // namespace
+
 void Simulation::load_state(long step, const std::vector<double>& s, long saved_step) {
   if (saved_step < 0) saved_step = step;
   const std::size_t expect = 1 + static_cast<std::size_t>(n_) * 14 + 9 + kPairClassCount +
@@ -844,13 +854,8 @@ void Simulation::load_state(long step, const std::vector<double>& s, long saved_
     id_[i] = static_cast<int>(v);
     seen[static_cast<std::size_t>(v)] = 1;
   }
-  for (int i = 0; i < n_; ++i) {
-    const long v = whole(s[k++], -1, static_cast<double>(saved_step), "ball contact step");
-    // the same time at the new step count; "in contact at the saved step" stays "in contact now"
-    ball_contact_step_[i] = v < 0 || saved_step == step ? v
-                            : v == saved_step        ? step
-                                                     : std::min(step - 1, std::lround(static_cast<double>(v) * step / saved_step));
-  }
+  for (int i = 0; i < n_; ++i)
+    ball_contact_step_[i] = rebase_step(whole(s[k++], -1, static_cast<double>(saved_step), "ball contact step"), saved_step, step);
   for (int i = 0; i < n_; ++i) index_of_[id_[i]] = i;
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &ax_, &ay_, &az_, &xb_, &yb_, &zb_})
     for (auto& e : *v) e = s[k++];

@@ -216,19 +216,9 @@ ClaimRow bursts_row(const Runs& runs) {
   return c;
 }
 
-// t(alpha_cum = 0.5) of one run over the seeds: from t = 0 or from the first ignition; over all seeds (a
-// seed that never reaches 0.5 counts as later than every other) or over those that reach it.
-double t05_median(const Runs& runs, const std::string& run, bool from_ignition, bool all_seeds) {
-  if (!runs.count(run)) return kNaN;
-  std::vector<double> t;
-  for (const auto& [seed, r] : runs.at(run)) {
-    const double v = from_ignition ? r->t05_s - r->t_first_s : r->t05_s;
-    if (all_seeds || std::isfinite(v)) t.push_back(v);
-  }
-  return all_seeds ? median_with_unreached(t) : quantile(t, 0.5);
-}
-// The same over the seeds with its 2.5-97.5 % interval: with all_seeds a seed that never reaches 0.5
-// counts as later than every other (+inf), so the median and the bounds can be +inf ("not reached").
+// t(alpha_cum = 0.5) of one run over the seeds, from t = 0 or from the first ignition, with its 2.5-97.5 %
+// interval: with all_seeds a seed that never reaches 0.5 counts as later than every other (+inf), so the
+// median and the bounds can be +inf ("not reached"); otherwise over the seeds that reach it.
 Stat t05_stat(const Runs& runs, const std::string& run, bool from_ignition, bool all_seeds) {
   std::vector<double> t;
   if (runs.count(run))
@@ -262,6 +252,12 @@ const Definition kT05Definitions[] = {
     {"t(alpha_cum = 0.5) from t = 0, median over all seeds", false, true, false},
     {"t(alpha_cum = 0.5) from the first ignition, median over the seeds that reach it", true, false, false},
 };
+
+// Its median [s]; NaN when not reached (or no such run).
+double t05_median(const Runs& runs, const std::string& run, bool from_ignition, bool all_seeds) {
+  const double m = t05_stat(runs, run, from_ignition, all_seeds).median;
+  return std::isinf(m) ? kNaN : m;
+}
 
 ClaimRow k_row(const Runs& runs) {
   ClaimRow c{"k_effect", "propagation against k (runs 1, 5, 9)",
