@@ -55,6 +55,9 @@ set_tests_properties(stiff_suite PROPERTIES LABELS stiff)
 # The dependency direction of ARCHITECTURE.md: each folder includes only what it may
 add_test(NAME architecture_includes COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(architecture_includes PROPERTIES LABELS unit)
+# No function over 60 lines outside tests/ (the longest printed)
+add_test(NAME function_length COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.py ${CMAKE_SOURCE_DIR} 60)
+set_tests_properties(function_length PROPERTIES LABELS unit)
 add_test(NAME doc_citations COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_refs.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(doc_citations PROPERTIES LABELS unit)
 

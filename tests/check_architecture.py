@@ -15,7 +15,8 @@ ALLOWED = {
     "validation": {"output", "sim", "scenes", "util"},
     "render": {"util"},
     "figures": {"validation", "output", "render", "scenes", "util", "sim"},
-    "app": {"figures", "validation", "render", "output", "sim", "scenes", "util"},
+    "runs": {"figures", "validation", "render", "output", "sim", "scenes", "util"},
+    "app": {"runs", "figures", "validation", "render", "output", "sim", "scenes", "util"},
     "bench": {"render", "output", "sim", "scenes", "util"},
 }
 # figures/ reads runs through output/ and may take from sim/ only these include-light headers

@@ -20,7 +20,7 @@ FAULTS = [
     ("quantile_index", "util/stats.h", "  const double h = (static_cast<double>(v.size()) - 1) * p;\n  const auto lo = static_cast<std::size_t>(std::floor(h));\n  const std::size_t hi",
      "  const double h = static_cast<double>(v.size()) * p;\n  const auto lo = std::min(v.size() - 1, static_cast<std::size_t>(std::floor(h)));\n  const std::size_t hi",
      "cli_ensemble"),
-    ("dropped_output", "app/pipeline.cpp", "if (scene.energy_balance) folder.write(run_files::kEnergy,",
+    ("dropped_output", "runs/pipeline.cpp", "if (scene.energy_balance) folder.write(run_files::kEnergy,",
      "if (false) folder.write(run_files::kEnergy,", "vtk_snapshots"),
     ("skipped_candidate", "sim/observers.cpp", "      now_[w].push_back(i);\n", "      if (i == 0) continue;\n      now_[w].push_back(i);\n",
      "Ignition"),

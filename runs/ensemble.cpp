@@ -1,28 +1,16 @@
 // `millviz ensemble` (docs/clusters.md): N seeds of each run, for one or both contact readings. Every
 // (reading, seed, frequency) is one trajectory shared by the reaction parameter sets that use it: one task
-// of the plan (app/ensemble_plan.cpp). Locally the command makes the plan, runs its tasks in worker
+// of the plan (runs/ensemble_plan.cpp). Locally the command makes the plan, runs its tasks in worker
 // processes and collects them; with --plan or --slurm it writes the plan (and the sbatch file) only.
 // A finished run is never run again (its manifest marks it), so a killed ensemble resumes where it was.
-#include <sys/mman.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-
-#include <csignal>
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <new>
 #include <numeric>
 #include <thread>
 #include <nlohmann/json.hpp>
 
-#if defined(MILLVIZ_SANITIZE)
-#include <sanitizer/lsan_interface.h>  // workers end with _exit, which skips LeakSanitizer's check at exit
-#endif
-
+#include "batch.h"
 #include "ensemble.h"
 #include "io.h"
 #include "pipeline.h"
@@ -50,72 +38,25 @@ long finished_runs(const EnsemblePlan& plan) {
   return n;
 }
 
-// Worker processes sharing one queue of the tasks (one trajectory in memory at a time per worker): a worker
-// that finishes claims the next unclaimed task, the longest first, so no worker sits idle while another
-// still has tasks waiting. Which worker runs a task does not change its outputs. A progress line over the
-// whole ensemble (runs done of all, ETA) on stderr.
+// The tasks in forked worker processes (ProcessExecutor, batch.h: one trajectory in memory at a time per
+// worker, the costliest task first). Which worker runs a task does not change its outputs. A progress
+// line over the whole ensemble (runs done of all, ETA) on stderr.
 int run_all(const EnsemblePlan& plan, int jobs, bool progress) {
   std::size_t all = 0;
   for (const auto& t : plan.tasks) all += t.members.size();
   const long done0 = finished_runs(plan);
   // a core for each worker's log beside the workers' engines: each records its log on a thread of its own
   const bool log_thread = log_thread_default(plan.threads, jobs);
-  std::vector<std::size_t> order(plan.tasks.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  // Longest first, so that the last task to finish is a short one: the longer horizon first, then the
-  // more members (the 14.6 Hz trajectory of Table 1 holds 9 runs and costs 9 to 15 times the 11.6 Hz one).
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    const PlanTask &ta = plan.tasks[a], &tb = plan.tasks[b];
-    if (ta.horizon_s != tb.horizon_s) return ta.horizon_s > tb.horizon_s;
-    return ta.members.size() > tb.members.size();
-  });
-  // the queue's head: an atomic counter in memory shared with the forked workers
-  void* shm = mmap(nullptr, sizeof(std::atomic<std::size_t>), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-  if (shm == MAP_FAILED) throw std::runtime_error("ensemble: cannot map the workers' shared task counter");
-  static_assert(std::atomic<std::size_t>::is_always_lock_free, "the shared task counter must be lock-free across processes");
-  auto* next = new (shm) std::atomic<std::size_t>(0);
-  std::vector<pid_t> kids;
-  for (int j = 0; j < jobs; ++j) {
-    std::fflush(nullptr);
-    const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error("ensemble: cannot start a worker process");
-    if (pid == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGTERM);  // a killed ensemble takes its workers with it
-      int code = kOk;
-      try {
-        for (std::size_t k = next->fetch_add(1); k < order.size(); k = next->fetch_add(1)) {
-          const int c = run_task(plan, static_cast<int>(order[k]), plan.threads, false, log_thread);
-          if (c != kOk) code = c;
-        }
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "millviz: ensemble worker %d: %s\n", j, e.what()), code = kRuntimeFailure;
-      }
-      std::fflush(nullptr);
-#if defined(MILLVIZ_SANITIZE)
-      if (__lsan_do_recoverable_leak_check() != 0 && code == kOk) code = kRuntimeFailure;  // a leak fails the worker
-#endif
-      _exit(code);
-    }
-    kids.push_back(pid);
-  }
+  // longest first: the longer horizon, then the more members (the 14.6 Hz trajectory of Table 1 holds 9
+  // runs and costs 9 to 15 times the 11.6 Hz one)
+  std::vector<double> costs;
+  for (const auto& t : plan.tasks) costs.push_back(t.horizon_s * static_cast<double>(t.members.size()));
   CommandProgress cp("ensemble", all, progress);
-  int worst = kOk;
-  std::size_t running = kids.size();
-  while (running > 0) {
-    for (auto& pid : kids) {
-      if (pid <= 0) continue;
-      int st = 0;
-      if (waitpid(pid, &st, WNOHANG) == pid) {
-        const int code = WIFEXITED(st) ? WEXITSTATUS(st) : kRuntimeFailure;
-        if (code != kOk) worst = code;
-        pid = 0, --running;
-      }
-    }
-    cp.set_done(static_cast<std::size_t>(finished_runs(plan)), static_cast<std::size_t>(done0));
-    if (running > 0) sleep(1);
-  }
+  ProcessExecutor workers(jobs, [&] { cp.set_done(static_cast<std::size_t>(finished_runs(plan)), static_cast<std::size_t>(done0)); });
+  const int worst = workers.run(costs, [&](std::size_t k, const Lane&) {
+    return run_task(plan, static_cast<int>(k), plan.threads, false, log_thread);
+  });
   cp.end_line();
-  munmap(shm, sizeof(std::atomic<std::size_t>));
   return worst;
 }
 
@@ -163,7 +104,8 @@ int ensemble_command(const EnsembleRequest& req) {
       return kOk;
     }
     const fs::path f = plan.dir / "sweep.sbatch";
-    write_file_atomic(f, sbatch);
+    SlurmExecutor slurm(f, [&](const std::vector<int>& jobs) { return sbatch_text(plan, *plan.slurm, jobs); }, req.submit);
+    slurm.run(std::vector<double>(plan.tasks.size(), 1.0), {});  // job k is task k
     std::string spec = array_spec(all);
     if (plan.slurm->max_running > 0) spec.append("%").append(std::to_string(plan.slurm->max_running));
     std::printf("ensemble: wrote %s (array %s)\n", f.string().c_str(), spec.c_str());
@@ -171,8 +113,7 @@ int ensemble_command(const EnsembleRequest& req) {
       std::printf("submit it with: sbatch %s; then: millviz collect %s\n", f.string().c_str(), plan.dir.string().c_str());
       return kOk;
     }
-    const std::string id = submit_sbatch(f);
-    std::printf("slurm job %s submitted: %zu tasks, array %s; logs in %s/logs/; then: millviz collect %s\n", id.c_str(), all.size(),
+    std::printf("slurm job %s submitted: %zu tasks, array %s; logs in %s/logs/; then: millviz collect %s\n", slurm.job_id().c_str(), all.size(),
                 spec.c_str(), plan.dir.string().c_str(), plan.dir.string().c_str());
     return kOk;
   }

@@ -1,6 +1,8 @@
 // `millviz cache list` and `millviz cache clean` (docs/outputs.md "Trajectory cache, reaction replay and
 // resumption"): what the trajectory cache holds, and removing entries safely while other millviz
 // processes use it (an entry whose lock another process holds is left alone).
+#include "cache.h"
+
 #include <cstdio>
 #include <ctime>
 #include <filesystem>

@@ -59,7 +59,7 @@ struct EnsembleRow {
   RunRecord record;                  // what the claims (validation/claims.h) read of the run folder
 };
 
-// ---- The plan (app/ensemble_plan.cpp) ----
+// ---- The plan (runs/ensemble_plan.cpp) ----
 
 // One run of the ensemble: a Table 1 run (or any scene) with a seed and a reading.
 struct PlanMember {
@@ -145,7 +145,7 @@ struct SlurmOverrides {
 // --submit submitting, DIR/resubmit.sbatch of only those).
 int collect_command(const std::filesystem::path& dir, bool resubmit, bool submit, const SlurmOverrides& over);
 
-// ---- Slurm (app/slurm.cpp) ----
+// ---- Slurm (runs/slurm.cpp) ----
 
 // Checks the options (partition and time syntax, ranges); throws SceneError naming the flag and value.
 void check_slurm_options(const SlurmOptions& o);
@@ -157,7 +157,7 @@ std::string array_spec(const std::vector<int>& indices);
 // Runs `sbatch --parsable file`; returns the job id. Throws std::runtime_error with sbatch's output.
 std::string submit_sbatch(const std::filesystem::path& file);
 
-// ---- The statistics (app/ensemble_stats.cpp) ----
+// ---- The statistics (runs/ensemble_stats.cpp) ----
 
 struct EnsembleResult {
   int status = 0;  // worst exit status of the workers

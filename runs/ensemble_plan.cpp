@@ -13,6 +13,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "batch.h"
 #include "ensemble.h"
 #include "git_revision.h"
 #include "hash.h"
@@ -60,7 +61,6 @@ std::string variant_text(const std::string& base_ref, const std::string& reading
 fs::path variant_file(const std::string& run, const std::string& reading, int seed) {
   return fs::path("scenes") / reading / (run + "-seed" + std::to_string(seed) + ".toml");
 }
-double horizon_of(const Scene& s) { return s.reaction_enabled ? s.max_time_s : s.t_end_s; }  // [s]
 
 json task_json(const PlanTask& t) {
   json j;
@@ -258,7 +258,10 @@ EnsemblePlan make_plan(const EnsembleRequest& req) {
     const std::string ref = base.source.rfind("scenes/", 0) == 0 ? base.name : fs::absolute(run).string();
     bases.emplace(run, std::make_pair(std::move(base), ref));
   }
-  std::map<std::tuple<std::string, int, double, std::string>, PlanTask> by;  // reading, seed, nu, mechanical hash
+  // the members in the order reading, seed, run; one task per trajectory (batch.h), the tasks ordered by
+  // reading, seed, frequency and mechanical input hash
+  std::vector<PlanMember> members;
+  std::vector<Scene> scenes;
   for (const auto& reading : req.readings)
     for (int seed = 1; seed <= req.seeds; ++seed)
       for (const auto& run : runs) {
@@ -271,21 +274,23 @@ EnsemblePlan make_plan(const EnsembleRequest& req) {
         m.scene = parse_scene({(p.dir / m.scene_file).string(), m.scene_text});
         m.input_hash = full_input_hash(m.scene);
         m.horizon_s = horizon_of(m.scene);
-        PlanTask& t = by[{reading, seed, m.scene.frequency_hz, mechanical_input_hash(m.scene)}];
-        t.reading = reading, t.seed = seed, t.nu_hz = m.scene.frequency_hz, t.mechanical_input_hash = mechanical_input_hash(m.scene);
-        if (m.scene.reaction_enabled) t.thresholds_m.push_back(m.scene.ignition_gap_m);
-        t.horizon_s = std::max(t.horizon_s, m.horizon_s);
-        t.members.push_back(std::move(m));
+        scenes.push_back(m.scene);
+        members.push_back(std::move(m));
       }
-  for (auto& [key, t] : by) {
-    std::stable_sort(t.members.begin(), t.members.end(), [](const PlanMember& a, const PlanMember& b) {
-      return a.scene.rate_constant_per_s < b.scene.rate_constant_per_s;  // slowest reaction first
-    });
-    std::sort(t.thresholds_m.begin(), t.thresholds_m.end());
-    t.thresholds_m.erase(std::unique(t.thresholds_m.begin(), t.thresholds_m.end()), t.thresholds_m.end());
-    t.index = static_cast<int>(p.tasks.size());
-    t.digest = digest_of(task_json(t));
+  for (const TrajectoryGroup& g : group_by_trajectory(scenes)) {
+    PlanTask t;
+    const PlanMember& first = members[g.runs.front()];
+    t.reading = first.reading, t.seed = first.seed, t.nu_hz = first.scene.frequency_hz, t.mechanical_input_hash = g.mechanical_input_hash;
+    t.thresholds_m = g.thresholds_m, t.horizon_s = g.horizon_s;
+    for (std::size_t k : g.runs) t.members.push_back(members[k]);
     p.tasks.push_back(std::move(t));
+  }
+  std::stable_sort(p.tasks.begin(), p.tasks.end(), [](const PlanTask& a, const PlanTask& b) {
+    return std::tie(a.reading, a.seed, a.nu_hz, a.mechanical_input_hash) < std::tie(b.reading, b.seed, b.nu_hz, b.mechanical_input_hash);
+  });
+  for (auto& t : p.tasks) {
+    t.index = static_cast<int>(&t - p.tasks.data());
+    t.digest = digest_of(task_json(t));
   }
   return p;
 }
@@ -591,11 +596,15 @@ int collect_command(const fs::path& dir, bool resubmit, bool submit, const Slurm
   }
   ensure_writable_dir(dir / "logs");
   const fs::path f = dir / "resubmit.sbatch";
-  write_file_atomic(f, sbatch_text(plan, o, idx));
+  SlurmExecutor slurm(f, [&](const std::vector<int>& jobs) {
+    std::vector<int> tasks;
+    for (int j : jobs) tasks.push_back(idx[static_cast<std::size_t>(j)]);
+    return sbatch_text(plan, o, tasks);
+  }, submit);
+  slurm.run(std::vector<double>(idx.size(), 1.0), {});
   std::printf("collect: wrote %s (array %s)\n", f.string().c_str(), array_spec(idx).c_str());
   if (submit) {
-    const std::string id = submit_sbatch(f);
-    std::printf("slurm job %s submitted: %zu task(s), array %s; logs in %s/logs/; then: millviz collect %s\n", id.c_str(), idx.size(),
+    std::printf("slurm job %s submitted: %zu task(s), array %s; logs in %s/logs/; then: millviz collect %s\n", slurm.job_id().c_str(), idx.size(),
                 array_spec(idx).c_str(), dir.string().c_str(), dir.string().c_str());
   } else {
     std::printf("submit it with: sbatch %s\n", f.string().c_str());

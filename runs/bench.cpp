@@ -13,6 +13,8 @@
 #include "run.h"
 #include "simulation.h"
 #include "step_loop.h"
+#include "studies.h"
+#include "trajectory_store.h"
 
 namespace millviz {
 
@@ -46,37 +48,35 @@ Scene bench_scene(const std::string& scene_arg, const std::string& reading_arg, 
   }
   return parse_scene({"bench.toml", text});
 }
-}  // namespace
 
-int bench_command(const std::string& scene_arg, int threads, const std::string& reading, long steps, int reps,
-                  const std::string& mode, const std::string& trajectory_file, int particles, const std::string& vial) {
-  if (vial == "scaled" && particles <= 0)
-    throw SceneError("--vial scaled needs --particles N (the particle count the vial is scaled to)");
-  Scene s = bench_scene(scene_arg, reading, particles, vial == "scaled");
-  if (mode == "replay") {
-    const fs::path f = trajectory_file.empty() ? TrajectoryStore(TrajectoryStore::default_dir()).file_for(s) : fs::path(trajectory_file);
-    if (!fs::exists(f)) throw SceneError("no cached trajectory for " + s.name + " (" + f.string() + "): run `millviz run " + s.name + "` first");
-    auto tr = Trajectory::load(f, s, threads);
-    const ReactionParams p = ReactionParams::from(s);
-    std::vector<double> ms;
-    ReplayOutcome o;
-    for (int r = 0; r < reps; ++r) {
-      const auto t0 = Clock::now();
-      o = replay_reaction(*tr, p, s.dt_s, s.seed);
-      ms.push_back(seconds_since(t0) * 1e3);
-    }
-    std::sort(ms.begin(), ms.end());
-    const double T = tr->steps() * s.dt_s;
-    const double rec = tr->proximity_start_step() >= 0 ? (tr->steps() - tr->proximity_start_step()) * s.dt_s : 0;
-    std::printf("replay of %s on %.4g s of cached trajectory (proximity log over the last %.4g s, %zu intervals, "
-                "%.3g intervals and %.3g MB per simulated second of log, thresholds", s.name.c_str(), T, rec,
-                tr->proximity_intervals(), rec > 0 ? tr->proximity_intervals() / rec : 0.0,
-                rec > 0 ? tr->proximity_intervals() * sizeof(ProximityInterval) / rec / 1e6 : 0.0);
-    for (double d : tr->needs().thresholds_m) std::printf(" %g", d);
-    std::printf(" m): %d ignited\nmedian of %d replays: %.1f ms (min %.1f, max %.1f)\n", o.result.ignited_count(), reps,
-                ms[ms.size() / 2], ms.front(), ms.back());
-    return kOk;
+// Replay mode: the time of one replay of the scene's reaction on its cached trajectory, and the log's size.
+int bench_replay(const Scene& s, int threads, int reps, const std::string& trajectory_file) {
+  const fs::path f = trajectory_file.empty() ? TrajectoryStore(TrajectoryStore::default_dir()).file_for(s) : fs::path(trajectory_file);
+  if (!fs::exists(f)) throw SceneError("no cached trajectory for " + s.name + " (" + f.string() + "): run `millviz run " + s.name + "` first");
+  auto tr = Trajectory::load(f, s, threads);
+  const ReactionParams p = ReactionParams::from(s);
+  std::vector<double> ms;
+  ReplayOutcome o;
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = Clock::now();
+    o = replay_reaction(*tr, p, s.dt_s, s.seed);
+    ms.push_back(seconds_since(t0) * 1e3);
   }
+  std::sort(ms.begin(), ms.end());
+  const double T = tr->steps() * s.dt_s;
+  const double rec = tr->proximity_start_step() >= 0 ? (tr->steps() - tr->proximity_start_step()) * s.dt_s : 0;
+  std::printf("replay of %s on %.4g s of cached trajectory (proximity log over the last %.4g s, %zu intervals, "
+              "%.3g intervals and %.3g MB per simulated second of log, thresholds", s.name.c_str(), T, rec,
+              tr->proximity_intervals(), rec > 0 ? tr->proximity_intervals() / rec : 0.0,
+              rec > 0 ? tr->proximity_intervals() * sizeof(ProximityInterval) / rec / 1e6 : 0.0);
+  for (double d : tr->needs().thresholds_m) std::printf(" %g", d);
+  std::printf(" m): %d ignited\nmedian of %d replays: %.1f ms (min %.1f, max %.1f)\n", o.result.ignited_count(), reps,
+              ms[ms.size() / 2], ms.front(), ms.back());
+  return kOk;
+}
+
+// Step and proximity modes: particle-steps per second after two swings of relaxation.
+int bench_steps(const Scene& s, int threads, long steps, int reps, const std::string& mode) {
   SimOptions opt;
   opt.threads = threads;
   Simulation sim(s, opt);
@@ -127,6 +127,16 @@ int bench_command(const std::string& scene_arg, int threads, const std::string& 
   std::printf("peak memory %.1f MB, %.0f bytes per particle\n", ru.ru_maxrss / 1024.0, ru.ru_maxrss * 1024.0 / (s.particle_count + 1));
   std::printf("particle-steps/s: %.6g\n", rates[rates.size() / 2]);
   return kOk;
+}
+
+}  // namespace
+
+int bench_command(const BenchRequest& req) {
+  if (req.vial == "scaled" && req.particles <= 0)
+    throw SceneError("--vial scaled needs --particles N (the particle count the vial is scaled to)");
+  const Scene s = bench_scene(req.scene, req.reading, req.particles, req.vial == "scaled");
+  if (req.mode == "replay") return bench_replay(s, req.threads, req.reps, req.trajectory_file);
+  return bench_steps(s, req.threads, req.steps, req.reps, req.mode);
 }
 
 }  // namespace millviz

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "batch.h"
 #include "ensemble.h"
 #include "io.h"
 
@@ -145,6 +146,14 @@ std::string submit_sbatch(const fs::path& file) {
     throw std::runtime_error("sbatch " + file.string() + " failed (exit status " + std::to_string(code) + "): " + out +
                              "; the file is written, submit it with sbatch where Slurm is");
   return id;
+}
+
+int SlurmExecutor::run(const std::vector<double>& costs, const JobFn&) {
+  std::vector<int> jobs(costs.size());
+  for (std::size_t k = 0; k < jobs.size(); ++k) jobs[k] = static_cast<int>(k);
+  write_file_atomic(file_, sbatch_for_(jobs));
+  if (submit_) job_id_ = submit_sbatch(file_);
+  return 0;  // the jobs run on the cluster; `millviz collect` reports them
 }
 
 }  // namespace millviz

@@ -3,6 +3,8 @@
 // video) and writes DIR/report/index.html and the video's poster frame. The page is offline: every link
 // is relative, into the outputs folder beside it, and it has no script, font or style sheet from
 // elsewhere (one inline style). What is missing is said where it would be, with the command that makes it.
+#include "report.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>

@@ -15,6 +15,7 @@
 #include "run.h"
 #include "simulation.h"
 #include "step_loop.h"
+#include "studies.h"
 
 namespace millviz {
 
@@ -252,9 +253,13 @@ void write_work_precision(const Points& wp, const Study& st, const std::vector<d
 
 }  // namespace
 
-int convergence_command(const std::string& scene_arg, std::vector<double> dts, std::vector<std::string> schemes,
-                        double h_long, double h_short, int threads, const std::string& out_dir) {
-  const Scene base = load_scene(scene_arg);
+int convergence_command(const ConvergenceRequest& req) {
+  const Scene base = load_scene(req.scene);
+  std::vector<double> dts = req.dts;
+  std::vector<std::string> schemes = req.schemes;
+  const double h_long = req.h_long, h_short = req.h_short;
+  const int threads = req.threads;
+  const std::string& out_dir = req.out;
   if (dts.empty())
     for (double d = 20e-6; d > 0.3e-6; d *= 0.5) dts.push_back(d);  // 20 us ... 0.3125 us
   std::sort(dts.rbegin(), dts.rend());

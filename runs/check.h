@@ -1,0 +1,14 @@
+// `millviz check` (per contact class the stability and accuracy figures of a scene at its time step) and
+// `millviz list` (the embedded scenes).
+#pragma once
+
+#include <string>
+
+namespace millviz {
+
+// dt_override > 0: analyse this time step [s] instead of the scene's. Returns kRefused when a class that
+// occurs is unstable with its scheme.
+int check_command(const std::string& scene_arg, double dt_override);
+int list_command();
+
+}  // namespace millviz
