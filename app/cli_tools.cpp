@@ -24,8 +24,14 @@ void add_convergence(CLI::App& app, Commands& out) {
 }
 
 void add_check_list(CLI::App& app, Commands& out) {
-  auto* l = app.add_subcommand("list", "list the embedded scenes with their Table 1 values");
-  out.push_back({l, [] { return list_command(); }});
+  struct ListFlags {
+    bool keys = false, markdown = false;
+  };
+  auto lf = std::make_shared<ListFlags>();
+  auto* l = app.add_subcommand("list", "list the embedded scenes with their Table 1 values, or every scene key");
+  auto* keys = l->add_flag("--keys", lf->keys, "every scene key: section, type, unit, accepted values, default, effect");
+  l->add_flag("--markdown", lf->markdown, "with --keys: as docs/scenes.md (Markdown)")->needs(keys);
+  out.push_back({l, [lf] { return lf->keys ? list_keys_command(lf->markdown) : list_command(); }});
   struct Flags {
     std::string scene;
     double dt = -1;

@@ -67,4 +67,17 @@ int list_command() {
   return kOk;
 }
 
+int list_keys_command(bool markdown) {
+  if (markdown) {
+    std::fputs(scene_schema_markdown().c_str(), stdout);
+    return kOk;
+  }
+  std::printf("%-34s %-15s %-14s %-12s %s\n", "key", "type", "unit", "effect", "default (scenes/base.toml)");
+  for (const auto& k : scene_schema()) {
+    const std::string key = k.section.empty() ? k.name : "[" + k.section + "] " + k.name;
+    std::printf("%-34s %-15s %-14s %-12s %s\n", key.c_str(), k.type.c_str(), k.unit.c_str(), k.effect.c_str(), k.default_text.c_str());
+  }
+  return kOk;
+}
+
 }  // namespace millviz

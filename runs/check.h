@@ -10,5 +10,7 @@ namespace millviz {
 // occurs is unstable with its scheme.
 int check_command(const std::string& scene_arg, double dt_override);
 int list_command();
+// `millviz list --keys`: the scene schema (scenes/scene.h `scene_schema`); markdown: docs/scenes.md's text.
+int list_keys_command(bool markdown);
 
 }  // namespace millviz

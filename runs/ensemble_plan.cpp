@@ -228,15 +228,113 @@ fs::path inner_path(const json& j, const Field& f, const char* key) {
   return p;
 }
 
-}  // namespace
-
-EnsemblePlan make_plan(const EnsembleRequest& req) {
+void check_request(const EnsembleRequest& req) {
   if (req.seeds < 1 || req.seeds > 10000) throw SceneError("--seeds " + std::to_string(req.seeds) + " is out of range; accepted range: 1 <= value <= 10000");
   if (req.jobs < 1 || req.jobs > 256) throw SceneError("--jobs " + std::to_string(req.jobs) + " is out of range; accepted range: 1 <= value <= 256");
   if (req.threads < 1 || req.threads > 256) throw SceneError("--threads " + std::to_string(req.threads) + " is out of range; accepted range: 1 <= value <= 256");
   if (!(req.checkpoint_every_s >= 0 && req.checkpoint_every_s <= 1e6))
     throw SceneError("--checkpoint-every " + fmt(req.checkpoint_every_s) + " is out of range; accepted range: 0 <= value <= 1000000 [s]");
   if (req.slurm) check_slurm_options(*req.slurm);
+}
+
+// The members of the ensemble in the order reading, seed, run, each with its variant scene parsed.
+std::vector<PlanMember> plan_members(const EnsembleRequest& req, const fs::path& dir) {
+  const std::vector<std::string> runs = expand(req.scenes);
+  std::map<std::string, std::pair<Scene, std::string>> bases;  // run argument -> scene, its reference in a variant
+  for (const auto& run : runs) {
+    Scene base = load_scene(run);
+    const std::string ref = base.source.rfind("scenes/", 0) == 0 ? base.name : fs::absolute(run).string();
+    bases.emplace(run, std::make_pair(std::move(base), ref));
+  }
+  std::vector<PlanMember> members;
+  for (const auto& reading : req.readings)
+    for (int seed = 1; seed <= req.seeds; ++seed)
+      for (const auto& run : runs) {
+        const auto& [base, ref] = bases.at(run);
+        PlanMember m;
+        m.run = base.name, m.reading = reading, m.seed = seed;
+        m.scene_file = variant_file(base.name, reading, seed);
+        m.out = fs::path("runs") / reading / ("seed" + std::to_string(seed)) / base.name;
+        m.scene_text = variant_text(ref, reading, seed);
+        m.scene = parse_scene({(dir / m.scene_file).string(), m.scene_text});
+        m.input_hash = full_input_hash(m.scene);
+        m.horizon_s = horizon_of(m.scene);
+        members.push_back(std::move(m));
+      }
+  return members;
+}
+
+SlurmOptions read_slurm(const json& js, const Field& f) {
+  SlurmOptions o;
+  o.partition = text(js, f, "partition");
+  o.time = text(js, f, "time");
+  o.cpus_per_task = integer(js, f, "cpus_per_task", 1, 256);
+  o.max_running = integer(js, f, "max_running", 0, 100000);
+  try {
+    check_slurm_options(o);
+  } catch (const SceneError& e) {
+    f.fail(e.what());
+  }
+  return o;
+}
+
+// One entry of plan.json's "tasks" (the i-th); `outs`: the run folders of the tasks before it.
+PlanTask read_task(const json& tj, const Field& f, std::size_t i, const fs::path& dir, std::set<std::string>& outs) {
+  PlanTask t;
+  t.index = integer(tj, f, "index", static_cast<long>(i), static_cast<long>(i));
+  t.reading = text(tj, f, "reading");
+  if (t.reading != "design" && t.reading != "literal") f.at("reading").fail("\"" + t.reading + "\" must be design or literal");
+  t.seed = integer(tj, f, "seed", 1, 10000);
+  t.nu_hz = number(tj, f, "frequency_hz", 0, 100);
+  t.mechanical_input_hash = text(tj, f, "mechanical_input_hash");
+  t.horizon_s = number(tj, f, "horizon_s", 0, 1e4);
+  const auto& th = need(tj, f, "proximity_thresholds_m");
+  if (!th.is_array()) f.at("proximity_thresholds_m").fail("must be a list of numbers [m]");
+  for (std::size_t k = 0; k < th.size(); ++k) {
+    const Field fk = f.at("proximity_thresholds_m").at(k);
+    if (!th[k].is_number() || !(th[k].get<double>() > 0 && th[k].get<double>() < 1)) fk.fail(th[k].dump() + " must be a gap in (0, 1) [m]");
+    t.thresholds_m.push_back(th[k].get<double>());
+  }
+  const auto& runs = need(tj, f, "runs");
+  if (!runs.is_array() || runs.empty()) f.at("runs").fail("must be a non-empty list");
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Field fm = f.at("runs").at(k);
+    PlanMember m;
+    m.run = text(runs[k], fm, "run");
+    m.reading = t.reading, m.seed = t.seed;
+    m.scene_file = inner_path(runs[k], fm, "scene_file");
+    m.scene_text = text(runs[k], fm, "scene");
+    m.out = inner_path(runs[k], fm, "out");
+    if (!outs.insert(m.out.lexically_normal().string()).second) fm.at("out").fail("\"" + m.out.string() + "\" is the run folder of another run too");
+    m.input_hash = text(runs[k], fm, "input_hash");
+    m.horizon_s = number(runs[k], fm, "horizon_s", 0, 1e4);
+    m.scene_file = dir / m.scene_file;
+    m.out = dir / m.out;
+    t.members.push_back(std::move(m));
+  }
+  return t;
+}
+
+// plan.json's settings of the whole plan (threads, checkpoints, seeds, scenes, readings).
+void read_settings(const json& j, const Field& top, EnsemblePlan& p) {
+  p.threads = integer(j, top, "threads", 1, 256);
+  p.keep_logs = boolean(j, top, "keep_logs");
+  p.checkpoint_every_s = number(j, top, "checkpoint_every_s", 0, 1e6);
+  p.seeds = integer(j, top, "seeds", 1, 10000);
+  for (const char* key : {"scenes", "readings"}) {
+    const auto& a = need(j, top, key);
+    if (!a.is_array()) top.at(key).fail("must be a list of text");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (!a[i].is_string()) top.at(key).at(i).fail("must be text");
+      (std::string(key) == "scenes" ? p.scenes : p.readings).push_back(a[i].get<std::string>());
+    }
+  }
+}
+
+}  // namespace
+
+EnsemblePlan make_plan(const EnsembleRequest& req) {
+  check_request(req);
   EnsemblePlan p;
   p.dir = req.out.empty() ? fs::path("out") / "ensemble" : req.out;
   if (!req.cache.empty()) p.cache_text = fs::absolute(req.cache).lexically_normal().string();
@@ -251,32 +349,11 @@ EnsemblePlan make_plan(const EnsembleRequest& req) {
   p.readings = req.readings;
   p.slurm = req.slurm;
 
-  const std::vector<std::string> runs = expand(req.scenes);
-  std::map<std::string, std::pair<Scene, std::string>> bases;  // run argument -> scene, its reference in a variant
-  for (const auto& run : runs) {
-    Scene base = load_scene(run);
-    const std::string ref = base.source.rfind("scenes/", 0) == 0 ? base.name : fs::absolute(run).string();
-    bases.emplace(run, std::make_pair(std::move(base), ref));
-  }
   // the members in the order reading, seed, run; one task per trajectory (batch.h), the tasks ordered by
   // reading, seed, frequency and mechanical input hash
-  std::vector<PlanMember> members;
+  std::vector<PlanMember> members = plan_members(req, p.dir);
   std::vector<Scene> scenes;
-  for (const auto& reading : req.readings)
-    for (int seed = 1; seed <= req.seeds; ++seed)
-      for (const auto& run : runs) {
-        const auto& [base, ref] = bases.at(run);
-        PlanMember m;
-        m.run = base.name, m.reading = reading, m.seed = seed;
-        m.scene_file = variant_file(base.name, reading, seed);
-        m.out = fs::path("runs") / reading / ("seed" + std::to_string(seed)) / base.name;
-        m.scene_text = variant_text(ref, reading, seed);
-        m.scene = parse_scene({(p.dir / m.scene_file).string(), m.scene_text});
-        m.input_hash = full_input_hash(m.scene);
-        m.horizon_s = horizon_of(m.scene);
-        scenes.push_back(m.scene);
-        members.push_back(std::move(m));
-      }
+  for (const auto& m : members) scenes.push_back(m.scene);
   for (const TrajectoryGroup& g : group_by_trajectory(scenes)) {
     PlanTask t;
     const PlanMember& first = members[g.runs.front()];
@@ -329,70 +406,15 @@ EnsemblePlan load_plan(const fs::path& dir, bool with_scenes) {
   p.cache_text = text(j, top, "cache");
   if (p.cache_text.empty()) top.at("cache").fail("must name a folder");
   p.cache = fs::path(p.cache_text).is_absolute() ? fs::path(p.cache_text) : dir / p.cache_text;
-  p.threads = integer(j, top, "threads", 1, 256);
-  p.keep_logs = boolean(j, top, "keep_logs");
-  p.checkpoint_every_s = number(j, top, "checkpoint_every_s", 0, 1e6);
-  p.seeds = integer(j, top, "seeds", 1, 10000);
-  for (const char* key : {"scenes", "readings"}) {
-    const auto& a = need(j, top, key);
-    if (!a.is_array()) top.at(key).fail("must be a list of text");
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      if (!a[i].is_string()) top.at(key).at(i).fail("must be text");
-      (std::string(key) == "scenes" ? p.scenes : p.readings).push_back(a[i].get<std::string>());
-    }
-  }
-  if (j.contains("slurm")) {
-    const Field f = top.at("slurm");
-    SlurmOptions o;
-    o.partition = text(j["slurm"], f, "partition");
-    o.time = text(j["slurm"], f, "time");
-    o.cpus_per_task = integer(j["slurm"], f, "cpus_per_task", 1, 256);
-    o.max_running = integer(j["slurm"], f, "max_running", 0, 100000);
-    try {
-      check_slurm_options(o);
-    } catch (const SceneError& e) {
-      f.fail(e.what());
-    }
-    p.slurm = o;
-  }
+  read_settings(j, top, p);
+  if (j.contains("slurm")) p.slurm = read_slurm(j["slurm"], top.at("slurm"));
   const auto& tasks = need(j, top, "tasks");
   if (!tasks.is_array() || tasks.empty()) top.at("tasks").fail("must be a non-empty list");
   std::set<std::string> outs;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const Field f = top.at("tasks").at(i);
     const json& tj = tasks[i];
-    PlanTask t;
-    t.index = integer(tj, f, "index", static_cast<long>(i), static_cast<long>(i));
-    t.reading = text(tj, f, "reading");
-    if (t.reading != "design" && t.reading != "literal") f.at("reading").fail("\"" + t.reading + "\" must be design or literal");
-    t.seed = integer(tj, f, "seed", 1, 10000);
-    t.nu_hz = number(tj, f, "frequency_hz", 0, 100);
-    t.mechanical_input_hash = text(tj, f, "mechanical_input_hash");
-    t.horizon_s = number(tj, f, "horizon_s", 0, 1e4);
-    const auto& th = need(tj, f, "proximity_thresholds_m");
-    if (!th.is_array()) f.at("proximity_thresholds_m").fail("must be a list of numbers [m]");
-    for (std::size_t k = 0; k < th.size(); ++k) {
-      const Field fk = f.at("proximity_thresholds_m").at(k);
-      if (!th[k].is_number() || !(th[k].get<double>() > 0 && th[k].get<double>() < 1)) fk.fail(th[k].dump() + " must be a gap in (0, 1) [m]");
-      t.thresholds_m.push_back(th[k].get<double>());
-    }
-    const auto& runs = need(tj, f, "runs");
-    if (!runs.is_array() || runs.empty()) f.at("runs").fail("must be a non-empty list");
-    for (std::size_t k = 0; k < runs.size(); ++k) {
-      const Field fm = f.at("runs").at(k);
-      PlanMember m;
-      m.run = text(runs[k], fm, "run");
-      m.reading = t.reading, m.seed = t.seed;
-      m.scene_file = inner_path(runs[k], fm, "scene_file");
-      m.scene_text = text(runs[k], fm, "scene");
-      m.out = inner_path(runs[k], fm, "out");
-      if (!outs.insert(m.out.lexically_normal().string()).second) fm.at("out").fail("\"" + m.out.string() + "\" is the run folder of another run too");
-      m.input_hash = text(runs[k], fm, "input_hash");
-      m.horizon_s = number(runs[k], fm, "horizon_s", 0, 1e4);
-      m.scene_file = dir / m.scene_file;
-      m.out = dir / m.out;
-      t.members.push_back(std::move(m));
-    }
+    PlanTask t = read_task(tj, f, i, dir, outs);
     t.digest = digest_of(tj);
     p.tasks.push_back(std::move(t));
   }
@@ -412,6 +434,69 @@ void load_task_scenes(const EnsemblePlan& p, PlanTask& t) {
                        full_input_hash(m.scene).substr(0, 16) + ", plan.json says " + m.input_hash.substr(0, 16) + "); make the plan again");
   }
 }
+
+namespace {
+// The members of task `index` not finished yet, through run_scene on one store of the plan's cache (the
+// trajectory resumed from its checkpoint); returns the worst status of the runs.
+int run_members(const EnsemblePlan& plan, int index, int threads, bool verbose, bool log_thread, TrajectoryStore& store) {
+  const PlanTask& t = plan.tasks.at(static_cast<std::size_t>(index));
+  int worst = kOk;
+  for (std::size_t k = 0; k < t.members.size(); ++k) {
+    const PlanMember& m = t.members[k];
+    if (finished(m.out)) continue;
+    RunRequest r;
+    r.scene_arg = m.scene_file.string();
+    r.threads = threads;
+    r.out_dir = m.out;
+    r.verbose = false;
+    r.progress = false;
+    r.keep_trajectory = true;
+    r.log_thread = log_thread;
+    r.engine_on_log_core = log_thread;  // that core is idle until the log starts (the same bits)
+    r.store = &store;
+    r.thresholds_m = t.thresholds_m;
+    r.checkpoint_every_s = plan.checkpoint_every_s;
+    const RunSummary s = run_scene(r);
+    if (s.status != kOk && s.status != kNoIgnition) worst = s.status;
+    if (verbose)
+      std::fprintf(stderr, "task %d: %s (%zu of %zu) written in %.1f s: %s; trajectory: %s\n", index, m.run.c_str(), k + 1,
+                   t.members.size(), s.wall_s, s.end_reason.c_str(), s.source.c_str());
+  }
+  return worst;
+}
+
+// DIR/tasks/<index>/done.json: the task's digest, status, runs, host, threads, wall time and build.
+std::string done_json(const EnsemblePlan& plan, int index, int worst, int threads, double wall_s) {
+  const PlanTask& t = plan.tasks.at(static_cast<std::size_t>(index));
+  nlohmann::ordered_json d;
+  d["task"] = index;
+  d["digest"] = t.digest;
+  d["status"] = worst;
+  d["runs"] = json::array();
+  for (const auto& m : t.members) d["runs"].push_back(m.out.lexically_relative(plan.dir).generic_string());
+  d["host"] = host_name();
+  d["threads"] = threads;
+  d["wall_time_s"] = wall_s;
+  d["millviz_version"] = MILLVIZ_VERSION;
+  d["git_revision"] = MILLVIZ_GIT_REVISION;
+  return d.dump(2) + "\n";
+}
+
+// DIR/tasks/<index>/failed.json after a failure (its message is on stderr, the task's log, either way).
+void write_failure(const fs::path& failed_file, const PlanTask& t, int index, int code, const char* what, double wall_s) {
+  try {
+    nlohmann::ordered_json f;
+    f["task"] = index;
+    f["digest"] = t.digest;
+    f["status"] = code;
+    f["message"] = what;
+    f["host"] = host_name();
+    f["wall_time_s"] = wall_s;
+    write_file_atomic(failed_file, f.dump(2) + "\n");
+  } catch (const std::exception&) {
+  }
+}
+}  // namespace
 
 int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose, bool log_thread) {
   const PlanTask& t = plan.tasks.at(static_cast<std::size_t>(index));
@@ -434,61 +519,18 @@ int run_task(const EnsemblePlan& plan, int index, int threads, bool verbose, boo
     if (verbose)
       std::fprintf(stderr, "task %d of %d (%s) on %s, %d thread(s); trajectory %s\n", index, n, task_label(t).c_str(),
                    host_name().c_str(), threads, cache_file.string().c_str());
-    int worst = kOk;
-    for (std::size_t k = 0; k < t.members.size(); ++k) {
-      const PlanMember& m = t.members[k];
-      if (finished(m.out)) continue;
-      RunRequest r;
-      r.scene_arg = m.scene_file.string();
-      r.threads = threads;
-      r.out_dir = m.out;
-      r.verbose = false;
-      r.progress = false;
-      r.keep_trajectory = true;
-      r.log_thread = log_thread;
-      r.engine_on_log_core = log_thread;  // that core is idle until the log starts (the same bits)
-      r.store = &store;
-      r.thresholds_m = t.thresholds_m;
-      r.checkpoint_every_s = plan.checkpoint_every_s;
-      const RunSummary s = run_scene(r);
-      if (s.status != kOk && s.status != kNoIgnition) worst = s.status;
-      if (verbose)
-        std::fprintf(stderr, "task %d: %s (%zu of %zu) written in %.1f s: %s; trajectory: %s\n", index, m.run.c_str(), k + 1,
-                     t.members.size(), s.wall_s, s.end_reason.c_str(), s.source.c_str());
-    }
+    const int worst = run_members(plan, index, threads, verbose, log_thread, store);
     store.forget(cache_file);
     for (const auto& m : t.members)
       if (!finished(m.out)) throw std::runtime_error("run " + m.out.string() + " did not finish");
     if (!plan.keep_logs && fs::exists(cache_file)) TrajectoryStore::remove_entry(cache_file);  // its runs are written
-    nlohmann::ordered_json d;
-    d["task"] = index;
-    d["digest"] = t.digest;
-    d["status"] = worst;
-    d["runs"] = json::array();
-    for (const auto& m : t.members) d["runs"].push_back(m.out.lexically_relative(plan.dir).generic_string());
-    d["host"] = host_name();
-    d["threads"] = threads;
-    d["wall_time_s"] = seconds_since(t0);
-    d["millviz_version"] = MILLVIZ_VERSION;
-    d["git_revision"] = MILLVIZ_GIT_REVISION;
-    write_file_atomic(done_file, d.dump(2) + "\n");  // last: the task is done
+    write_file_atomic(done_file, done_json(plan, index, worst, threads, seconds_since(t0)));  // last: the task is done
     if (verbose) std::fprintf(stderr, "task %d: done in %.1f s, status %d; %s\n", index, seconds_since(t0), worst, done_file.string().c_str());
     return worst;
   } catch (const std::exception& e) {
     const int code = exit_status_of(e);
     std::fprintf(stderr, "millviz: task %d: %s\n", index, e.what());
-    try {
-      nlohmann::ordered_json f;
-      f["task"] = index;
-      f["digest"] = t.digest;
-      f["status"] = code;
-      f["message"] = e.what();
-      f["host"] = host_name();
-      f["wall_time_s"] = seconds_since(t0);
-      write_file_atomic(failed_file, f.dump(2) + "\n");
-    } catch (const std::exception&) {
-      // the message is on stderr (the task's log)
-    }
+    write_failure(failed_file, t, index, code, e.what(), seconds_since(t0));
     return code;
   }
 }

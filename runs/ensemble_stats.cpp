@@ -24,8 +24,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-
-double opt(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN; }
 std::string cell(double v) { return std::isfinite(v) ? fmt(v) : std::string(); }
 
 using Stat = SeedInterval;

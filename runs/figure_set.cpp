@@ -147,7 +147,7 @@ DrawnRun run_drawn_seed(const std::string& n, const Scene& s, const fs::path& ou
   d.data.scene.seed = static_cast<std::uint64_t>(seed);
   d.sum = spread ? sum : first;
   d.scene_seed_dir = tried.front().second;
-  for (const auto& t : tried) d.tried_text += " " + std::to_string(t.first);
+  for (const auto& t : tried) d.tried_text.append(" ").append(std::to_string(t.first));
   const std::string m = std::to_string(spread ? tried.size() - 1 : tried.size()), of = std::to_string(tried.size());
   if (tried.size() > 1)
     d.data.seed_note = spread ? "seed " + std::to_string(seed) + "; dies out in " + m + " of the " + of + " seeds tried"

@@ -1,9 +1,11 @@
 #include "scene.h"
 #include "constants.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -347,108 +349,260 @@ std::vector<Layer> load_chain(SceneText first, const std::filesystem::path& dir)
 }
 
 
-void read_vial_and_kinematics(Reader& r, Scene& s) {
-  // [vial]
-  s.vial_radius_m = r.real("vial", "radius_m", 1e-3, 1.0, "m", true);
-  s.vial_length_m = r.real("vial", "length_m", 1e-3, 1.0, "m", true);
-  // [kinematics]
-  s.frequency_hz = r.real("kinematics", "frequency_hz", 0.0, 100.0, "Hz", true);
-  s.theta0_rad = r.real("kinematics", "theta0_deg", 0.0, 60.0, "deg") * kPi / 180.0;
-  s.alpha0_rad = r.real("kinematics", "alpha0_deg", 0.0, 60.0, "deg") * kPi / 180.0;
-  s.arm_length_m = r.real("kinematics", "arm_length_m", 0.0, 1.0, "m");
-  s.phase_rad = r.real("kinematics", "phase_rad", -2 * kPi, 2 * kPi, "rad");
-  s.k_alpha = r.real("kinematics", "k_alpha", 0.0, 4.0, "-");
-  auto g = r.reals("kinematics", "gravity_m_s2", 3, 3, -1e3, 1e3, "m/s^2");
-  s.gravity_m_s2 = {g[0], g[1], g[2]};
+// ---- The schema: one row per key (docs/scenes.md is generated from it by `millviz list --keys
+// --markdown`). Each row reads its key (through the Reader: type, range, file:line in every message),
+// stores it in the Scene, and gives its resolved parameters (the manifest's "parameters", and the text the
+// input hashes are taken over, in the rows' order). Rows whose effect is kMechanics make up the mechanical
+// input hash: equal for scenes that share a trajectory.
+
+enum class Effect { kMechanics, kRun, kReaction, kOutputs, kImages, kVideo };
+const char* effect_name(Effect e) {
+  switch (e) {
+    case Effect::kMechanics: return "mechanics";
+    case Effect::kRun: return "run length";
+    case Effect::kReaction: return "reaction";
+    case Effect::kOutputs: return "outputs";
+    case Effect::kImages: return "images";
+    case Effect::kVideo: return "video";
+  }
+  return "?";
 }
 
-void read_charge_and_initial(Reader& r, Scene& s) {
-  // [charge]
-  s.particle_count = static_cast<int>(r.integer("charge", "particle_count", 0, 200000, "-"));
-  s.particle_diameter_m = r.real("charge", "particle_diameter_m", 1e-6, 1e-2, "m");
-  s.particle_mass_kg = r.real("charge", "particle_mass_kg", 1e-12, 1e-2, "kg");
-  s.ball_diameter_m = r.real("charge", "ball_diameter_m", 1e-4, 0.05, "m");
-  s.ball_mass_kg = r.real("charge", "ball_mass_kg", 1e-6, 1.0, "kg");
-  // [initial]
-  s.lattice_spacing_m = r.real("initial", "lattice_spacing_m", 1e-6, 0.05, "m");
-  s.block_x_min_m = r.real("initial", "block_x_min_m", -0.5, 0.5, "m");
-  s.block_radius_m = r.real("initial", "block_radius_m", 0.0, 0.5, "m");
-  auto bp = r.reals("initial", "ball_position_m", 3, 3, -0.5, 0.5, "m");
-  s.ball_position_m = {bp[0], bp[1], bp[2]};
-  s.initial_jitter_m = r.real("initial", "jitter_m", 0.0, 1e-4, "m");
+using Fmt = std::string (*)(double);
+struct KeyRow {
+  std::string section, name;  // TOML table and key; a derived row (no key): the class it resolves
+  std::string type, unit, range;  // for docs/scenes.md (range: as the messages give it, or the accepted values)
+  Effect effect;
+  std::string doc;
+  std::function<void(Reader&, Scene&)> read;  // empty: derived (nothing to read)
+  std::function<void(const Scene&, Fmt, std::vector<ResolvedParameter>&)> resolve;  // empty: none of its own
+};
+
+std::string range_of(double lo, double hi, const char* unit, bool lo_open) {
+  return format_double(lo) + (lo_open ? " < value <= " : " <= value <= ") + format_double(hi) + " [" + unit + "]";
+}
+std::string list_of(const std::vector<std::string>& v) {
+  std::string t;
+  for (const auto& x : v) t += (t.empty() ? "" : ", ") + ("\"" + x + "\"");
+  return t;
+}
+std::string key_of(const std::string& sec, const std::string& name) { return sec + "." + name; }
+
+// A number stored as `f` times `scale` (theta0_deg in rad); manifest: `mkey` (default section.name) in `munit`.
+KeyRow real(const char* sec, const char* name, const char* unit, double lo, double hi, bool lo_open, double Scene::*f,
+            Effect e, const char* doc, double scale = 1, const char* mname = nullptr, const char* munit = nullptr) {
+  const std::string mkey = key_of(sec, mname ? mname : name), mu = munit ? munit : unit;
+  return {sec, name, "number", unit, range_of(lo, hi, unit, lo_open), e, doc,
+          [=](Reader& r, Scene& s) { s.*f = r.real(sec, name, lo, hi, unit, lo_open) * scale; },
+          [=](const Scene& s, Fmt d, std::vector<ResolvedParameter>& out) { out.push_back({mkey, d(s.*f), mu}); }};
+}
+template <class I>
+KeyRow integer(const char* sec, const char* name, const char* unit, std::int64_t lo, std::int64_t hi, I Scene::*f, Effect e,
+               const char* doc, const char* why_even = nullptr) {
+  const std::string range = (why_even ? "even, " : "") + std::to_string(lo) + " <= value <= " + std::to_string(hi) + " [" + unit + "]";
+  return {sec, name, why_even ? "even integer" : "integer", unit, range, e, doc,
+          [=](Reader& r, Scene& s) {
+            s.*f = static_cast<I>(why_even ? r.even_integer(sec, name, lo, hi, unit, why_even) : r.integer(sec, name, lo, hi, unit));
+          },
+          [=](const Scene& s, Fmt, std::vector<ResolvedParameter>& out) { out.push_back({key_of(sec, name), std::to_string(s.*f), unit}); }};
+}
+KeyRow boolean(const char* sec, const char* name, bool Scene::*f, Effect e, const char* doc) {
+  return {sec, name, "true or false", "-", "true, false", e, doc, [=](Reader& r, Scene& s) { s.*f = r.boolean(sec, name); },
+          [=](const Scene& s, Fmt, std::vector<ResolvedParameter>& out) { out.push_back({key_of(sec, name), s.*f ? "true" : "false", "-"}); }};
+}
+// Text among `allowed`, stored as text.
+KeyRow text(const char* sec, const char* name, std::vector<std::string> allowed, std::string Scene::*f, Effect e, const char* doc,
+            const char* mname = nullptr) {
+  const std::string mkey = key_of(sec, mname ? mname : name);
+  return {sec, name, "text", "-", list_of(allowed), e, doc, [=](Reader& r, Scene& s) { s.*f = r.string(sec, name, allowed); },
+          [=](const Scene& s, Fmt, std::vector<ResolvedParameter>& out) { out.push_back({mkey, s.*f, "-"}); }};
+}
+// Three numbers (a vector in the vial or inertial frame).
+KeyRow triple(const char* sec, const char* name, const char* unit, double lo, double hi, std::array<double, 3> Scene::*f, Effect e,
+              const char* doc) {
+  return {sec, name, "3 numbers", unit, range_of(lo, hi, unit, false) + " each", e, doc,
+          [=](Reader& r, Scene& s) {
+            const auto v = r.reals(sec, name, 3, 3, lo, hi, unit);
+            s.*f = {v[0], v[1], v[2]};
+          },
+          [=](const Scene& s, Fmt d, std::vector<ResolvedParameter>& out) {
+            out.push_back({key_of(sec, name), d((s.*f)[0]) + "," + d((s.*f)[1]) + "," + d((s.*f)[2]), unit});
+          }};
+}
+// A list of times [s].
+KeyRow times(const char* sec, const char* name, std::vector<double> Scene::*f, Effect e, const char* doc) {
+  return {sec, name, "list of numbers", "s", "0 to 100000 values, each " + range_of(0.0, 1e4, "s", false), e, doc,
+          [=](Reader& r, Scene& s) { s.*f = r.reals(sec, name, 0, 100000, 0.0, 1e4, "s"); },
+          [=](const Scene& s, Fmt d, std::vector<ResolvedParameter>& out) {
+            std::string t;
+            for (double x : s.*f) t += (t.empty() ? "" : ",") + d(x);
+            out.push_back({key_of(sec, name), t, "s"});
+          }};
 }
 
-void read_contacts(Reader& r, Scene& s) {
-  // [contacts]
-  s.reading = r.string("contacts", "reading", {"design", "literal"});
-  auto ce = r.string("contacts", "contact_end", {"zero_overlap", "no_attraction"});
-  s.contact_end = ce == "zero_overlap" ? ContactEnd::ZeroOverlap : ContactEnd::NoAttraction;
-  s.wall_set.kappa_kg_s2 = r.real("contacts.wall_set", "kappa_kg_s2", 0.0, 1e12, "kg/s^2", true);
-  s.wall_set.gamma_kg_s = r.real("contacts.wall_set", "gamma_kg_s", 0.0, 1e6, "kg/s");
-  s.particle_set.kappa_kg_s2 = r.real("contacts.particle_set", "kappa_kg_s2", 0.0, 1e12, "kg/s^2", true);
-  s.particle_set.gamma_kg_s = r.real("contacts.particle_set", "gamma_kg_s", 0.0, 1e6, "kg/s");
-  const char* class_keys[kPairClassCount] = {"ball_wall", "particle_wall", "particle_particle", "particle_ball"};
-  for (const char* reading : {"design", "literal"}) {
+const char* const kClassKeys[kPairClassCount] = {"ball_wall", "particle_wall", "particle_particle", "particle_ball"};
+
+std::vector<KeyRow> contact_rows() {
+  const Effect M = Effect::kMechanics;
+  std::vector<KeyRow> rows = {
+      text("contacts", "reading", {"design", "literal"}, &Scene::reading, M,
+           "which assignment of the two parameter sets to the four contact classes is used (docs/model.md)"),
+      {"contacts", "contact_end", "text", "-", list_of({"zero_overlap", "no_attraction"}), M,
+       "when a contact ends: at zero overlap, or once the normal force would attract",
+       [](Reader& r, Scene& s) {
+         s.contact_end = r.string("contacts", "contact_end", {"zero_overlap", "no_attraction"}) == "zero_overlap" ? ContactEnd::ZeroOverlap
+                                                                                                         : ContactEnd::NoAttraction;
+       },
+       [](const Scene& s, Fmt, std::vector<ResolvedParameter>& out) {
+         out.push_back({"contacts.contact_end", s.contact_end == ContactEnd::ZeroOverlap ? "zero_overlap" : "no_attraction", "-"});
+       }},
+  };
+  for (const char* set : {"wall_set", "particle_set"}) {
+    ContactSet Scene::*f = std::string(set) == "wall_set" ? &Scene::wall_set : &Scene::particle_set;
+    const std::string sec = std::string("contacts.") + set;
+    const char* what = std::string(set) == "wall_set" ? "the paper's reactor-wall set" : "the paper's particles-and-ball set";
+    rows.push_back({sec, "kappa_kg_s2", "number", "kg/s^2", range_of(0.0, 1e12, "kg/s^2", true), M,
+                    std::string("spring constant kappa of ") + what + ", Eq. (1)",
+                    [=](Reader& r, Scene& s) { (s.*f).kappa_kg_s2 = r.real(sec, "kappa_kg_s2", 0.0, 1e12, "kg/s^2", true); }, {}});
+    rows.push_back({sec, "gamma_kg_s", "number", "kg/s", range_of(0.0, 1e6, "kg/s", false), M,
+                    std::string("damping coefficient gamma of ") + what + ", Eq. (1)",
+                    [=](Reader& r, Scene& s) { (s.*f).gamma_kg_s = r.real(sec, "gamma_kg_s", 0.0, 1e6, "kg/s"); }, {}});
+  }
+  for (const char* reading : {"design", "literal"})
     for (int c = 0; c < kPairClassCount; ++c) {
-      auto set = r.string(std::string("contacts.") + reading, class_keys[c], {"wall", "particle"});
-      if (s.reading == reading) {
-        s.pair_set_name[c] = set;
-        s.pair[c] = set == "wall" ? s.wall_set : s.particle_set;
-      }
+      const std::string sec = std::string("contacts.") + reading;
+      rows.push_back({sec, kClassKeys[c], "text", "-", list_of({"wall", "particle"}), M,
+                      std::string("the set of the ") + pair_class_name(static_cast<PairClass>(c)) + " class in the " + reading + " reading",
+                      [=](Reader& r, Scene& s) {
+                        const std::string set = r.string(sec, kClassKeys[c], {"wall", "particle"});
+                        if (s.reading == reading) s.pair_set_name[c] = set, s.pair[c] = set == "wall" ? s.wall_set : s.particle_set;
+                      },
+                      {}});
     }
+  for (int c = 0; c < kPairClassCount; ++c) {
+    const std::string n = pair_class_name(static_cast<PairClass>(c));
+    rows.push_back({"contacts", n, "(derived)", "kg/s^2, kg/s", "", M,
+                    "manifest only: the set the reading gives the class, its kappa [kg/s^2] and gamma [kg/s]", {},
+                    [=](const Scene& s, Fmt d, std::vector<ResolvedParameter>& out) {
+                      out.push_back({"contacts." + n + ".set", s.pair_set_name[c], "-"});
+                      out.push_back({"contacts." + n + ".kappa_kg_s2", d(s.pair[c].kappa_kg_s2), "kg/s^2"});
+                      out.push_back({"contacts." + n + ".gamma_kg_s", d(s.pair[c].gamma_kg_s), "kg/s"});
+                    }});
   }
+  return rows;
 }
 
-void read_integration_and_reaction(Reader& r, Scene& s) {
-  // [integration]
-  s.dt_s = r.real("integration", "dt_s", 0.0, 1e-3, "s", true);
-  s.t_end_s = r.real("integration", "t_end_s", 0.0, 1e4, "s");
-  s.wall_scheme = r.string("integration", "wall_scheme", {"exact", "explicit"}) == "exact" ? WallScheme::Exact
-                                                                                         : WallScheme::Explicit;
-  s.neighbour_skin_m = r.real("integration", "neighbour_skin_m", 0.0, 0.01, "m", true);
-  s.seed = static_cast<std::uint64_t>(r.integer("integration", "seed", 0, std::int64_t(1) << 62, "-"));
-  // [reaction]
-  s.reaction_enabled = r.boolean("reaction", "enabled");
-  s.rate_constant_per_s = r.real("reaction", "rate_constant_per_s", 1e-3, 1e5, "1/s");
-  s.avrami_exponent = r.real("reaction", "avrami_exponent", 0.1, 10.0, "-");
-  s.ignition_gap_m = r.real("reaction", "ignition_gap_m", 0.0, 0.01, "m");
-  {
-    std::string file;
-    const auto& n = r.require("reaction", "alpha_min", "-", &file);
-    double a = r.real("reaction", "alpha_min", 0.0, 1.0, "-");
-    if (a >= 0.5)
-      r.fail(&n, file, "key [reaction] alpha_min = " + format_double(a) +
-                           " leaves an empty ignition window: the rule alpha_min <= alpha <= 1 - alpha_min needs "
-                           "alpha_min < 0.5; accepted range: 0 <= value < 0.5 [-]");
-    s.alpha_min = a;
-  }
-  s.relaxation_periods = r.real("reaction", "relaxation_periods", 0.0, 1000.0, "swing periods");
-  s.check_interval_steps = static_cast<int>(r.integer("reaction", "check_interval_steps", 1, 1000000, "steps"));
-  s.max_time_s = r.real("reaction", "max_time_s", 0.0, 1e4, "s", true);
+std::vector<KeyRow> mechanics_rows() {
+  const Effect M = Effect::kMechanics;
+  const double deg = kPi / 180.0;
+  return {
+      real("vial", "radius_m", "m", 1e-3, 1.0, true, &Scene::vial_radius_m, M, "inner radius of the cylindrical vial"),
+      real("vial", "length_m", "m", 1e-3, 1.0, true, &Scene::vial_length_m, M, "inner length (bases at x = +-length/2)"),
+      real("kinematics", "frequency_hz", "Hz", 0.0, 100.0, true, &Scene::frequency_hz, M, "swing frequency nu"),
+      real("kinematics", "theta0_deg", "deg", 0.0, 60.0, false, &Scene::theta0_rad, M, "vertical swing amplitude theta0 (manifest: in rad)",
+           deg, "theta0_rad", "rad"),
+      real("kinematics", "alpha0_deg", "deg", 0.0, 60.0, false, &Scene::alpha0_rad, M, "horizontal swing amplitude alpha0 (manifest: in rad)",
+           deg, "alpha0_rad", "rad"),
+      real("kinematics", "arm_length_m", "m", 0.0, 1.0, false, &Scene::arm_length_m, M, "fulcrum to vial centre L"),
+      real("kinematics", "phase_rad", "rad", -2 * kPi, 2 * kPi, false, &Scene::phase_rad, M, "phase phi of alpha(t)"),
+      real("kinematics", "k_alpha", "-", 0.0, 4.0, false, &Scene::k_alpha, M, "frequency ratio of alpha to theta"),
+      triple("kinematics", "gravity_m_s2", "m/s^2", -1e3, 1e3, &Scene::gravity_m_s2, M, "gravity in the inertial frame (0 = off)"),
+      integer("charge", "particle_count", "-", 0, 200000, &Scene::particle_count, M, "powder particles"),
+      real("charge", "particle_diameter_m", "m", 1e-6, 1e-2, false, &Scene::particle_diameter_m, M, "powder particle diameter"),
+      real("charge", "particle_mass_kg", "kg", 1e-12, 1e-2, false, &Scene::particle_mass_kg, M, "powder particle mass"),
+      real("charge", "ball_diameter_m", "m", 1e-4, 0.05, false, &Scene::ball_diameter_m, M, "milling ball diameter"),
+      real("charge", "ball_mass_kg", "kg", 1e-6, 1.0, false, &Scene::ball_mass_kg, M, "milling ball mass"),
+      real("initial", "lattice_spacing_m", "m", 1e-6, 0.05, false, &Scene::lattice_spacing_m, M, "centre-to-centre spacing of the initial particle array"),
+      real("initial", "block_x_min_m", "m", -0.5, 0.5, false, &Scene::block_x_min_m, M, "x of the array's first layer"),
+      real("initial", "block_radius_m", "m", 0.0, 0.5, false, &Scene::block_radius_m, M, "radius of the disc that holds each layer"),
+      triple("initial", "ball_position_m", "m", -0.5, 0.5, &Scene::ball_position_m, M, "initial ball centre (vial frame)"),
+      real("initial", "jitter_m", "m", 0.0, 1e-4, false, &Scene::initial_jitter_m, M,
+           "each body's start displaced by up to this per axis, drawn with the seed"),
+  };
 }
 
-void read_output_render_video(Reader& r, Scene& s) {
-  // [output]
-  s.snapshot_times_s = r.reals("output", "snapshot_times_s", 0, 100000, 0.0, 1e4, "s");
-  s.histogram_times_s = r.reals("output", "histogram_times_s", 0, 100000, 0.0, 1e4, "s");
-  s.histogram_bin_m = r.real("output", "histogram_bin_m", 1e-6, 1.0, "m", true);
-  s.impact_log = r.boolean("output", "impact_log");
-  s.impact_gap_m = r.real("output", "impact_gap_m", 0.0, 0.01, "m");
-  s.energy_balance = r.boolean("output", "energy_balance");
-  s.compactness_log = r.boolean("output", "compactness_log");
-  s.alpha_cum_interval_s = r.real("output", "alpha_cum_interval_s", 0.0, 10.0, "s", true);
-  // [render]
-  s.camera = r.string("render", "camera", {"side", "oblique", "axial"});
+// [reaction] alpha_min: the window alpha_min <= alpha <= 1 - alpha_min must not be empty.
+KeyRow alpha_min_row() {
+  return {"reaction", "alpha_min", "number", "-", "0 <= value < 0.5 [-]", Effect::kReaction,
+          "lower threshold of the conversion window of propagation; alpha_max = 1 - alpha_min",
+          [](Reader& r, Scene& s) {
+            std::string file;
+            const toml::node* n = r.find("reaction", "alpha_min", &file);
+            const double a = r.real("reaction", "alpha_min", 0.0, 1.0, "-");
+            if (n && a >= 0.5)
+              r.collect([&]() -> int {
+                r.fail(n, file, "key [reaction] alpha_min = " + format_double(a) +
+                                    " leaves an empty ignition window: the rule alpha_min <= alpha <= 1 - alpha_min needs "
+                                    "alpha_min < 0.5; accepted range: 0 <= value < 0.5 [-]");
+              }, 0);
+            s.alpha_min = a;
+          },
+          [](const Scene& s, Fmt d, std::vector<ResolvedParameter>& out) { out.push_back({"reaction.alpha_min", d(s.alpha_min), "-"}); }};
+}
+
+std::vector<KeyRow> run_rows() {
+  const Effect M = Effect::kMechanics, R = Effect::kReaction;
+  return {
+      real("integration", "dt_s", "s", 0.0, 1e-3, true, &Scene::dt_s, M, "time step"),
+      {"integration", "wall_scheme", "text", "-", list_of({"exact", "explicit"}), M,
+       "wall contacts integrated exactly over each step, or explicitly (docs/model.md)",
+       [](Reader& r, Scene& s) {
+         s.wall_scheme = r.string("integration", "wall_scheme", {"exact", "explicit"}) == "exact" ? WallScheme::Exact : WallScheme::Explicit;
+       },
+       [](const Scene& s, Fmt, std::vector<ResolvedParameter>& out) {
+         out.push_back({"integration.wall_scheme", wall_scheme_name(s.wall_scheme), "-"});
+       }},
+      real("integration", "neighbour_skin_m", "m", 0.0, 0.01, true, &Scene::neighbour_skin_m, M, "Verlet-list skin"),
+      integer("integration", "seed", "-", 0, std::int64_t(1) << 62, &Scene::seed, M, "seed of every random choice (jitter, ignition draws)"),
+      real("integration", "t_end_s", "s", 0.0, 1e4, false, &Scene::t_end_s, Effect::kRun, "simulated time of `run` without the reaction"),
+      boolean("reaction", "enabled", &Scene::reaction_enabled, R, "run the reaction model with the mechanics"),
+      real("reaction", "rate_constant_per_s", "1/s", 1e-3, 1e5, false, &Scene::rate_constant_per_s, R, "k of Eq. (2)"),
+      real("reaction", "avrami_exponent", "-", 0.1, 10.0, false, &Scene::avrami_exponent, R, "n of Eq. (2)"),
+      real("reaction", "ignition_gap_m", "m", 0.0, 0.01, false, &Scene::ignition_gap_m, R, "d_ig: surface gap within which a particle can ignite a neighbour"),
+      alpha_min_row(),
+      real("reaction", "relaxation_periods", "swing periods", 0.0, 1000.0, false, &Scene::relaxation_periods, R, "no ignition before this many swings"),
+      integer("reaction", "check_interval_steps", "steps", 1, 1000000, &Scene::check_interval_steps, R, "steps between propagation checks"),
+      real("reaction", "max_time_s", "s", 0.0, 1e4, true, &Scene::max_time_s, Effect::kRun,
+           "horizon of a reaction run (it stops earlier once alpha_cum >= 1 - 1e-6)"),
+  };
+}
+
+std::vector<KeyRow> output_rows() {
+  const Effect O = Effect::kOutputs, I = Effect::kImages, V = Effect::kVideo;
   const char* even_why = "H.264 video frames with 4:2:0 chroma have even sizes, and stills share the video's size";
-  s.width_px = static_cast<int>(r.even_integer("render", "width_px", 16, 8192, "px", even_why));
-  s.height_px = static_cast<int>(r.even_integer("render", "height_px", 16, 8192, "px", even_why));
-  s.msaa_samples = static_cast<int>(r.integer("render", "msaa_samples", 0, 16, "samples per pixel"));
-  // [video]
-  s.frame_interval_s = r.real("video", "frame_interval_s", 0.0, 10.0, "s", true);
-  s.frame_rate_hz = static_cast<int>(r.integer("video", "frame_rate_hz", 1, 240, "frames/s"));
-  s.encoder_threads = static_cast<int>(r.integer("video", "encoder_threads", 1, 64, "threads"));
-  s.crf = static_cast<int>(r.integer("video", "crf", 0, 51, "-"));
-  s.x264_preset = r.string("video", "preset", {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"});
+  return {
+      real("output", "histogram_bin_m", "m", 1e-6, 1.0, true, &Scene::histogram_bin_m, O, "bin width of the x histograms"),
+      real("output", "impact_gap_m", "m", 0.0, 0.01, false, &Scene::impact_gap_m, O, "ball-wall surface gap that opens and closes an impact"),
+      boolean("output", "impact_log", &Scene::impact_log, O, "write impacts.csv"),
+      boolean("output", "energy_balance", &Scene::energy_balance, O, "track the energy balance (manifest indicator, energy.csv)"),
+      boolean("output", "compactness_log", &Scene::compactness_log, O, "write compactness.csv"),
+      real("output", "alpha_cum_interval_s", "s", 0.0, 10.0, true, &Scene::alpha_cum_interval_s, O, "time grid of alpha_cum.csv"),
+      text("render", "camera", {"side", "oblique", "axial"}, &Scene::camera, I, "view of stills and video frames"),
+      integer("render", "width_px", "px", 16, 8192, &Scene::width_px, I, "frame width", even_why),
+      integer("render", "height_px", "px", 16, 8192, &Scene::height_px, I, "frame height", even_why),
+      integer("render", "msaa_samples", "samples per pixel", 0, 16, &Scene::msaa_samples, I, "multisampling (0: off)"),
+      real("video", "frame_interval_s", "s", 0.0, 10.0, true, &Scene::frame_interval_s, V, "simulated time between frames"),
+      integer("video", "frame_rate_hz", "frames/s", 1, 240, &Scene::frame_rate_hz, V, "frame rate of the MP4"),
+      integer("video", "encoder_threads", "threads", 1, 64, &Scene::encoder_threads, V, "libx264 threads (fixed: the bytes depend on it)"),
+      integer("video", "crf", "-", 0, 51, &Scene::crf, V, "x264 constant rate factor"),
+      text("video", "preset", {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"},
+           &Scene::x264_preset, V, "x264 speed preset"),
+      times("output", "snapshot_times_s", &Scene::snapshot_times_s, O, "times of the VTK snapshots"),
+      times("output", "histogram_times_s", &Scene::histogram_times_s, O, "times of the x histograms"),
+  };
+}
+
+// The schema's rows in the manifest's order (which is also the order the hashes are taken in).
+const std::vector<KeyRow>& schema_rows() {
+  static const std::vector<KeyRow> rows = [] {
+    std::vector<KeyRow> all = mechanics_rows();
+    for (auto* part : {contact_rows, run_rows, output_rows}) {
+      auto more = part();
+      all.insert(all.end(), more.begin(), more.end());
+    }
+    return all;
+  }();
+  return rows;
 }
 
 void check_geometry(const Scene& s) {
@@ -475,10 +629,8 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
     r.find("", "base", &file);
     s.description = r.string("", "description", {}, false, "");
   }
-  // each group's checks across its keys may throw at once; the other groups are still read
-  for (auto* read : {read_vial_and_kinematics, read_charge_and_initial, read_contacts, read_integration_and_reaction,
-                     read_output_render_video})
-    r.collect([&] { return (read(r, s), 0); }, 0);
+  for (const KeyRow& k : schema_rows())  // each key's error is recorded, and the other keys are still read
+    if (k.read) k.read(r, s);
   r.collect([&] { return (r.reject_unknown(), 0); }, 0);
   if (!r.errors().empty()) {  // every error of the file at once, each with file:line
     std::string all;
@@ -558,94 +710,23 @@ std::string hash_double(double v) {
   o << v;
   return o.str();
 }
-std::vector<ResolvedParameter> parameters_as(const Scene& s, std::string (*d)(double));
+std::vector<ResolvedParameter> parameters_as(const Scene& s, Fmt d, bool mechanics_only = false);
 }  // namespace
 
 std::vector<ResolvedParameter> resolved_parameters(const Scene& s) { return parameters_as(s, format_double); }
 
 namespace {
-std::vector<ResolvedParameter> parameters_as(const Scene& s, std::string (*d)(double)) {
-  std::vector<ResolvedParameter> p = {
-      {"vial.radius_m", d(s.vial_radius_m), "m"},
-      {"vial.length_m", d(s.vial_length_m), "m"},
-      {"kinematics.frequency_hz", d(s.frequency_hz), "Hz"},
-      {"kinematics.theta0_rad", d(s.theta0_rad), "rad"},
-      {"kinematics.alpha0_rad", d(s.alpha0_rad), "rad"},
-      {"kinematics.arm_length_m", d(s.arm_length_m), "m"},
-      {"kinematics.phase_rad", d(s.phase_rad), "rad"},
-      {"kinematics.k_alpha", d(s.k_alpha), "-"},
-      {"kinematics.gravity_m_s2", d(s.gravity_m_s2[0]) + "," + d(s.gravity_m_s2[1]) + "," + d(s.gravity_m_s2[2]), "m/s^2"},
-      {"charge.particle_count", std::to_string(s.particle_count), "-"},
-      {"charge.particle_diameter_m", d(s.particle_diameter_m), "m"},
-      {"charge.particle_mass_kg", d(s.particle_mass_kg), "kg"},
-      {"charge.ball_diameter_m", d(s.ball_diameter_m), "m"},
-      {"charge.ball_mass_kg", d(s.ball_mass_kg), "kg"},
-      {"initial.lattice_spacing_m", d(s.lattice_spacing_m), "m"},
-      {"initial.block_x_min_m", d(s.block_x_min_m), "m"},
-      {"initial.block_radius_m", d(s.block_radius_m), "m"},
-      {"initial.ball_position_m", d(s.ball_position_m[0]) + "," + d(s.ball_position_m[1]) + "," + d(s.ball_position_m[2]), "m"},
-      {"initial.jitter_m", d(s.initial_jitter_m), "m"},
-      {"contacts.reading", s.reading, "-"},
-      {"contacts.contact_end", s.contact_end == ContactEnd::ZeroOverlap ? "zero_overlap" : "no_attraction", "-"},
-  };
-  for (int c = 0; c < kPairClassCount; ++c) {
-    std::string n = pair_class_name(static_cast<PairClass>(c));
-    p.push_back({"contacts." + n + ".set", s.pair_set_name[c], "-"});
-    p.push_back({"contacts." + n + ".kappa_kg_s2", d(s.pair[c].kappa_kg_s2), "kg/s^2"});
-    p.push_back({"contacts." + n + ".gamma_kg_s", d(s.pair[c].gamma_kg_s), "kg/s"});
-  }
-  std::vector<ResolvedParameter> rest = {
-      {"integration.dt_s", d(s.dt_s), "s"},
-      {"integration.wall_scheme", wall_scheme_name(s.wall_scheme), "-"},
-      {"integration.neighbour_skin_m", d(s.neighbour_skin_m), "m"},
-      {"integration.seed", std::to_string(s.seed), "-"},
-      {"integration.t_end_s", d(s.t_end_s), "s"},
-      {"reaction.enabled", s.reaction_enabled ? "true" : "false", "-"},
-      {"reaction.rate_constant_per_s", d(s.rate_constant_per_s), "1/s"},
-      {"reaction.avrami_exponent", d(s.avrami_exponent), "-"},
-      {"reaction.ignition_gap_m", d(s.ignition_gap_m), "m"},
-      {"reaction.alpha_min", d(s.alpha_min), "-"},
-      {"reaction.relaxation_periods", d(s.relaxation_periods), "swing periods"},
-      {"reaction.check_interval_steps", std::to_string(s.check_interval_steps), "steps"},
-      {"reaction.max_time_s", d(s.max_time_s), "s"},
-      {"output.histogram_bin_m", d(s.histogram_bin_m), "m"},
-      {"output.impact_gap_m", d(s.impact_gap_m), "m"},
-      {"output.impact_log", s.impact_log ? "true" : "false", "-"},
-      {"output.energy_balance", s.energy_balance ? "true" : "false", "-"},
-      {"output.compactness_log", s.compactness_log ? "true" : "false", "-"},
-      {"output.alpha_cum_interval_s", d(s.alpha_cum_interval_s), "s"},
-      {"render.camera", s.camera, "-"},
-      {"render.width_px", std::to_string(s.width_px), "px"},
-      {"render.height_px", std::to_string(s.height_px), "px"},
-      {"render.msaa_samples", std::to_string(s.msaa_samples), "samples per pixel"},
-      {"video.frame_interval_s", d(s.frame_interval_s), "s"},
-      {"video.frame_rate_hz", std::to_string(s.frame_rate_hz), "frames/s"},
-      {"video.encoder_threads", std::to_string(s.encoder_threads), "threads"},
-      {"video.crf", std::to_string(s.crf), "-"},
-      {"video.preset", s.x264_preset, "-"},
-  };
-  p.insert(p.end(), rest.begin(), rest.end());
-  auto list = [&](const std::vector<double>& v) {
-    std::string t;
-    for (double x : v) t += (t.empty() ? "" : ",") + d(x);
-    return t;
-  };
-  p.push_back({"output.snapshot_times_s", list(s.snapshot_times_s), "s"});
-  p.push_back({"output.histogram_times_s", list(s.histogram_times_s), "s"});
+std::vector<ResolvedParameter> parameters_as(const Scene& s, Fmt d, bool mechanics_only) {
+  std::vector<ResolvedParameter> p;
+  for (const KeyRow& k : schema_rows())
+    if (k.resolve && (!mechanics_only || k.effect == Effect::kMechanics)) k.resolve(s, d, p);
   return p;
 }
 }  // namespace
 
 std::string mechanical_input_hash(const Scene& s) {
   std::string text;
-  for (auto& p : parameters_as(s, hash_double)) {
-    bool mech = p.key.rfind("vial.", 0) == 0 || p.key.rfind("kinematics.", 0) == 0 ||
-                p.key.rfind("charge.", 0) == 0 || p.key.rfind("initial.", 0) == 0 ||
-                p.key.rfind("contacts.", 0) == 0 || p.key == "integration.dt_s" ||
-                p.key == "integration.wall_scheme" || p.key == "integration.seed" ||
-                p.key == "integration.neighbour_skin_m";
-    if (mech) text += p.key + "=" + p.value + "\n";
-  }
+  for (auto& p : parameters_as(s, hash_double, true)) text += p.key + "=" + p.value + "\n";
   return sha256_hex(text);
 }
 
@@ -653,6 +734,57 @@ std::string full_input_hash(const Scene& s) {
   std::string text;
   for (auto& p : parameters_as(s, hash_double)) text += p.key + "=" + p.value + "\n";
   return sha256_hex(text);
+}
+
+std::vector<SceneKeyDoc> scene_schema() {
+  const SceneText* base = find_embedded_scene("base");
+  const toml::table t = parse_toml(*base);
+  std::vector<SceneKeyDoc> docs = {
+      {"", "base", "text", "-", "an embedded scene (millviz list) or a file relative to this one", "", "all", "the scene this one inherits every key from"},
+      {"", "description", "text", "-", "any", node_text(*t.get("description")), "none", "free text"},
+  };
+  for (const KeyRow& k : schema_rows()) {
+    const toml::node* sec = t.at_path(k.section).node();
+    const toml::node* n = k.read && sec && sec->is_table() ? sec->as_table()->get(k.name) : nullptr;
+    docs.push_back({k.section, k.name, k.type, k.unit, k.range, n ? node_text(*n) : "", effect_name(k.effect), k.doc});
+  }
+  return docs;
+}
+
+std::string scene_schema_markdown() {
+  std::string md =
+      "# Scene keys\n\n"
+      "Generated by `millviz list --keys --markdown` from the schema in `scenes/scene.cpp` (the table that parsing, its error "
+      "messages, the manifest's parameters and the input hashes all use); test `scene_schema_doc` fails when this page is "
+      "stale. A scene is a TOML file; `base = \"run01\"` inherits every key of an embedded scene (or a file), and a key "
+      "given again replaces it. Every key must be known and every value inside its range: a message names the file, its "
+      "line, the key, the value and the accepted range. Default: the value in `scenes/base.toml`, which every embedded "
+      "scene inherits (runs 1-16 set the Table 1 values of [kinematics] frequency_hz and [reaction] over it). Effect: "
+      "what the key changes; keys of effect *mechanics* make up the mechanical input hash, so scenes that differ only in "
+      "the others share one trajectory (docs/outputs.md \"Trajectory cache, reaction replay and resumption\").\n";
+  // the rows by section, the sections in the order they first appear (the manifest's order puts two
+  // [output] keys last)
+  const std::vector<SceneKeyDoc> rows = scene_schema();
+  auto group_of = [](const SceneKeyDoc& k) { return k.section + (k.type == "(derived)" ? " derived" : ""); };
+  std::vector<std::string> groups;
+  for (const auto& k : rows)
+    if (std::find(groups.begin(), groups.end(), group_of(k)) == groups.end()) groups.push_back(group_of(k));
+  auto cell = [](std::string v) {
+    for (std::size_t i = 0; (i = v.find('|', i)) != std::string::npos; i += 2) v.replace(i, 1, "\\|");
+    return v;
+  };
+  for (const auto& g : groups) {
+    const SceneKeyDoc& first = *std::find_if(rows.begin(), rows.end(), [&](const SceneKeyDoc& k) { return group_of(k) == g; });
+    const std::string heading = first.section.empty()          ? std::string("Top level")
+                                : first.type == "(derived)" ? "Resolved from [" + first.section + "] (in the manifest; not keys)"
+                                                            : "[" + first.section + "]";
+    md += "\n## " + heading + "\n\n| key | type | unit | accepted | default | effect | meaning |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& k : rows)
+      if (group_of(k) == g)
+        md += "| `" + k.name + "` | " + k.type + " | " + cell(k.unit) + " | " + cell(k.range) + " | " +
+              (k.default_text.empty() ? std::string("–") : "`" + cell(k.default_text) + "`") + " | " + k.effect + " | " + cell(k.doc) + " |\n";
+  }
+  return md;
 }
 
 }  // namespace millviz

@@ -148,6 +148,17 @@ struct ResolvedParameter {
 };
 std::vector<ResolvedParameter> resolved_parameters(const Scene& s);
 
+// One key of the scene schema, for people: docs/scenes.md and `millviz list --keys`.
+struct SceneKeyDoc {
+  std::string section, name;  // TOML table ("" at the top level) and key
+  std::string type, unit, range;  // range: as error messages give it, or the accepted values
+  std::string default_text;   // its value in scenes/base.toml ("" for derived rows)
+  std::string effect;         // "mechanics", "run length", "reaction", "outputs", "images", "video"
+  std::string doc;
+};
+std::vector<SceneKeyDoc> scene_schema();
+std::string scene_schema_markdown();  // docs/scenes.md
+
 // Stable digest of the inputs that determine the mechanics (geometry, charge, contacts,
 // kinematics, dt, seed, initial state): equal for scenes that share a trajectory.
 std::string mechanical_input_hash(const Scene& s);

@@ -72,6 +72,38 @@ inline void apply(const Propagator& p, double& s, double& w) {
   w = w1;
 }
 
+// Advances (s, w) by the propagator p of the oscillator about its equilibrium s_eq [m].
+inline void advance_about(const Propagator& p, double s_eq, double& s, double& w) {
+  double u = s - s_eq;
+  apply(p, u, w);
+  s = u + s_eq;
+}
+
+// [s] the first root in (0, t_left] of the free motion s(t) = s + w t + f t^2 / 2, given s >= 0 > s(t_left):
+// exact for f = 0, else 60 bisections (the root is unique on a parabola arc here).
+double free_entry_time(double s, double w, double f, double t_left) {
+  if (f == 0.0) return s / (-w);
+  double lo = 0.0, hi = t_left;  // s(lo) >= 0 > s(hi)
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (s + w * mid + 0.5 * f * mid * mid >= 0.0 ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+// [s] the end within (0, t_left] of a contact that ends inside the interval: 60 bisections on the exact
+// solution from (s, w).
+double contact_exit_time(const WallLaw& L, double s_eq, double s, double w, double t_left) {
+  double lo = 0.0, hi = t_left;
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    double sm = s, wm = w;
+    advance_about(oscillator_propagator(L.omega0, L.zeta, mid), s_eq, sm, wm);
+    (in_contact(L, sm, wm) ? lo : hi) = mid;
+  }
+  return hi;
+}
+
 }  // namespace
 
 double wall_flow(const WallLaw& L, double tau, double& s, double& w, double f) {
@@ -82,25 +114,12 @@ double wall_flow(const WallLaw& L, double tau, double& s, double& w, double f) {
   double t_left = tau;
   const double s_eq = L.mass * f / L.kappa;
   bool contact = in_contact(L, s, w);
-  auto advance = [&](const Propagator& p, double& ss, double& ww) {
-    double u = ss - s_eq;
-    apply(p, u, ww);
-    ss = u + s_eq;
-  };
   for (int event = 0; event < 8 && t_left > 0.0; ++event) {
     if (!contact) {
       // free motion s(t) = s + w t + f t^2 / 2; entry at the first root in (0, t_left] when s >= 0
       const double s_end = s + w * t_left + 0.5 * f * t_left * t_left;
       if (s >= 0.0 && s_end < 0.0) {
-        double lo = 0.0, hi = t_left;  // s(lo) >= 0 > s(hi); the root is unique on a parabola arc here
-        if (f == 0.0) {
-          hi = s / (-w);
-        } else {
-          for (int it = 0; it < 60; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (s + w * mid + 0.5 * f * mid * mid >= 0.0 ? lo : hi) = mid;
-          }
-        }
+        const double hi = free_entry_time(s, w, f, t_left);
         w += f * hi;
         s = 0.0;
         t_left -= hi;
@@ -114,22 +133,16 @@ double wall_flow(const WallLaw& L, double tau, double& s, double& w, double f) {
     const double e0 = contact_energy(L, s, w), s0 = s;
     const Propagator p = (t_left == L.dt) ? L.full : oscillator_propagator(L.omega0, L.zeta, t_left);
     double s1 = s, w1 = w;
-    advance(p, s1, w1);
+    advance_about(p, s_eq, s1, w1);
     if (in_contact(L, s1, w1)) {
       s = s1;
       w = w1;
       dissipated += e0 - contact_energy(L, s, w) + L.mass * f * (s - s0);
       return dissipated;
     }
-    // The contact ends inside the interval: locate the end by bisection on the exact solution.
-    double lo = 0.0, hi = t_left;
-    for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      double sm = s, wm = w;
-      advance(oscillator_propagator(L.omega0, L.zeta, mid), sm, wm);
-      (in_contact(L, sm, wm) ? lo : hi) = mid;
-    }
-    advance(oscillator_propagator(L.omega0, L.zeta, hi), s, w);
+    // The contact ends inside the interval: its end from the exact solution.
+    const double hi = contact_exit_time(L, s_eq, s, w, t_left);
+    advance_about(oscillator_propagator(L.omega0, L.zeta, hi), s_eq, s, w);
     if (!L.no_attraction) s = std::max(s, 0.0);
     dissipated += e0 - 0.5 * L.mass * w * w + L.mass * f * (s - s0);  // the spring holds nothing once released
     t_left -= hi;

@@ -59,9 +59,19 @@ void ProximityRecorder::build() {
   // Candidate pairs: centre distance <= 2 r + d_max + skin (a relative 1e-9 above, for rounding) [m], from
   // a sweep of the grid; each body's position relative to the mean is kept. The old list's open pairs
   // (in range of a threshold at the previous step, or loaded from a checkpoint) keep their state.
-  const std::size_t K = d_.size();
   const double reach = (2 * r_ + d_.back() + skin_) * (1 + 1e-9), reach2 = reach * reach;  // [m], [m^2]
   for (int id = 0; id < n_; ++id) kx_[id] = px_[id] - shift_[0], ky_[id] = py_[id] - shift_[1], kz_[id] = pz_[id] - shift_[2];
+  const std::size_t no = index_open_pairs();
+  sort_bodies_by_cell();
+  const std::size_t carried = sweep(reach2);
+  if (carried < no) keep_jumped_pairs();
+  adopt_found_pairs();
+  built_ = true;
+  ++builds_;
+}
+
+std::size_t ProximityRecorder::index_open_pairs() {
+  const std::size_t K = d_.size();
   // The old list's open pairs, by body (both ends).
   const std::size_t P = ci_.size();
   std::vector<std::uint32_t>& open = open_scratch_;  // first collected without branches, then by body
@@ -83,12 +93,20 @@ void ProximityRecorder::build() {
     open_other_[open_fill_[i]] = j, open_pair_[open_fill_[i]++] = static_cast<std::int32_t>(p);
     open_other_[open_fill_[j]] = i, open_pair_[open_fill_[j]++] = static_cast<std::int32_t>(p);
   }
+  return no;
+}
+
+void ProximityRecorder::sort_bodies_by_cell() {
   // Bodies in cell order, their positions copied in that order.
   for (int id = 0; id < n_; ++id) cell_scratch_[id] = grid_.place(px_[id], py_[id], pz_[id]).cell;
   grid_.sort(cell_scratch_);
   const std::vector<int>& order = grid_.order();
   for (int k = 0; k < n_; ++k) sx_[k] = px_[order[k]], sy_[k] = py_[order[k]], sz_[k] = pz_[order[k]];
+}
+
+std::size_t ProximityRecorder::sweep(double reach2) {
   // The sweep: each pair once, found from the body that comes first in the cell order.
+  const std::vector<int>& order = grid_.order();
   found_.clear();
   std::size_t carried = 0;  // open pairs of the old list found again
   hits_.resize(static_cast<std::size_t>(n_));
@@ -129,15 +147,22 @@ void ProximityRecorder::build() {
       found_.push_back({std::min(a, b), std::max(a, b), was_open ? mark_pair_[b] : -1});
     }
   }
+  return carried;
+}
+
+void ProximityRecorder::keep_jumped_pairs() {
   // An open pair now beyond the reach (it jumped out of range within one step) stays until the band
   // check of this step closes its intervals. (Rare: looked for only when some open pair was not found.)
-  if (carried < no) {
-    carried_.assign(P, 0);
-    for (const Found& f : found_)
-      if (f.old >= 0) carried_[static_cast<std::size_t>(f.old)] = 1;
-    for (std::size_t q = 0; q < P; ++q)
-      if (k0_[q] != K && !carried_[q]) found_.push_back({ci_[q], cj_[q], static_cast<std::int32_t>(q)});
-  }
+  const std::size_t K = d_.size(), P = ci_.size();
+  carried_.assign(P, 0);
+  for (const Found& f : found_)
+    if (f.old >= 0) carried_[static_cast<std::size_t>(f.old)] = 1;
+  for (std::size_t q = 0; q < P; ++q)
+    if (k0_[q] != K && !carried_[q]) found_.push_back({ci_[q], cj_[q], static_cast<std::int32_t>(q)});
+}
+
+void ProximityRecorder::adopt_found_pairs() {
+  const std::size_t K = d_.size();
   // The new list, in the buffers of the one before it.
   const std::size_t Q = found_.size();
   next_i_.resize(Q), next_j_.resize(Q), next_k0_.resize(Q), next_start_.resize(Q * K);
@@ -153,8 +178,6 @@ void ProximityRecorder::build() {
     }
   }
   ci_.swap(next_i_), cj_.swap(next_j_), k0_.swap(next_k0_), start_.swap(next_start_);
-  built_ = true;
-  ++builds_;
 }
 
 void ProximityRecorder::check_pair(std::size_t p, long st) {
@@ -291,6 +314,44 @@ void ProximityRecorder::after_step(const Simulation& sim) {
   a.cv.notify_all();
 }
 
+bool ProximityRecorder::past_half_skin() const {
+  const double lim2 = 0.25 * skin_ * skin_;  // [m^2]
+  const double sx = shift_[0], sy = shift_[1], sz = shift_[2];
+  int past = 0;
+  for (int id = 0; id < n_; ++id) {
+    const double ex = px_[id] - sx - kx_[id], ey = py_[id] - sy - ky_[id], ez = pz_[id] - sz - kz_[id];
+    past |= !(ex * ex + ey * ey + ez * ez <= lim2);
+  }
+  return past != 0;
+}
+
+std::size_t ProximityRecorder::collect_due() {
+  // Every candidate pair against the band of its level; only pairs outside it are checked exactly (a
+  // first pass over plain arrays collects them into due_scratch_).
+  std::vector<std::uint32_t>& due = due_scratch_;
+  due.resize(ci_.size());
+  std::size_t nd = 0;
+  const std::size_t P = ci_.size();
+  const std::int32_t* __restrict ci = ci_.data();
+  const std::int32_t* __restrict cj = cj_.data();
+  const std::uint8_t* __restrict k0 = k0_.data();
+  const double* __restrict x = px_.data();
+  const double* __restrict y = py_.data();
+  const double* __restrict z = pz_.data();
+  const double* __restrict lo = band_lo_.data();
+  const double* __restrict hi = band_hi_.data();
+  std::uint32_t* __restrict out = due.data();
+  for (std::size_t p = 0; p < P; ++p) {
+    const int i = ci[p], j = cj[p];
+    const double ex = x[i] - x[j], ey = y[i] - y[j], ez = z[i] - z[j];
+    const double s2 = ex * ex + ey * ey + ez * ez;  // [m^2]
+    const int k = k0[p];
+    out[nd] = static_cast<std::uint32_t>(p);
+    nd += !(lo[k] < s2 && s2 < hi[k]);
+  }
+  return nd;
+}
+
 void ProximityRecorder::record(long st) {
   // The powder's mean position [m]: pair distances do not change under a common translation, and the
   // granular body travels between the bases as a whole, so the kept positions are relative to it.
@@ -308,47 +369,13 @@ void ProximityRecorder::record(long st) {
   if (!std::isfinite(shift_[0] + shift_[1] + shift_[2]))  // the engine stops on a non-finite state first
     throw std::runtime_error("proximity log: a position is not finite at step " + std::to_string(st));
   // The list is built again once a body is past half a skin from its kept position (relative to the mean).
-  bool again = !built_;
-  if (!again) {
-    const double lim2 = 0.25 * skin_ * skin_;  // [m^2]
-    const double sx = shift_[0], sy = shift_[1], sz = shift_[2];
-    int past = 0;
-    for (int id = 0; id < n_; ++id) {
-      const double ex = px_[id] - sx - kx_[id], ey = py_[id] - sy - ky_[id], ez = pz_[id] - sz - kz_[id];
-      past |= !(ex * ex + ey * ey + ez * ez <= lim2);
-    }
-    again = past != 0;
-  }
+  const bool again = !built_ || past_half_skin();
   lap(times_.mean_and_scan_s);
   if (again) build();
   lap(times_.build_s);
-  // Every candidate pair against the band of its level; only pairs outside it are checked exactly (a
-  // first pass over plain arrays collects them).
-  std::vector<std::uint32_t>& due = due_scratch_;
-  due.resize(ci_.size());
-  std::size_t nd = 0;
-  {
-    const std::size_t P = ci_.size();
-    const std::int32_t* __restrict ci = ci_.data();
-    const std::int32_t* __restrict cj = cj_.data();
-    const std::uint8_t* __restrict k0 = k0_.data();
-    const double* __restrict x = px_.data();
-    const double* __restrict y = py_.data();
-    const double* __restrict z = pz_.data();
-    const double* __restrict lo = band_lo_.data();
-    const double* __restrict hi = band_hi_.data();
-    std::uint32_t* __restrict out = due.data();
-    for (std::size_t p = 0; p < P; ++p) {
-      const int i = ci[p], j = cj[p];
-      const double ex = x[i] - x[j], ey = y[i] - y[j], ez = z[i] - z[j];
-      const double s2 = ex * ex + ey * ey + ez * ez;  // [m^2]
-      const int k = k0[p];
-      out[nd] = static_cast<std::uint32_t>(p);
-      nd += !(lo[k] < s2 && s2 < hi[k]);
-    }
-  }
+  const std::size_t nd = collect_due();
   lap(times_.band_s);
-  for (std::size_t q = 0; q < nd; ++q) check_pair(due[q], st);
+  for (std::size_t q = 0; q < nd; ++q) check_pair(due_scratch_[q], st);
   lap(times_.exact_s);
   times_.steps += timing_ ? 1 : 0;
 }

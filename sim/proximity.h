@@ -92,6 +92,16 @@ class ProximityRecorder {
   void drain() const;      // waits until every queued step is recorded; rethrows the thread's failure
   std::unique_ptr<Async> async_;
   void build();  // the candidate list from this step's positions, the open intervals carried over
+  // build()'s parts: the old list's open pairs by body (returns their count); the bodies in cell order;
+  // the sweep into found_ (returns the open pairs found again); open pairs beyond the reach kept; found_
+  // made the list
+  std::size_t index_open_pairs();
+  void sort_bodies_by_cell();
+  std::size_t sweep(double reach2);
+  void keep_jumped_pairs();
+  void adopt_found_pairs();
+  bool past_half_skin() const;  // a body past half a skin from its kept position (relative to the mean)
+  std::size_t collect_due();    // the pairs outside their level's band, into due_scratch_ (returns their count)
   void check_pair(std::size_t p, long step);  // exact check at `step`: intervals opened or closed
   std::vector<double> d_;
   double r_;

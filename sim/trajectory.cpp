@@ -205,12 +205,9 @@ void Trajectory::save(const fs::path& p) const {
   write_checked_file(p, kTrajectoryMagic, w.bytes());
 }
 
-std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& scene, int threads) {
-  const std::string data = read_checked_file(p, kTrajectoryMagic);
-  ByteReader r(data, p.string());
-  if (r.str() != mechanical_input_hash(scene)) r.fail("it belongs to other mechanical inputs");
-  // Every field is read and bounded first; the engine (and its cell grid) is built only for a file that
-  // parses to its end, so that a corrupt file costs no more than its size.
+namespace {
+// The trajectory file's parts (Trajectory::save writes them in this order), each read and bounded.
+TrajectoryNeeds read_needs(ByteReader& r) {
   TrajectoryNeeds n;
   n.energy = r.pod<std::uint8_t>() != 0;
   n.compactness = r.pod<std::uint8_t>() != 0;
@@ -219,10 +216,10 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
   n.frame_every = r.pod<long>();
   n.frame_steps = r.vec<long>();
   n.snapshot_steps = r.vec<long>();
-  const long step = r.pod<long>();
-  const auto state = r.vec<double>();
-  ImpactLog impacts(scene.impact_gap_m);
-  impacts.load(r);
+  return n;
+}
+
+std::vector<CandidateRecord> read_candidates(ByteReader& r) {
   std::vector<CandidateRecord> candidates;
   const auto nc = r.pod<std::uint64_t>();
   for (std::uint64_t k = 0; k < nc; ++k) {
@@ -230,12 +227,10 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
     c.step = r.pod<long>(), c.wall = r.pod<int>(), c.speed_m_s = r.pod<double>(), c.ids = r.vec<int>();
     candidates.push_back(std::move(c));
   }
-  const long prox_start = r.pod<long>();
-  std::unique_ptr<ProximityRecorder> prox;
-  if (prox_start >= 0) {
-    prox = ProximityRecorder::for_scene(n.thresholds_m, scene);
-    prox->load(r);
-  }
+  return candidates;
+}
+
+std::map<long, FrameRecord> read_frames(ByteReader& r) {
   std::map<long, FrameRecord> frames;
   const auto nf = r.pod<std::uint64_t>();
   for (std::uint64_t k = 0; k < nf; ++k) {
@@ -243,6 +238,10 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
     f.step = r.pod<long>(), f.xyz = r.vec<float>(), f.ball = r.pod<std::array<float, 3>>();
     frames[f.step] = std::move(f);
   }
+  return frames;
+}
+
+std::map<long, SnapshotRecord> read_snapshots(ByteReader& r) {
   std::map<long, SnapshotRecord> snapshots;
   const auto ns = r.pod<std::uint64_t>();
   for (std::uint64_t k = 0; k < ns; ++k) {
@@ -252,6 +251,30 @@ std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& sce
     s.ball_x = r.pod<Vec3>(), s.ball_v = r.pod<Vec3>();
     snapshots[s.step] = std::move(s);
   }
+  return snapshots;
+}
+}  // namespace
+
+std::unique_ptr<Trajectory> Trajectory::load(const fs::path& p, const Scene& scene, int threads) {
+  const std::string data = read_checked_file(p, kTrajectoryMagic);
+  ByteReader r(data, p.string());
+  if (r.str() != mechanical_input_hash(scene)) r.fail("it belongs to other mechanical inputs");
+  // Every field is read and bounded first; the engine (and its cell grid) is built only for a file that
+  // parses to its end, so that a corrupt file costs no more than its size.
+  const TrajectoryNeeds n = read_needs(r);
+  const long step = r.pod<long>();
+  const auto state = r.vec<double>();
+  ImpactLog impacts(scene.impact_gap_m);
+  impacts.load(r);
+  std::vector<CandidateRecord> candidates = read_candidates(r);
+  const long prox_start = r.pod<long>();
+  std::unique_ptr<ProximityRecorder> prox;
+  if (prox_start >= 0) {
+    prox = ProximityRecorder::for_scene(n.thresholds_m, scene);
+    prox->load(r);
+  }
+  std::map<long, FrameRecord> frames = read_frames(r);
+  std::map<long, SnapshotRecord> snapshots = read_snapshots(r);
   auto rows = r.vec<IndicatorRow>();
   if (!r.at_end()) r.fail("trailing data");
 

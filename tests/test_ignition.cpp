@@ -153,7 +153,9 @@ TEST(Ignition, NoneBeforeTheRelaxationTime) {
   ASSERT_LT(impacts.impacts().front().t_end_s, 0.05) << "the press must end before the relaxation time";
   EXPECT_TRUE(!r.ignited() || r.first_ignition().t_s >= 0.05)
       << "ignited at " << r.first_ignition().t_s << " s, before the relaxation time 0.05 s";
-  if (r.ignited()) EXPECT_GT(r.first_ignition().t_s, impacts.impacts().front().t_end_s) << "the press ignited";
+  if (r.ignited()) {
+    EXPECT_GT(r.first_ignition().t_s, impacts.impacts().front().t_end_s) << "the press ignited";
+  }
 }
 
 TEST(Seeds, ChangeTheTrajectoryAndRepeatIt) {

@@ -103,3 +103,25 @@ TEST(Scenes, UnknownSceneNameListsTheEmbeddedOnes) {
     EXPECT_NE(std::string(e.what()).find("run01"), std::string::npos) << e.what();
   }
 }
+
+// The schema (scenes/scene.h scene_schema): every key has its default in scenes/base.toml (which every
+// embedded scene inherits, so every key is given), and the keys of effect "mechanics" are those the
+// mechanical input hash covers: a change to one of them gives another trajectory, a change elsewhere not.
+TEST(SceneSchema, EveryKeyHasItsDefaultAndTheHashFollowsTheEffect) {
+  int keys = 0;
+  for (const auto& k : scene_schema()) {
+    if (k.section.empty() || k.type == "(derived)") continue;
+    ++keys;
+    EXPECT_FALSE(k.default_text.empty()) << "[" << k.section << "] " << k.name << " has no value in scenes/base.toml";
+  }
+  EXPECT_GE(keys, 60);
+  const Scene base = load_scene("run01");
+  auto over = [](const std::string& keys) { return parse_scene({"t/over.toml", "base = \"run01\"\n" + keys}); };
+  EXPECT_NE(mechanical_input_hash(over("[vial]\nradius_m = 0.02\n")), mechanical_input_hash(base));
+  EXPECT_NE(mechanical_input_hash(over("[contacts.literal]\nball_wall = \"particle\"\n[contacts]\nreading = \"literal\"\n")),
+            mechanical_input_hash(over("[contacts]\nreading = \"literal\"\n")));
+  EXPECT_NE(mechanical_input_hash(over("[integration]\nseed = 3\n")), mechanical_input_hash(base));
+  EXPECT_EQ(mechanical_input_hash(over("[reaction]\nalpha_min = 0.2\n")), mechanical_input_hash(base));
+  EXPECT_EQ(mechanical_input_hash(over("[render]\ncamera = \"axial\"\n[video]\ncrf = 20\n")), mechanical_input_hash(base));
+  EXPECT_NE(full_input_hash(over("[render]\ncamera = \"axial\"\n")), full_input_hash(base));
+}
