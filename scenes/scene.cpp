@@ -498,15 +498,15 @@ std::vector<KeyRow> mechanics_rows() {
   return {
       real("vial", "radius_m", "m", 1e-3, 1.0, true, &Scene::vial_radius_m, M, "inner radius of the cylindrical vial"),
       real("vial", "length_m", "m", 1e-3, 1.0, true, &Scene::vial_length_m, M, "inner length (bases at x = +-length/2)"),
-      real("kinematics", "frequency_hz", "Hz", 0.0, 100.0, true, &Scene::frequency_hz, M, "swing frequency nu"),
+      real("kinematics", "frequency_hz", "Hz", 0.0, 100.0, true, &Scene::frequency_hz, M, "swing frequency nu (Table 1: 11.6, 14.6, 21.6)"),
       real("kinematics", "theta0_deg", "deg", 0.0, 60.0, false, &Scene::theta0_rad, M, "vertical swing amplitude theta0 (manifest: in rad)",
            deg, "theta0_rad", "rad"),
       real("kinematics", "alpha0_deg", "deg", 0.0, 60.0, false, &Scene::alpha0_rad, M, "horizontal swing amplitude alpha0 (manifest: in rad)",
            deg, "alpha0_rad", "rad"),
       real("kinematics", "arm_length_m", "m", 0.0, 1.0, false, &Scene::arm_length_m, M, "fulcrum to vial centre L"),
-      real("kinematics", "phase_rad", "rad", -2 * kPi, 2 * kPi, false, &Scene::phase_rad, M, "phase phi of alpha(t)"),
-      real("kinematics", "k_alpha", "-", 0.0, 4.0, false, &Scene::k_alpha, M, "frequency ratio of alpha to theta"),
-      triple("kinematics", "gravity_m_s2", "m/s^2", -1e3, 1e3, &Scene::gravity_m_s2, M, "gravity in the inertial frame (0 = off)"),
+      real("kinematics", "phase_rad", "rad", -2 * kPi, 2 * kPi, false, &Scene::phase_rad, M, "phase phi of alpha(t) = alpha0 cos(k_alpha omega t + phi)"),
+      real("kinematics", "k_alpha", "-", 0.0, 4.0, false, &Scene::k_alpha, M, "frequency ratio k_alpha of alpha to theta"),
+      triple("kinematics", "gravity_m_s2", "m/s^2", -1e3, 1e3, &Scene::gravity_m_s2, M, "gravity in the inertial frame (the paper neglects it: 0)"),
       integer("charge", "particle_count", "-", 0, 200000, &Scene::particle_count, M, "powder particles"),
       real("charge", "particle_diameter_m", "m", 1e-6, 1e-2, false, &Scene::particle_diameter_m, M, "powder particle diameter"),
       real("charge", "particle_mass_kg", "kg", 1e-12, 1e-2, false, &Scene::particle_mass_kg, M, "powder particle mass"),
@@ -517,7 +517,7 @@ std::vector<KeyRow> mechanics_rows() {
       real("initial", "block_radius_m", "m", 0.0, 0.5, false, &Scene::block_radius_m, M, "radius of the disc that holds each layer"),
       triple("initial", "ball_position_m", "m", -0.5, 0.5, &Scene::ball_position_m, M, "initial ball centre (vial frame)"),
       real("initial", "jitter_m", "m", 0.0, 1e-4, false, &Scene::initial_jitter_m, M,
-           "each body's start displaced by up to this per axis, drawn with the seed"),
+           "each body's start displaced by a uniform offset up to this per axis, drawn with the seed (0: the bare lattice)"),
   };
 }
 
@@ -571,7 +571,7 @@ std::vector<KeyRow> output_rows() {
   const Effect O = Effect::kOutputs, I = Effect::kImages, V = Effect::kVideo;
   const char* even_why = "H.264 video frames with 4:2:0 chroma have even sizes, and stills share the video's size";
   return {
-      real("output", "histogram_bin_m", "m", 1e-6, 1.0, true, &Scene::histogram_bin_m, O, "bin width of the x histograms"),
+      real("output", "histogram_bin_m", "m", 1e-6, 1.0, true, &Scene::histogram_bin_m, O, "bin width of the x histograms (paper Figure 3)"),
       real("output", "impact_gap_m", "m", 0.0, 0.01, false, &Scene::impact_gap_m, O, "ball-wall surface gap that opens and closes an impact"),
       boolean("output", "impact_log", &Scene::impact_log, O, "write impacts.csv"),
       boolean("output", "energy_balance", &Scene::energy_balance, O, "track the energy balance (manifest indicator, energy.csv)"),
@@ -581,14 +581,14 @@ std::vector<KeyRow> output_rows() {
       integer("render", "width_px", "px", 16, 8192, &Scene::width_px, I, "frame width", even_why),
       integer("render", "height_px", "px", 16, 8192, &Scene::height_px, I, "frame height", even_why),
       integer("render", "msaa_samples", "samples per pixel", 0, 16, &Scene::msaa_samples, I, "multisampling (0: off)"),
-      real("video", "frame_interval_s", "s", 0.0, 10.0, true, &Scene::frame_interval_s, V, "simulated time between frames"),
+      real("video", "frame_interval_s", "s", 0.0, 10.0, true, &Scene::frame_interval_s, V, "simulated time between frames (68 frames per 14.6 Hz swing)"),
       integer("video", "frame_rate_hz", "frames/s", 1, 240, &Scene::frame_rate_hz, V, "frame rate of the MP4"),
       integer("video", "encoder_threads", "threads", 1, 64, &Scene::encoder_threads, V, "libx264 threads (fixed: the bytes depend on it)"),
       integer("video", "crf", "-", 0, 51, &Scene::crf, V, "x264 constant rate factor"),
       text("video", "preset", {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"},
-           &Scene::x264_preset, V, "x264 speed preset"),
+           &Scene::x264_preset, V, "x264 speed preset (docs/outputs.md \"Encoder preset\")"),
       times("output", "snapshot_times_s", &Scene::snapshot_times_s, O, "times of the VTK snapshots"),
-      times("output", "histogram_times_s", &Scene::histogram_times_s, O, "times of the x histograms"),
+      times("output", "histogram_times_s", &Scene::histogram_times_s, O, "times of the x histograms (the default: Figure 3's, in swing 3 at 14.6 Hz)"),
   };
 }
 
