@@ -11,6 +11,11 @@ endif()
 # Determinism: no fast-math, no FMA contraction (results must not depend on the compiler's fusing
 # choices), no -march=native (the binary's results must not depend on the build machine's CPU).
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
+# Position-independent code in every library, so that the Python module (python/, a shared object) links
+# them too; -fno-semantic-interposition keeps the inlining of a non-PIC build (the same arithmetic: no
+# fast-math, no contraction).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 
 # Fuzzing build (tests/fuzz/run.sh): clang with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer
 option(MILLVIZ_FUZZ "build the libFuzzer harnesses (clang only)" OFF)
@@ -47,6 +52,13 @@ add_subdirectory(render)
 add_subdirectory(figures)
 add_subdirectory(runs)
 add_subdirectory(app)
+# The system python3 (Debian's, for which python3-numpy, python3-pandas, python3-vtk9 ... install), also
+# when another python3 comes first on PATH
+find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH DOC "the system python3")
+if(NOT MILLVIZ_SYSTEM_PYTHON)
+  find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 REQUIRED)
+endif()
+add_subdirectory(python)
 add_subdirectory(tests)
 if(MILLVIZ_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -208,17 +208,30 @@ SnapshotFile read_vtk_snapshot(const fs::path& p) {
   for (long i = 0; i + 1 < n; ++i)
     for (int c = 0; c < 3; ++c) s.xyz.push_back(static_cast<float>(pts[3 * i + c]));
   for (int c = 0; c < 3; ++c) s.ball[c] = static_cast<float>(pts[3 * (n - 1) + c]);  // the ball is the last point
-  while (in >> w)
-    if (w == "alpha") break;
-  if (in) {
-    in >> w >> w >> w >> w;  // double 1 LOOKUP_TABLE default
-    for (long i = 0; i + 1 < n; ++i) {
-      double a;
-      in >> a;
-      s.alpha.push_back(static_cast<float>(a));
+  for (int c = 0; c < 3; ++c) s.ball_position_m[c] = pts[3 * (n - 1) + c];
+  pts.resize(3 * (n - 1));
+  s.positions_m = std::move(pts);
+  bool has_alpha = false;
+  while (in >> w) {  // the alpha scalars (when the run had the reaction), then the velocity vectors
+    if (w == "alpha") {
+      in >> w >> w >> w >> w;  // double 1 LOOKUP_TABLE default
+      for (long i = 0; i + 1 < n; ++i) {
+        double a;
+        in >> a;
+        s.alpha.push_back(static_cast<float>(a));
+      }
+      has_alpha = true;
+    } else if (w == "velocity") {
+      in >> w;  // double
+      s.velocities_m_s.resize(3 * (n - 1));
+      for (auto& v : s.velocities_m_s) in >> v;
+      break;
     }
   }
+  if (!has_alpha) s.alpha.clear();
   s.alpha.resize(n - 1, 0.0f);
+  if (s.velocities_m_s.size() != static_cast<std::size_t>(3 * (n - 1)) || in.fail())
+    throw std::runtime_error(p.string() + ": no complete velocity section");
   return s;
 }
 

@@ -53,6 +53,8 @@ struct SnapshotFile {
   double t_s = 0;
   std::vector<float> xyz, alpha;  // 3 per particle [m]; 1 per particle [-]
   std::array<float, 3> ball{};    // [m]
+  std::vector<double> positions_m, velocities_m_s;  // 3 per particle, as written (9 significant digits) [m], [m/s]
+  std::array<double, 3> ball_position_m{};         // [m]
 };
 SnapshotFile read_vtk_snapshot(const std::filesystem::path& p);
 
@@ -90,6 +92,7 @@ class CsvTable {
  public:
   CsvTable(std::filesystem::path path, std::vector<std::string> header, std::vector<std::vector<std::string>> rows);
   bool has(const std::string& column) const;
+  const std::vector<std::string>& header() const { return header_; }
   std::vector<double> column(const std::string& name) const;            // [the column's unit]
   std::vector<std::string> text_column(const std::string& name) const;
   std::size_t rows() const { return rows_.size(); }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "frames.h"
 #include "git_revision.h"
@@ -30,15 +31,18 @@ namespace {
 // runs (`command`), it names the run ("[4/16 run09]") and gives the whole command's ETA too.
 class Progress {
  public:
-  Progress(bool enabled, long total_steps, double dt, const CommandProgress* command)
-      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), command_(command), t0_(Clock::now()),
-        last_(t0_) {}
+  Progress(bool enabled, long total_steps, double dt, const CommandProgress* command,
+           std::function<void(double, double)> callback = {})
+      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), command_(command), callback_(std::move(callback)),
+        t0_(Clock::now()), last_(t0_) {}
   void update(long step) {
-    if (!on_) return;
+    if (!on_ && !callback_) return;
     if (first_ < 0) first_ = step, t0_ = Clock::now(), last_ = t0_;  // a run extending a cached trajectory starts there
     auto now = Clock::now();
     if (std::chrono::duration<double>(now - last_).count() < 0.5 && step < total_) return;
     last_ = now;
+    if (callback_) callback_(step * dt_, total_ * dt_);
+    if (!on_) return;
     const double el = seconds_since(t0_);
     const double rate = el > 0 ? (step - first_) / el : 0;
     const double eta = rate > 0 ? (total_ - step) / rate : -1;
@@ -66,6 +70,7 @@ class Progress {
   long total_, first_ = -1;
   double dt_;
   const CommandProgress* command_;
+  std::function<void(double, double)> callback_;
   Clock::time_point t0_, last_;
 };
 
@@ -108,6 +113,29 @@ long decide_end(const RunRequest& req, const RunPlan& p, const Trajectory& traj,
 
 }  // namespace
 
+
+ReplayedRun replay_run(const Trajectory& traj, const Scene& scene) {
+  RunPlan p;  // what plan_run decides of a run without stills or video, with nothing written
+  p.scene = scene;
+  p.with_reaction = true;
+  p.t_end_s = scene.max_time_s;
+  p.total_steps = std::lround(p.t_end_s / scene.dt_s);
+  p.params = ReactionParams::from(scene);
+  for (const auto& v : {steps_for_times(scene.snapshot_times_s, scene.dt_s), steps_for_times(scene.histogram_times_s, scene.dt_s)})
+    for (long st : v)
+      if (st <= p.total_steps) p.last_output_step = std::max(p.last_output_step, st);
+  Advance a;
+  a.replay = replay_reaction(traj, p.params, scene.dt_s, scene.seed, p.total_steps);
+  a.reaction_end = a.replay.end_step;
+  ReplayedRun r;
+  r.end_step = decide_end(RunRequest{}, p, traj, a);
+  const ReactionResult& rr = a.replay.result;
+  const bool all = rr.ignited_count() == scene.particle_count;
+  const long last = r.end_step >= 0 ? r.end_step : traj.steps();  // undecided: up to what is recorded
+  r.curve = alpha_cum_curve(rr, scene.alpha_cum_interval_s, all ? p.t_end_s : static_cast<double>(last) * scene.dt_s);
+  r.replay = std::move(a.replay);
+  return r;
+}
 
 RunPlan plan_run(const RunRequest& req) {
   RunPlan p;
@@ -172,7 +200,7 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
       if (it->first % p.frame_every == 0) video->push(it->second, rr);
     video_done = std::max(video_done, upto);
   };
-  Progress progress(req.progress, p.total_steps, p.scene.dt_s, req.command);
+  Progress progress(req.progress, p.total_steps, p.scene.dt_s, req.command, req.on_progress);
   const auto t0 = Clock::now();
   auto last_save = Clock::now();
   const long chunk = std::max(1L, std::lround(0.02 / p.scene.dt_s));

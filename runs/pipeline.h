@@ -46,6 +46,17 @@ struct RunPlan {
 // Validates the request (horizon, stability, output folders, --at times); throws SceneError/OutputError.
 RunPlan plan_run(const RunRequest& req);
 
+// A reaction replayed on a recorded trajectory as `millviz run` would replay it for `scene` (no stills, no
+// video): the replay, the step the run would end at (-1: the trajectory is too short to decide), and the
+// alpha_cum curve the run would write to alpha_cum.csv (when undecided, up to what is recorded). The
+// scene's d_ig must be one of the trajectory's proximity thresholds.
+struct ReplayedRun {
+  ReplayOutcome replay;
+  long end_step = -1;
+  AlphaCumCurve curve;
+};
+ReplayedRun replay_run(const Trajectory& traj, const Scene& scene);
+
 // How the mechanics advanced and where the run ends.
 struct Advance {
   long end = -1;           // the run's last step (outputs are cut there)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,8 @@ struct RunRequest {
   bool log_thread = false;         // record the proximity log on a thread of its own (commands of one process on a multi-core machine)
   bool engine_on_log_core = false;  // with log_thread: until the log starts, the engine also steps on the log's core (threads + 1)
   double inject_nonfinite_s = -1;  // tests: a particle's velocity becomes NaN at this time [s]
+  // about twice a second while the trajectory is extended: (simulated time [s], horizon [s]) (the Python module)
+  std::function<void(double, double)> on_progress;
 };
 
 // True when each of `processes` processes stepping `engine_threads` engine threads can also have a core

@@ -12,6 +12,7 @@ PACKAGES="
   libcairo2-dev fonts-dejavu-core
   libssl-dev
   python3 python3-vtk9 python3-numpy python3-websockets
+  python3-dev pybind11-dev python3-pybind11 python3-pandas python3-pytest python3-nbclient python3-ipykernel python3-nbformat python3-matplotlib
   chromium poppler-utils
   clang libclang-rt-14-dev libomp-dev
   slurm-wlm munge

@@ -55,6 +55,10 @@ set_tests_properties(stiff_suite PROPERTIES LABELS stiff)
 # The dependency direction of ARCHITECTURE.md: each folder includes only what it may
 add_test(NAME architecture_includes COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(architecture_includes PROPERTIES LABELS unit)
+# The Python module (python/, docs/python.md) against the CLI's outputs, with pytest (Debian's python3-pytest)
+add_test(NAME python_module COMMAND ${MILLVIZ_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(python_module PROPERTIES LABELS unit TIMEOUT ${MILLVIZ_TIMEOUT_300}
+  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MILLVIZ_BIN=$<TARGET_FILE:millviz>;MILLVIZ_PY_SCRATCH=${CMAKE_CURRENT_BINARY_DIR}/python_scratch")
 # docs/scenes.md is what the scene schema generates (millviz list --keys --markdown)
 add_test(NAME scene_schema_doc COMMAND sh -c "\"$0\" list --keys --markdown | diff -u \"$1\" -" $<TARGET_FILE:millviz> ${CMAKE_SOURCE_DIR}/docs/scenes.md)
 set_tests_properties(scene_schema_doc PROPERTIES LABELS unit)
@@ -95,10 +99,6 @@ set_tests_properties(cli_cluster PROPERTIES LABELS cluster TIMEOUT ${MILLVIZ_TIM
 
 # The snapshots and snapshots.pvd of a small real run read with VTK's own readers (vtkPolyDataReader,
 # vtkXMLPolyDataReader), from Debian's python3-vtk9, which installs for the system's python3.
-find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH DOC "the system python3, for which Debian installs python3-vtk9 and python3-websockets")
-if(NOT MILLVIZ_SYSTEM_PYTHON)
-  find_program(MILLVIZ_SYSTEM_PYTHON NAMES python3 REQUIRED)
-endif()
 add_test(NAME vtk_snapshots COMMAND ${MILLVIZ_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_snapshots.py $<TARGET_FILE:millviz>
                                     ${CMAKE_CURRENT_BINARY_DIR}/vtk_scratch)
 set_tests_properties(vtk_snapshots PROPERTIES LABELS unit TIMEOUT ${MILLVIZ_TIMEOUT_300})
