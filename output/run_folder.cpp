@@ -235,19 +235,26 @@ SnapshotFile read_vtk_snapshot(const fs::path& p) {
   return s;
 }
 
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> r(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') r.back() += '"', ++i;
+    else if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) r.emplace_back();
+    else r.back() += c;
+  }
+  return r;
+}
+
 std::vector<std::vector<std::string>> read_csv_rows(const fs::path& p) {
   std::ifstream in(p);
   if (!in) throw std::runtime_error(p.string() + ": missing (the run did not write it)");
   std::vector<std::vector<std::string>> rows;
   std::string line;
   std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> r;
-    std::string cell;
-    std::istringstream ls(line);
-    while (std::getline(ls, cell, ',')) r.push_back(cell);
-    rows.push_back(r);
-  }
+  while (std::getline(in, line)) rows.push_back(split_csv_line(line));
   return rows;
 }
 

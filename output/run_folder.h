@@ -83,7 +83,10 @@ struct RunData {
   bool has_snapshot(long step) const;
 };
 RunData load_run(const std::string& name, const std::filesystem::path& dir);
-// The rows of a run folder's CSV file after its header, split at commas; throws naming a missing file.
+// One line of a millviz CSV file split at its commas; a field in double quotes may hold commas ("" is a
+// quote), as table1.csv's trajectory and end_reason do.
+std::vector<std::string> split_csv_line(const std::string& line);
+// The rows of a run folder's CSV file after its header, split by split_csv_line; throws naming a missing file.
 std::vector<std::vector<std::string>> read_csv_rows(const std::filesystem::path& p);
 
 // A CSV file of a run folder read by its header's column names (a missing column or a value that is not

@@ -184,27 +184,6 @@ class Markdown {
   int shift_;
 };
 
-// The rows of a CSV file after its header; fields in double quotes may hold commas ("" is a quote).
-std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
-  std::istringstream in(read_file(p));
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> r(1);
-    bool quoted = false;
-    for (std::size_t i = 0; i < line.size(); ++i) {
-      const char c = line[i];
-      if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') r.back() += '"', ++i;
-      else if (c == '"') quoted = !quoted;
-      else if (c == ',' && !quoted) r.emplace_back();
-      else r.back() += c;
-    }
-    rows.push_back(std::move(r));
-  }
-  return rows;
-}
-
 nlohmann::json read_json(const fs::path& p) {
   try {
     return nlohmann::json::parse(read_file(p));
@@ -261,9 +240,9 @@ class Report {
       body_ << "</section>\n";
       return;
     }
-    const auto rows = csv_rows(csv);
+    const CsvTable t = read_csv_table(csv);  // by its header's column names (output/run_folder.h)
     body_ << "<p>From <a href=\"" << esc(url(csv, dir_)) << "\">table1.csv</a>: the sixteen runs of the paper's Table 1, "
-             "seed 1 (times [s] at which alpha_cum reaches 0.1, 0.5, 0.9; – where it does not).</p>\n"
+             "with the embedded scenes' seed (times [s] at which alpha_cum reaches 0.1, 0.5, 0.9; – where it does not).</p>\n"
              "<div class=\"scroll\"><table id=\"t1\">\n<tr><th>run</th><th>ν [Hz]</th><th>k [1/s]</th><th>d<sub>ig</sub> [m]</th>"
              "<th>α<sub>min</sub></th><th>t(α<sub>cum</sub> = 0.1) [s]</th><th>t(0.5) [s]</th><th>t(0.9) [s]</th>"
              "<th>final α<sub>cum</sub></th><th>ignited</th><th>wall [s]</th><th>trajectory</th><th>end</th></tr>\n";
@@ -273,26 +252,29 @@ class Report {
       std::snprintf(b, sizeof b, f, std::stod(v));
       return std::string(b);
     };
-    for (const auto& r : rows) {
-      if (r.size() < 13) continue;
-      const fs::path m = out_ / r[0] / run_files::kManifest;
-      const std::string run = fs::exists(m) ? "<a href=\"" + esc(url(m, dir_)) + "\">" + esc(r[0]) + "</a>" : esc(r[0]);
-      body_ << "<tr><td>" << run << "</td><td>" << esc(r[1]) << "</td><td>" << esc(r[2]) << "</td><td>" << esc(num(r[3], "%.0e"))
-            << "</td><td>" << esc(r[4]) << "</td><td>" << num(r[5], "%.4f") << "</td><td>" << num(r[6], "%.4f") << "</td><td>"
-            << num(r[7], "%.4f") << "</td><td>" << num(r[8], "%.4f") << "</td><td>" << esc(r[9]) << "</td><td>"
-            << num(r[10], "%.1f") << "</td><td>" << esc(r[11]) << "</td><td class=\"small\">" << esc(r[12])
-            << "</td></tr>\n";
+    const char* names[] = {"run", "nu_hz", "k_per_s", "d_ig_m", "alpha_min", "t_alpha_cum_0.1_s", "t_alpha_cum_0.5_s",
+                           "t_alpha_cum_0.9_s", "alpha_cum_final", "ignited", "wall_time_s", "trajectory", "end_reason"};
+    std::vector<std::vector<std::string>> col;
+    for (const char* n : names) col.push_back(t.text_column(n));
+    for (std::size_t k = 0; k < t.rows(); ++k) {
+      auto c = [&](int i) { return col[static_cast<std::size_t>(i)][k]; };
+      const fs::path m = out_ / c(0) / run_files::kManifest;
+      const std::string run = fs::exists(m) ? "<a href=\"" + esc(url(m, dir_)) + "\">" + esc(c(0)) + "</a>" : esc(c(0));
+      body_ << "<tr><td>" << run << "</td><td>" << esc(c(1)) << "</td><td>" << esc(c(2)) << "</td><td>" << esc(num(c(3), "%.0e"))
+            << "</td><td>" << esc(c(4)) << "</td><td>" << num(c(5), "%.4f") << "</td><td>" << num(c(6), "%.4f") << "</td><td>"
+            << num(c(7), "%.4f") << "</td><td>" << num(c(8), "%.4f") << "</td><td>" << esc(c(9)) << "</td><td>"
+            << num(c(10), "%.1f") << "</td><td>" << esc(c(11)) << "</td><td class=\"small\">" << esc(c(12)) << "</td></tr>\n";
     }
     body_ << "</table></div>\n</section>\n";
   }
 
-  // Figures 2-6 of seed 1 (figures/), then the figures over seeds (figures/seeds-<reading>/) if any.
+  // Figures 2-6 of one seed (figures/), then the figures over seeds (figures/seeds-<reading>/) if any.
   void figures() {
     body_ << "<section id=\"figures\"><h2>Figures 2–6</h2>\n";
     const fs::path fdir = out_ / "figures";
     const auto captions = figure_captions(fdir / "index.md");
     if (fs::exists(fdir / "index.md"))
-      body_ << "<p>From <a href=\"" << esc(url(fdir / "index.md", dir_)) << "\">figures/index.md</a> (seed 1).</p>\n";
+      body_ << "<p>From <a href=\"" << esc(url(fdir / "index.md", dir_)) << "\">figures/index.md</a> (the embedded scenes' seed; index.md \"Seeds\" names any other drawn).</p>\n";
     for (const auto& recipe : figure_recipes()) {
       const int n = recipe.number;
       const std::string stem = "fig" + std::to_string(n);
