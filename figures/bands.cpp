@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "constants.h"
 #include "figures.h"
 #include "io.h"
 #include "jmak.h"
@@ -22,7 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using Seeds = std::vector<RunData>;
 
 double q(const std::vector<double>& v, double p) { return quantile(v, p); }

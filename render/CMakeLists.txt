@@ -15,6 +15,9 @@ else()
 endif()
 add_library(millviz_render STATIC colormap.cpp gl_context.cpp renderer.cpp image.cpp ${video_source})
 target_include_directories(millviz_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# never merged into a unity build (the sanitized build's, tests/sanitize/run.sh): renderer.cpp calls GL
+# through the context's entry points (gl_api.h), which the GL headers of its neighbours would shadow
+set_target_properties(millviz_render PROPERTIES UNITY_BUILD OFF)
 target_include_directories(millviz_render PRIVATE ${OSMESA_INCLUDE_DIRS} ${EGL_INCLUDE_DIRS})
 target_link_libraries(millviz_render PUBLIC millviz_util PkgConfig::STB PRIVATE glm::glm ${CMAKE_DL_LIBS})
 if(LIBAV_FOUND)

@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using StudyClock = std::chrono::steady_clock;
 
 struct Sample {
   std::string scheme;
@@ -116,7 +116,7 @@ Sample run_sample(const Study& st, const std::string& scheme, double dt, double 
     }
   }
   if (smp.status != "ok") return smp;
-  const auto w0 = Clock::now();
+  const auto w0 = StudyClock::now();
   Simulation sim(s, opt);
   sim.load_state(std::lround(t0 / dt), state0, std::lround(t0 / base.dt_s));
   ImpactLog impacts(s.impact_gap_m);
@@ -134,7 +134,7 @@ Sample run_sample(const Study& st, const std::string& scheme, double dt, double 
   // alpha_cum(t) depends only on the ignitions up to t, so the grid is taken from the final result
   const ReactionResult res = reaction.result();
   for (int k = 0; k < ng && t0 + k * grid <= sim.time_s() + 0.5 * dt; ++k) smp.ac.push_back(res.alpha_cum(t0 + k * grid));
-  smp.wall_s = std::chrono::duration<double>(Clock::now() - w0).count();
+  smp.wall_s = std::chrono::duration<double>(StudyClock::now() - w0).count();
   int n = 0;
   double sp = 0;
   for (const auto& im : impacts.impacts())

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "constants.h"
 #include "ensemble.h"
 #include "io.h"
 #include "jmak.h"
@@ -21,8 +22,6 @@ namespace millviz {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string cell(double v) { return std::isfinite(v) ? fmt(v) : std::string(); }
 

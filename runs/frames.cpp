@@ -16,8 +16,8 @@ namespace millviz {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+using FrameClock = std::chrono::steady_clock;
+double ms_since(FrameClock::time_point t0) { return std::chrono::duration<double, std::milli>(FrameClock::now() - t0).count(); }
 
 RenderSettings render_settings(const Scene& s) {
   RenderSettings r;
@@ -106,10 +106,10 @@ void VideoPipe::work() {
         queue_.pop_front();
       }
       cv_.notify_all();
-      auto t0 = Clock::now();
+      auto t0 = FrameClock::now();
       r.render_into(job->frame, px);
       render_ms_ += ms_since(t0);
-      t0 = Clock::now();
+      t0 = FrameClock::now();
       writer_->add_frame(px);
       encode_ms_ += ms_since(t0);
       ++frames_;
@@ -129,7 +129,7 @@ DrawTimes VideoPipe::finish() {
   cv_.notify_all();
   thread_.join();
   if (failure_) std::rethrow_exception(failure_);
-  const auto t0 = Clock::now();
+  const auto t0 = FrameClock::now();
   writer_->finish();
   encode_ms_ += ms_since(t0);
   DrawTimes t;
@@ -151,11 +151,11 @@ std::vector<std::string> write_stills(const Scene& s, const std::vector<FrameRec
   std::vector<std::string> names;
   double render_ms = 0, png_ms = 0;
   for (const auto& f : frames) {
-    auto t0 = Clock::now();
+    auto t0 = FrameClock::now();
     Image img{s.width_px, s.height_px, r.render(frame_data(s, f, reaction))};
     render_ms += ms_since(t0);
     const std::string name = run_files::still(static_cast<double>(f.step) * s.dt_s);
-    t0 = Clock::now();
+    t0 = FrameClock::now();
     write_png(dir / name, img);
     png_ms += ms_since(t0);
     names.push_back(name);

@@ -10,9 +10,6 @@
 
 namespace millviz {
 
-namespace {
-constexpr double kNever = std::numeric_limits<double>::infinity();
-}
 
 ReactionParams ReactionParams::from(const Scene& s) {
   ReactionParams p;

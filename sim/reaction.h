@@ -17,6 +17,8 @@
 
 namespace millviz {
 
+inline constexpr double kNever = std::numeric_limits<double>::infinity();  // [s] ignition time of a particle that never ignites
+
 struct ReactionParams {
   double k_per_s = 684.5, n = 1.649;
   double d_ig_m = 7e-4;      // surface gap

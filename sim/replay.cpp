@@ -13,9 +13,6 @@
 
 namespace millviz {
 
-namespace {
-constexpr double kNever = std::numeric_limits<double>::infinity();
-}
 
 namespace {
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "constants.h"
 #include "claims.h"
 #include "contact.h"
 #include "measures.h"
@@ -15,8 +16,6 @@
 
 namespace millviz {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A ball bouncing between the bases with one rebound on each base per arrival: per swing (T = 1 s) it
 // arrives at base- and base+ once each, and rebounds once on base+ (a second, slower contact).

@@ -2,6 +2,7 @@
 // stand, the definitions (primary first) and the rule. Intervals over seeds are the 2.5 and 97.5 %
 // empirical quantiles (type 7) of the seeds' values: the spread of single realisations, of which a paper
 // run is one draw.
+#include "constants.h"
 #include "claims.h"
 
 #include <algorithm>
@@ -25,8 +26,6 @@ namespace millviz {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double opt(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN; }
 

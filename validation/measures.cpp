@@ -1,3 +1,4 @@
+#include "constants.h"
 #include "measures.h"
 
 #include <algorithm>
@@ -7,10 +8,6 @@
 #include "stats.h"
 
 namespace millviz {
-
-namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-}
 
 bool is_main_impact(const WallImpact& im, double t_from_s, double v_min_m_s) {
   return is_base(im.wall) && im.t_s >= t_from_s && im.speed_in_m_s >= v_min_m_s;
