@@ -18,14 +18,21 @@
 #   Proximity.SameIntervals*         the proximity log against a brute-force search (every CLI run with
 #                                    the reaction on writes the log, `millviz run` on its own thread;
 #                                    only: skins other than the default, a 4-deep queue)
-# The build has line tables only (-g1: file and line in every report, half the compile time of -g) and
-# only the targets the tests run (no benchmarks). Timeouts are scaled for the sanitizers' slowdown in
+#   python_module                    not built here: an ASan-instrumented extension needs ASan preloaded
+#                                    into Python. The C++ it calls (the readers, run_scene, replay_run)
+#                                    runs under both sanitizers in the CLI tests and Replay.*; only: the
+#                                    pybind11 glue (python/millviz_module.cpp)
+# The build has line tables only (-g1: file and line in every report, half the compile time of -g), is a
+# unity build (8 sources per translation unit: the heavy headers, nlohmann/json and toml++ above all, are
+# parsed and their templates compiled once per batch rather than once per file; render/ is left out of
+# it) and has only the targets the tests run (no benchmarks, no Python module). Timeouts are scaled for the sanitizers' slowdown in
 # tests/CMakeLists.txt (MILLVIZ_TIMEOUT_SCALE).
 # Usage: run.sh <source folder> <build folder>
 set -eu
 src=$1; build=$2
 here=$(cd "$(dirname "$0")" && pwd)
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8 \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DMILLVIZ_SANITIZE=ON > "$build.configure.log" 2>&1 \
   || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target millviz millviz_unit_tests millviz_image_tests millviz_report_fixture > "$build.build.log" 2>&1 || { tail -30 "$build.build.log"; exit 1; }
@@ -33,4 +40,4 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:dete
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -LE 'sanitize|fuzz' \
-  -E '^(NoEscape[.]|Determinism[.]OneAndTwoThreads|Replay[.]IdenticalToOnline|Proximity[.]SameIntervals)'
+  -E '^(NoEscape[.]|Determinism[.]OneAndTwoThreads|Replay[.]IdenticalToOnline|Proximity[.]SameIntervals|python_module$)'
