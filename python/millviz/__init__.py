@@ -14,7 +14,7 @@ SceneError = _millviz.SceneError
 CorruptFileError = _millviz.CorruptFileError
 UnstableSchemeError = _millviz.UnstableSchemeError
 
-# The CSV files of a run folder, by the attribute of Run that holds each (docs/outputs.md "Output files").
+# The CSV files of a run folder, by the attribute of Run that holds each (docs/outputs.md "Output files (`out/<scene>/`)").
 RUN_TABLES = {
     "alpha_cum": "alpha_cum.csv",
     "ignition": "ignition.csv",
