@@ -3,6 +3,7 @@
 
 #include "cache.h"
 #include "check.h"
+#include "compare.h"
 #include "cli.h"
 #include "report.h"
 #include "studies.h"
@@ -66,6 +67,20 @@ void add_bench(CLI::App& app, Commands& out) {
   out.push_back({c, [f] { return bench_command(*f); }});
 }
 
+void add_compare(CLI::App& app, Commands& out) {
+  struct Flags {
+    std::string a, b, out;
+    double alpha = 0.05;
+  };
+  auto f = std::make_shared<Flags>();
+  auto* c = app.add_subcommand("compare", "whether two ensembles differ beyond the seeds' spread (Mann-Whitney, Holm); exit 1 if any quantity does");
+  c->add_option("a", f->a, "the first ensemble folder (ensemble_runs.csv, claims.json)")->required();
+  c->add_option("b", f->b, "the second ensemble folder")->required();
+  c->add_option("--out", f->out, "also write compare.md and compare.csv into this folder");
+  c->add_option("--alpha", f->alpha, "family-wise error rate of Holm's procedure (default 0.05)")->check(CLI::Range(1e-6, 0.5));
+  out.push_back({c, [f] { return compare_command(CompareRequest{f->a, f->b, f->out, f->alpha}); }});
+}
+
 void add_report_cache(CLI::App& app, Commands& out) {
   auto report_out = std::make_shared<std::string>();
   auto* r = app.add_subcommand("report", "an HTML page over the outputs folder: DIR/report/index.html (offline)");
@@ -91,6 +106,7 @@ void add_tool_commands(CLI::App& app, Commands& out) {
   add_convergence(app, out);
   add_check_list(app, out);
   add_bench(app, out);
+  add_compare(app, out);
   add_report_cache(app, out);
 }
 

@@ -4,7 +4,7 @@
 # statistics), the cache commands, the HTML report, and the studies of the engine (convergence, bench).
 add_library(millviz_runs STATIC run.cpp pipeline.cpp trajectory_store.cpp batch.cpp table1.cpp figure_set.cpp check.cpp
                                 bench.cpp ensemble.cpp ensemble_plan.cpp slurm.cpp ensemble_stats.cpp frames.cpp
-                                convergence.cpp progress.cpp report.cpp cache.cpp)
+                                convergence.cpp progress.cpp report.cpp cache.cpp compare.cpp)
 target_include_directories(millviz_runs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(millviz_runs PUBLIC millviz_figures millviz_validation millviz_output millviz_sim millviz_render
                                           millviz_scenes millviz_util PRIVATE nlohmann_json::nlohmann_json)

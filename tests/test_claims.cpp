@@ -197,5 +197,41 @@ TEST(Claims, TypicalSeedIsNearestTheMedians) {
   EXPECT_EQ(typical_seed(rs, rs.front().reading), 2);
 }
 
+// millviz compare's test (util/stats.h) on hand-worked samples. Exact: a = {1, 2, 3, 4} below b = {5, 6, 7, 8}
+// is the most extreme of the C(8, 4) = 70 splits on either side, p = 2/70. Ties: a = {1, 2}, b = {2, 3} have
+// mid-ranks 1, 2.5 | 2.5, 4; of the 6 splits, 4 lie as far from the mean rank sum 5 as 3.5 does: p = 2/3,
+// U = 0.5. Normal approximation: a = 0..19, b = 10..29 (40 values, 10 pairs tied): U = 50, variance
+// 20 * 20 / 12 * (41 - 60 / 1560) = 1365.38..., z = (150 - 0.5) / sqrt(var), p = erfc(z / sqrt 2) = 5.2125e-05
+// (worked in Python's math module, not with this code).
+TEST(Compare, MannWhitneyOnHandWorkedSamples) {
+  const MannWhitney t = mann_whitney({1, 2, 3, 4}, {5, 6, 7, 8});
+  EXPECT_TRUE(t.exact);
+  EXPECT_DOUBLE_EQ(t.u, 0);
+  EXPECT_NEAR(t.p, 2.0 / 70, 1e-12);
+  const MannWhitney tied = mann_whitney({1, 2}, {2, 3});
+  EXPECT_DOUBLE_EQ(tied.u, 0.5);
+  EXPECT_NEAR(tied.p, 2.0 / 3, 1e-12);
+  std::vector<double> a, b;
+  for (int i = 0; i < 20; ++i) a.push_back(i), b.push_back(i + 10);
+  const MannWhitney big = mann_whitney(a, b);
+  EXPECT_FALSE(big.exact);
+  EXPECT_DOUBLE_EQ(big.u, 50);
+  EXPECT_NEAR(big.p, 5.212549620603763e-05, 1e-15);
+  // "not reached" (+inf) ranks above every reached value; NaN is dropped; identical samples give p = 1
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_NEAR(mann_whitney({inf, inf, inf, inf}, {1, 2, 3, 4}).p, 2.0 / 70, 1e-12);
+  EXPECT_EQ(mann_whitney({1, kNaN, 2}, {3, 4}).n_a, 2);
+  EXPECT_EQ(mann_whitney({0.2, 0.2, 0.2}, {0.2, 0.2}).p, 1.0);
+  EXPECT_EQ(mann_whitney({}, {1.0}).p, 1.0);
+}
+
+// Holm (1979) at 0.05 over p = 0.01, 0.04, 0.03, 0.005: 0.005 <= 0.05/4 and 0.01 <= 0.05/3 are rejected;
+// 0.03 > 0.05/2 stops the procedure, so 0.04 is not, although 0.04 < 0.05.
+TEST(Compare, HolmStepsDownAndStopsAtTheFirstAcceptance) {
+  const auto r = holm_reject({0.01, 0.04, 0.03, 0.005}, 0.05);
+  EXPECT_EQ(r, (std::vector<bool>{true, false, false, true}));
+  EXPECT_EQ(holm_reject({}, 0.05), std::vector<bool>{});
+}
+
 }  // namespace
 }  // namespace millviz

@@ -76,11 +76,17 @@ namespace {
 // The seeds of one reading: run name -> seed -> record.
 using Runs = std::map<std::string, std::map<int, const RunRecord*>>;
 
-using Stat = SeedInterval;
+// The median and interval over seeds, with the sample they are taken over.
+struct Stat : SeedInterval {
+  std::vector<double> values;  // per seed (NaN dropped; +inf: not reached)
+};
 // The claims' intervals need two seeds: with one, the value and no interval.
 Stat stat(const std::vector<double>& v) {
-  Stat s = seed_interval(v);
+  Stat s;
+  static_cast<SeedInterval&>(s) = seed_interval(v);
   if (s.n < 2) s.lo = s.hi = kNaN;
+  for (double x : v)
+    if (!std::isnan(x)) s.values.push_back(x);
   return s;
 }
 
@@ -93,7 +99,7 @@ std::string with_interval(const Stat& s, const char* num, double scale = 1) {
 }
 
 ClaimValue value_of(const std::string& definition, bool primary, const Stat& s, std::string text, std::string verdict) {
-  return {definition, primary, s.median, s.lo, s.hi, s.n, std::move(text), std::move(verdict)};
+  return {definition, primary, s.median, s.lo, s.hi, s.n, std::move(text), std::move(verdict), s.values};
 }
 
 // "about X": within 10 % of X.
@@ -239,6 +245,7 @@ Stat t05_stat(const Runs& runs, const std::string& run, bool from_ignition, bool
   };
   s.median = q(0.5);
   if (t.size() > 1) s.lo = q(0.025), s.hi = q(0.975);
+  s.values = t;
   return s;
 }
 
@@ -592,6 +599,18 @@ std::string claims_markdown(const std::vector<ClaimRow>& rows) {
 namespace {
 nlohmann::json num_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 double get_num(const nlohmann::json& j, const char* k) { return j.contains(k) && j[k].is_number() ? j[k].get<double>() : kNaN; }
+// Per-seed samples: +inf (not reached) as null.
+nlohmann::json samples_json(const std::vector<double>& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (double x : v) a.push_back(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr));
+  return a;
+}
+std::vector<double> samples_of(const nlohmann::json& v) {
+  std::vector<double> out;
+  if (v.contains("samples"))
+    for (const auto& x : v["samples"]) out.push_back(x.is_number() ? x.get<double>() : std::numeric_limits<double>::infinity());
+  return out;
+}
 }  // namespace
 
 std::string claims_json(const std::vector<ClaimRow>& rows) {
@@ -602,7 +621,8 @@ std::string claims_json(const std::vector<ClaimRow>& rows) {
     j["note"] = r.note;
     for (const auto& v : r.values)
       j["values"].push_back({{"definition", v.definition}, {"primary", v.primary}, {"value", num_or_null(v.value)},
-                             {"lo", num_or_null(v.lo)}, {"hi", num_or_null(v.hi)}, {"n", v.n}, {"text", v.text}, {"verdict", v.verdict}});
+                             {"lo", num_or_null(v.lo)}, {"hi", num_or_null(v.hi)}, {"n", v.n}, {"text", v.text}, {"verdict", v.verdict},
+                             {"samples", samples_json(v.samples)}});
     a.push_back(j);
   }
   return a.dump(1) + "\n";
@@ -617,7 +637,7 @@ std::vector<ClaimRow> read_claims_json_text(const std::string& text) {
     ClaimRow r{j.at("id"), j.at("claim"), j.at("quote"), j.at("where"), j.at("rule"), j.at("reading"), {}, j.value("note", "")};
     for (const auto& v : j.at("values"))
       r.values.push_back({v.at("definition"), v.at("primary"), get_num(v, "value"), get_num(v, "lo"), get_num(v, "hi"), v.at("n"),
-                          v.at("text"), v.at("verdict")});
+                          v.at("text"), v.at("verdict"), samples_of(v)});
     rows.push_back(std::move(r));
   }
   return rows;

@@ -49,6 +49,8 @@ struct ClaimValue {
   int n = 0;                  // seeds measured
   std::string text;           // the measurement as the tables print it
   std::string verdict;        // agrees, differs, single realisation, not shown, by construction
+  std::vector<double> samples;  // the per-seed values the median is taken over (+inf: not reached; empty: a
+                                // value not taken over seeds, e.g. a ratio of medians); `millviz compare` tests them
 };
 struct ClaimRow {
   std::string id, claim, quote, where, rule, reading;
