@@ -1,5 +1,7 @@
 #include "pipeline.h"
 
+#include "claims.h"
+
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -7,6 +9,7 @@
 #include <cmath>
 #include <functional>
 
+#include "claims.h"
 #include "frames.h"
 #include "git_revision.h"
 #include "initial_state.h"
@@ -272,19 +275,28 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
 
 namespace {
 
+// What ended a reaction run, in words that say what happened (docs/outputs.md "Output files"): it never
+// ignited; complete (alpha_cum reached 1 - 1e-6, or the reaction stopped once no particle was left inside
+// its window, most of the powder converted); died out (fewer than kDiesOutBelowIgnited particles ignited);
+// or the horizon came first.
 std::string reaction_end_reason(const RunPlan& p, const Advance& a, const ReactionResult& rr, const AlphaCumCurve& c,
                                 bool all_ignited) {
   if (!rr.ignited())
     return "no ball-base impact compressed a particle after relaxation (t >= " + fmt_sig(p.params.t_relax_s, 4) +
            " s): the reaction never ignited";
-  if (c.t_complete_s >= 0) return "alpha_cum reached 1 - 1e-6";
-  if (all_ignited) return "horizon reached before alpha_cum reached 1 - 1e-6 (every particle ignited)";
-  if (a.reaction_end >= 0 && a.reaction_end <= a.end)
-    return "reaction extinguished: no reacting particle inside its window, " +
-           std::to_string(p.scene.particle_count - rr.ignited_count()) + " particles never ignited";
-  return "horizon reached before alpha_cum reached 1 - 1e-6 (" + std::to_string(rr.ignited_count()) + " of " +
-         std::to_string(p.scene.particle_count) +
-         " particles ignited; a longer [reaction] max_time_s, or millviz run --t-end, continues it)";
+  char ac[32];
+  std::snprintf(ac, sizeof ac, "%.3f", c.final_alpha_cum);
+  const int n = rr.ignited_count(), never = p.scene.particle_count - n;
+  if (c.t_complete_s >= 0) return "complete: alpha_cum reached 1 - 1e-6";
+  if (all_ignited) return std::string("horizon reached: every particle ignited, alpha_cum ") + ac + " (below 1 - 1e-6)";
+  if (a.reaction_end >= 0 && a.reaction_end <= a.end) {
+    if (dies_out(n))
+      return "died out after " + std::to_string(n) + (n == 1 ? " ignition" : " ignitions") + ": no reacting particle inside its window (alpha_cum " + ac + ")";
+    return std::string("complete: alpha_cum ") + ac + "; it stopped with " + std::to_string(never) +
+           (never == 1 ? " particle" : " particles") + " never ignited (no reacting particle inside its window)";
+  }
+  return std::string("horizon reached: alpha_cum ") + ac + ", " + std::to_string(n) + " of " + std::to_string(p.scene.particle_count) +
+         " particles ignited (a longer [reaction] max_time_s, or millviz run --t-end, continues it)";
 }
 
 }  // namespace

@@ -89,7 +89,7 @@ fast='[reaction]\nrelaxation_periods = 0.5\n'
 scene k_big 1000 "$fast""rate_constant_per_s = 1.0e5\nalpha_min = 0.05\nignition_gap_m = 5.0e-3\n"
 # the rule: every igniter-to-ignited delay inside [tau(0.05), tau(0.95)] = [0.15, 1.81] ms at its check
 bounds="2e-4 $pile window stop=0.3 spreads=10"
-case_ k_big 0 "alpha_cum reached|extinguished|every particle" "k = 1e5 1/s (window of 1.7 ms; alpha_min 0.05, d_ig 5e-3 m so that it spreads; ignition order checked)" -- run "$tmp/k_big.toml" --t-end 0.3 --out "$tmp/out_k_big"
+case_ k_big 0 "complete|every particle ignited" "k = 1e5 1/s (window of 1.7 ms; alpha_min 0.05, d_ig 5e-3 m so that it spreads; ignition order checked)" -- run "$tmp/k_big.toml" --t-end 0.3 --out "$tmp/out_k_big"
 python3 - "$tmp/out_k_big/ignition.csv" <<'PY' || { echo "FAIL: k = 1e5: ignition order"; fail=1; }
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
