@@ -121,18 +121,20 @@ std::string vtk_snapshot(const Scene& scene, const SnapshotRecord& r, const std:
   o << b.x << ' ' << b.y << ' ' << b.z << '\n';
   o << "VERTICES " << n + 1 << ' ' << 2 * (n + 1) << '\n';
   for (int i = 0; i <= n; ++i) o << "1 " << i << '\n';
-  o << "POINT_DATA " << n + 1 << "\nSCALARS id int 1\nLOOKUP_TABLE default\n";
+  // alpha first: the scalar a reader (ParaView, VisIt) shows by default; then id, kind, radius
+  o << "POINT_DATA " << n + 1 << "\n";
+  if (alpha) {
+    o << "SCALARS alpha double 1\nLOOKUP_TABLE default\n";
+    for (int i = 0; i < n; ++i) o << (*alpha)[i] << '\n';
+    o << 0 << '\n';
+  }
+  o << "SCALARS id int 1\nLOOKUP_TABLE default\n";
   for (int i = 0; i <= n; ++i) o << i << '\n';
   o << "SCALARS kind int 1\nLOOKUP_TABLE default\n";
   for (int i = 0; i <= n; ++i) o << (i == n ? 1 : 0) << '\n';
   o << "SCALARS radius double 1\nLOOKUP_TABLE default\n";
   for (int i = 0; i < n; ++i) o << scene.particle_radius_m() << '\n';
   o << scene.ball_radius_m() << '\n';
-  if (alpha) {
-    o << "SCALARS alpha double 1\nLOOKUP_TABLE default\n";
-    for (int i = 0; i < n; ++i) o << (*alpha)[i] << '\n';
-    o << 0 << '\n';
-  }
   o << "VECTORS velocity double\n";
   for (int i = 0; i < n; ++i) o << r.vx[i] << ' ' << r.vy[i] << ' ' << r.vz[i] << '\n';
   o << bv.x << ' ' << bv.y << ' ' << bv.z << '\n';
