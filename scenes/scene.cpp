@@ -30,7 +30,7 @@ const char* pair_class_name(PairClass c) {
 
 const char* wall_scheme_name(WallScheme s) { return s == WallScheme::Exact ? "exact" : "explicit"; }
 
-double Scene::effective_mass_kg(PairClass c) const {
+double Mechanics::effective_mass_kg(PairClass c) const {
   const double m = particle_mass_kg, M = ball_mass_kg;
   switch (c) {
     case PairClass::BallWall: return M;              // wall has infinite mass
@@ -396,8 +396,8 @@ KeyRow real(const char* sec, const char* name, const char* unit, double lo, doub
           [=](Reader& r, Scene& s) { s.*f = r.real(sec, name, lo, hi, unit, lo_open) * scale; },
           [=](const Scene& s, Fmt d, std::vector<ResolvedParameter>& out) { out.push_back({mkey, d(s.*f), mu}); }};
 }
-template <class I>
-KeyRow integer(const char* sec, const char* name, const char* unit, std::int64_t lo, std::int64_t hi, I Scene::*f, Effect e,
+template <class I, class Section>
+KeyRow integer(const char* sec, const char* name, const char* unit, std::int64_t lo, std::int64_t hi, I Section::*f, Effect e,
                const char* doc, const char* why_even = nullptr) {
   const std::string range = (why_even ? "even, " : "") + std::to_string(lo) + " <= value <= " + std::to_string(hi) + " [" + unit + "]";
   return {sec, name, why_even ? "even integer" : "integer", unit, range, e, doc,

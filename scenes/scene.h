@@ -36,16 +36,23 @@ const char* wall_scheme_name(WallScheme s);
 // normal force would become attractive.
 enum class ContactEnd { ZeroOverlap, NoAttraction };
 
-struct Scene {
+// The scene in sections, one struct per group of keys (docs/scenes.md); a Scene is all of them, and each
+// part of millviz takes the sections it uses: the engine (sim/simulation.h) takes Mechanics only, the
+// bodies and how they move, and so never sees the reaction, the outputs, the camera or the encoder.
+struct SceneIdentity {
   std::string name;         // scene name (file stem)
   std::string source;       // where it was read from (file path, or "<embedded>/name.toml")
   std::string description;  // free text
+};
 
-  // [vial] Cylinder, vial frame: origin at the centre, x along the axis.
+// [vial] Cylinder, vial frame: origin at the centre, x along the axis.
+struct VialKeys {
   double vial_radius_m = 0;  // [m] inner radius
   double vial_length_m = 0;  // [m] inner length (bases at x = +-length/2)
+};
 
-  // [kinematics] docs/model.md, vial motion: R(t) = R_Y(theta) R_Z(alpha).
+// [kinematics] docs/model.md, vial motion: R(t) = R_Y(theta) R_Z(alpha).
+struct KinematicsKeys {
   double frequency_hz = 0;              // [Hz] swing frequency nu
   double theta0_rad = 0;                // [rad] vertical swing amplitude theta0
   double alpha0_rad = 0;                // [rad] horizontal swing amplitude alpha0
@@ -53,37 +60,62 @@ struct Scene {
   double phase_rad = 0;                 // [rad] phase phi of alpha(t)
   double k_alpha = 1;                   // [-] frequency ratio of alpha to theta
   std::array<double, 3> gravity_m_s2{};  // [m/s^2] gravity in the inertial frame (0 = off)
+};
 
-  // [charge]
+// [charge]
+struct ChargeKeys {
   int particle_count = 0;           // [-]
   double particle_diameter_m = 0;   // [m]
   double particle_mass_kg = 0;      // [kg]
   double ball_diameter_m = 0;       // [m]
   double ball_mass_kg = 0;          // [kg]
+};
 
-  // [initial] ordered array at rest; the vial starts at an inversion point (t = 0).
+// [initial] ordered array at rest; the vial starts at an inversion point (t = 0).
+struct InitialKeys {
   double lattice_spacing_m = 0;            // [m] centre-to-centre spacing of the particle array
   double block_x_min_m = 0;                // [m] x of the first particle layer
   double block_radius_m = 0;               // [m] radius of the disc that holds each layer
   std::array<double, 3> ball_position_m{};  // [m] initial ball centre
   double initial_jitter_m = 0;             // [m] each body's start displaced by up to this per axis, drawn with the seed
+};
 
-  // [contacts]
+// [contacts]
+struct ContactKeys {
   ContactSet wall_set;      // the paper's "reactor wall" set
   ContactSet particle_set;  // the paper's "particles and milling ball" set
   std::string reading;      // "design" or "literal": which assignment table is used
   std::array<ContactSet, kPairClassCount> pair{};  // resolved parameters per PairClass
   std::array<std::string, kPairClassCount> pair_set_name{};  // "wall" or "particle" per class
   ContactEnd contact_end = ContactEnd::ZeroOverlap;
+};
 
-  // [integration]
+// [integration], the keys that move bodies (t_end_s, the run's length, is in RunKeys)
+struct IntegrationKeys {
   double dt_s = 0;                        // [s] time step
-  double t_end_s = 0;                     // [s] default simulated time of `run`
   WallScheme wall_scheme = WallScheme::Exact;  // for both wall classes
   double neighbour_skin_m = 0;            // [m] Verlet-list skin
   std::uint64_t seed = 0;                 // [-] seed of every random choice
+};
 
-  // [reaction] Eqs. (2)-(3) and the propagation rules of the paper.
+// What moves bodies: the sections the mechanical input hash covers (docs/scenes.md, effect "mechanics").
+struct Mechanics : SceneIdentity, VialKeys, KinematicsKeys, ChargeKeys, InitialKeys, ContactKeys, IntegrationKeys {
+  // Derived quantities (not keys).
+  double half_length_m() const { return 0.5 * vial_length_m; }
+  double particle_radius_m() const { return 0.5 * particle_diameter_m; }
+  double ball_radius_m() const { return 0.5 * ball_diameter_m; }
+  double period_s() const { return 1.0 / frequency_hz; }
+  double effective_mass_kg(PairClass c) const;  // [kg] reduced mass of the class
+};
+
+// How long a run is: [integration] t_end_s without the reaction, [reaction] max_time_s with it.
+struct RunKeys {
+  double t_end_s = 0;               // [s] default simulated time of `run`
+  double max_time_s = 0;            // [s] horizon of a reaction run
+};
+
+// [reaction] Eqs. (2)-(3) and the propagation rules of the paper.
+struct ReactionKeys {
   bool reaction_enabled = true;     // run the reaction model with the mechanics
   double rate_constant_per_s = 0;   // [1/s] k of Eq. (2) (applied to time in s, docs/model.md "Reaction")
   double avrami_exponent = 0;       // [-] n of Eq. (2)
@@ -91,9 +123,10 @@ struct Scene {
   double alpha_min = 0;             // [-] lower window threshold; alpha_max = 1 - alpha_min
   double relaxation_periods = 0;    // [swing periods] no ignition before this time
   int check_interval_steps = 1;     // [steps] propagation check interval
-  double max_time_s = 0;            // [s] horizon of a reaction run
+};
 
-  // [output]
+// [output]
+struct OutputKeys {
   std::vector<double> snapshot_times_s;   // [s] VTK snapshots
   std::vector<double> histogram_times_s;  // [s] x-coordinate histograms
   double histogram_bin_m = 0;             // [m] bin width of the histograms
@@ -102,26 +135,26 @@ struct Scene {
   bool energy_balance = true;             // track the energy balance (manifest indicator)
   bool compactness_log = true;            // write compactness.csv (near-wall fraction, x-extent, every 0.1 ms)
   double alpha_cum_interval_s = 0;        // [s] time grid of alpha_cum.csv
+};
 
-  // [render] images and video frames (docs/outputs.md "Video and stills")
+// [render] images and video frames (docs/outputs.md "Video and stills")
+struct RenderKeys {
   std::string camera = "side";            // "side", "oblique" or "axial"
   int width_px = 1280, height_px = 720;   // [px]
   int msaa_samples = 0;                   // [samples per pixel] 0: off
+};
 
-  // [video]
+// [video]
+struct VideoKeys {
   double frame_interval_s = 1e-3;         // [s] simulated time between frames
   int frame_rate_hz = 30;                 // [frames/s] of the MP4
   int encoder_threads = 2;                // [threads] libx264 (fixed: the bytes depend on it)
   int crf = 18;                           // [-] x264 constant rate factor
   std::string x264_preset = "veryfast";   // x264 speed preset, "ultrafast" .. "veryslow"
-
-  // Derived quantities (not keys).
-  double half_length_m() const { return 0.5 * vial_length_m; }
-  double particle_radius_m() const { return 0.5 * particle_diameter_m; }
-  double ball_radius_m() const { return 0.5 * ball_diameter_m; }
-  double period_s() const { return 1.0 / frequency_hz; }
-  double effective_mass_kg(PairClass c) const;  // [kg] reduced mass of the class
 };
+
+// A whole scene: every section.
+struct Scene : Mechanics, RunKeys, ReactionKeys, OutputKeys, RenderKeys, VideoKeys {};
 
 // One source text of a scene: its display path and contents.
 struct SceneText {

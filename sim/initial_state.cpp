@@ -11,7 +11,7 @@ namespace millviz {
 namespace {
 
 // Lattice points (y, z) [m] of one layer: spacing a, inside the disc of the block radius.
-std::vector<std::pair<double, double>> layer_points(const Scene& s) {
+std::vector<std::pair<double, double>> layer_points(const Mechanics& s) {
   const double a = s.lattice_spacing_m;
   std::vector<std::pair<double, double>> layer;
   const int K = static_cast<int>(std::floor(s.block_radius_m / a + 1e-9));
@@ -27,7 +27,7 @@ std::vector<std::pair<double, double>> layer_points(const Scene& s) {
 }
 
 // Notes when the array touches a wall or overlaps itself; SceneError when it does not fit the vial.
-void check_array(const Scene& s, const InitialState& st, std::vector<std::string>& notes) {
+void check_array(const Mechanics& s, const InitialState& st, std::vector<std::string>& notes) {
   const int n = s.particle_count;
   if (n <= 0) return;
   const double H = s.half_length_m(), R = s.vial_radius_m, r = s.particle_radius_m();
@@ -44,7 +44,7 @@ void check_array(const Scene& s, const InitialState& st, std::vector<std::string
 }
 
 // SceneError when the ball starts outside the vial; a note when particles start overlapping it.
-void check_ball(const Scene& s, const InitialState& st, std::vector<std::string>& notes) {
+void check_ball(const Mechanics& s, const InitialState& st, std::vector<std::string>& notes) {
   const double H = s.half_length_m(), R = s.vial_radius_m, r = s.particle_radius_m(), Rb = s.ball_radius_m();
   const double bx[3] = {st.ball.x, st.ball.y, st.ball.z};
   const double rho = std::hypot(bx[1], bx[2]);
@@ -61,7 +61,7 @@ void check_ball(const Scene& s, const InitialState& st, std::vector<std::string>
 
 // The seed's realisation (docs/results.md "What a seed does"): every body (particles by id, then the ball) displaced by a
 // uniform random offset in [-jitter, jitter) per axis [m], from the counter-based stream InitialJitter.
-void jitter(const Scene& s, InitialState& st) {
+void jitter(const Mechanics& s, InitialState& st) {
   if (s.initial_jitter_m <= 0) return;
   auto offset = [&](int axis, int body) {
     const std::uint64_t u = random_u64(RngStream::InitialJitter, s.seed, static_cast<std::uint64_t>(axis),
@@ -76,7 +76,7 @@ void jitter(const Scene& s, InitialState& st) {
 
 }  // namespace
 
-InitialState initial_state(const Scene& s) {
+InitialState initial_state(const Mechanics& s) {
   const std::vector<std::pair<double, double>> layer = layer_points(s);
   const int n = s.particle_count;
   const double a = s.lattice_spacing_m;  // [m]

@@ -19,6 +19,6 @@ struct InitialState {
 
 // Throws SceneError when the disc holds no lattice point, the array does not fit the vial or the ball
 // starts outside it.
-InitialState initial_state(const Scene& scene);
+InitialState initial_state(const Mechanics& scene);
 
 }  // namespace millviz

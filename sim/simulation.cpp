@@ -27,7 +27,7 @@ int wall_index(const std::string& name) {
   throw std::runtime_error("unknown wall \"" + name + "\" (accepted: base-, base+, lateral)");
 }
 
-VialMotionParams vial_motion_params(const Scene& s) {
+VialMotionParams vial_motion_params(const Mechanics& s) {
   VialMotionParams p;
   p.frequency_hz = s.frequency_hz;
   p.theta0_rad = s.theta0_rad;
@@ -42,7 +42,7 @@ VialMotionParams vial_motion_params(const Scene& s) {
 namespace {
 // Whether a pair class can occur in the scene at all: powder classes need particles (two for
 // particle-particle). A class that cannot occur is not a reason to refuse the scene.
-bool class_occurs(const Scene& s, PairClass c) {
+bool class_occurs(const Mechanics& s, PairClass c) {
   switch (c) {
     case PairClass::BallWall: return true;
     case PairClass::ParticleParticle: return s.particle_count >= 2;
@@ -51,7 +51,7 @@ bool class_occurs(const Scene& s, PairClass c) {
 }
 }  // namespace
 
-std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
+std::vector<ClassReport> stability_report(const Mechanics& s, bool numerical) {
   std::vector<ClassReport> out;
   for (int c = 0; c < kPairClassCount; ++c) {
     auto cls = static_cast<PairClass>(c);
@@ -72,7 +72,7 @@ std::vector<ClassReport> stability_report(const Scene& s, bool numerical) {
   return out;
 }
 
-void require_stable(const Scene& s) {
+void require_stable(const Mechanics& s) {
   std::ostringstream msg;
   bool bad = false;
   for (const auto& r : stability_report(s, false)) {
@@ -108,7 +108,7 @@ namespace {
 constexpr int kWallBaseMinus = 0, kWallBasePlus = 1, kWallLateral = 2;
 }
 
-Simulation::Simulation(const Scene& scene, const SimOptions& opt) : scene_(scene), opt_(opt) {
+Simulation::Simulation(const Mechanics& scene, const SimOptions& opt) : scene_(scene), opt_(opt) {
   require_stable(scene_);
   n_ = scene_.particle_count;
   dt_ = scene_.dt_s;

@@ -45,12 +45,12 @@ struct ClassReport {
   NumericalCollision at_dt;   // restitution and contact time of the scheme at the scene's dt
 };
 // `numerical` adds e(dt) and t_c(dt) of an isolated collision (a short 1-D integration per class).
-std::vector<ClassReport> stability_report(const Scene& s, bool numerical = true);
+std::vector<ClassReport> stability_report(const Mechanics& s, bool numerical = true);
 // Throws UnstableSchemeError listing every explicit class beyond its limit, with the largest stable dt;
 // a class that cannot occur in the scene (ClassReport::occurs false) is not a reason to refuse it.
-void require_stable(const Scene& s);
+void require_stable(const Mechanics& s);
 
-VialMotionParams vial_motion_params(const Scene& s);
+VialMotionParams vial_motion_params(const Mechanics& s);
 
 // A ball-wall impact: a period during which the ball's surface is within impact_gap of one wall.
 struct Impact {
@@ -84,7 +84,8 @@ struct SimOptions {
 
 class Simulation {
  public:
-  Simulation(const Scene& scene, const SimOptions& opt);
+  // The engine takes only what moves bodies (scenes/scene.h Mechanics): never the reaction, outputs or images.
+  Simulation(const Mechanics& scene, const SimOptions& opt);
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
@@ -95,7 +96,7 @@ class Simulation {
   int threads() const { return opt_.threads; }
   long step_index() const { return step_; }
   double time_s() const { return static_cast<double>(step_) * dt_; }  // t = step dt, never accumulated
-  const Scene& scene() const { return scene_; }
+  const Mechanics& scene() const { return scene_; }
   int particle_count() const { return n_; }
 
   // Read-only view of one per-particle quantity, indexed by particle id (the engine keeps its arrays
@@ -193,7 +194,7 @@ class Simulation {
   void reorder_spatially();
   void fill_neighbour_lists();
 
-  Scene scene_;
+  Mechanics scene_;
   SimOptions opt_;
   int n_ = 0;
   double dt_ = 0;
