@@ -34,6 +34,13 @@ check 2 "multi.toml:3: key [charge] particle_count = -5 is out of range" run "$t
 for text in 'multi.toml:5: key [integration] dt_s = "fast" must be a number' "multi.toml:9: key [reaction] alpha_min" "multi.toml:7: unknown key [vial] radius_mm"; do
   grep -qF -- "$text" "$tmp/stderr" || { echo "FAIL: the several-errors file does not report '$text'"; cat "$tmp/stderr"; fail=1; }
 done
+# a state that turns non-finite mid-run (the stiff suite's case, short, so that the sanitized suite covers
+# the path too): exit 4, the message names the step and the particle, the outputs so far and the
+# checkpoint for inspection written
+printf 'base = "run01"\n[charge]\nparticle_count = 200\n[reaction]\nenabled = false\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' > "$tmp/nonfinite.toml"
+check 4 "non-finite at step" run "$tmp/nonfinite.toml" --t-end 0.02 --inject-nonfinite-at 0.01 --no-cache --out "$tmp/out_nf"
+grep -qE "particle [0-9]+ (x|vx)" "$tmp/stderr" || { echo "FAIL: non-finite: the particle is not named"; cat "$tmp/stderr"; fail=1; }
+[ -s "$tmp/out_nf/nonfinite-checkpoint.traj" ] && [ -s "$tmp/out_nf/manifest.json" ] || { echo "FAIL: non-finite: checkpoint or manifest missing"; fail=1; }
 check 2 "--vial scaled needs --particles N" bench --vial scaled
 check 2 "--vial: wide not in" bench --particles 10 --vial wide
 check 2 "--gl: vulkan not in" run run01 --gl vulkan --out "$tmp/out13"

@@ -18,6 +18,20 @@
 #   Proximity.SameIntervals*         the proximity log against a brute-force search (every CLI run with
 #                                    the reaction on writes the log, `millviz run` on its own thread;
 #                                    only: skins other than the default, a 4-deep queue)
+#   stiff_suite                      about 30 long CLI runs of extreme parameters (477 s under the
+#                                    sanitizers, the longest test there): the same engine, step loop and
+#                                    writers as the short CLI tests; its refusal (exit 3) is in
+#                                    cli_bad_input, and its non-finite stop (exit 4, with the checkpoint)
+#                                    moved there as a 0.02 s run; only: the extreme parameters' branches
+#                                    (containment beyond 2 d, 40 Hz, k = 1e-3 and 1e5)
+#   cli_resume                       a run killed and resumed (357 s): Replay.SaveLoadExtend* and
+#                                    cli_ensemble's kill-and-resume cover saving and resuming a trajectory;
+#                                    only: `run --no-cache`'s checkpoint in the output folder
+#   cli_determinism                  1 and 2 threads, every output (301 s): Determinism.ThreadCount* runs
+#                                    the engine on 2 threads, the image tests the PNG and MP4 writers;
+#                                    only: whole-run outputs compared across thread counts
+#   cli_cluster                      the one-node Slurm cluster (258 s): cli_ensemble runs plan, task and
+#                                    collect; only: submit_sbatch's pipe, fork and exec of sbatch
 #   python_module                    not built here: an ASan-instrumented extension needs ASan preloaded
 #                                    into Python. The C++ it calls (the readers, run_scene, replay_run)
 #                                    runs under both sanitizers in the CLI tests and Replay.*; only: the
@@ -40,4 +54,4 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:dete
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -LE 'sanitize|fuzz' \
-  -E '^(NoEscape[.]|Determinism[.]OneAndTwoThreads|Replay[.]IdenticalToOnline|Proximity[.]SameIntervals|python_module$)'
+  -E '^(NoEscape[.]|Determinism[.]OneAndTwoThreads|Replay[.]IdenticalToOnline|Proximity[.]SameIntervals|python_module$|stiff_suite$|cli_resume$|cli_determinism$|cli_cluster$)'
