@@ -275,7 +275,7 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
 
 namespace {
 
-// What ended a reaction run, in words that say what happened (docs/outputs.md "Output files"): it never
+// What ended a reaction run, in words that say what happened (docs/outputs.md "Output files (`out/<scene>/`)"): it never
 // ignited; complete (alpha_cum reached 1 - 1e-6, or the reaction stopped once no particle was left inside
 // its window, most of the powder converted); died out (fewer than kDiesOutBelowIgnited particles ignited);
 // or the horizon came first.
