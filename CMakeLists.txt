@@ -15,6 +15,9 @@ add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
 # them too; -fno-semantic-interposition keeps the inlining of a non-PIC build (the same arithmetic: no
 # fast-math, no contraction).
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# A static library's sources compile without waiting for the libraries it links (they are only needed
+# at link time): a clean Release build on 2 cores 161 -> 142 s; the sanitized unity build gains more.
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
 add_compile_options(-fno-semantic-interposition)
 
 # Fuzzing build (tests/fuzz/run.sh): clang with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer
