@@ -10,6 +10,6 @@ cmake --build build -j "$(nproc)"
 # millviz.pth file in each one's site-packages; `python3 -c "import millviz"` then works.
 for py in /usr/bin/python3 "$(command -v python3)"; do
   [ -x "$py" ] || continue
-  site=$("$py" -c 'import site; print(site.getsitepackages()[0])')
-  mkdir -p "$site" && printf '%s\n' "$(pwd)/build/python" > "$site/millviz.pth"
+  site=$("$py" -c 'import site; print(site.getsitepackages()[0])') || continue  # e.g. a venv without it
+  mkdir -p "$site" && printf '%s\n' "$(pwd)/build/python" > "$site/millviz.pth" || echo "setup: could not write $site/millviz.pth" >&2
 done
