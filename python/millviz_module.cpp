@@ -27,10 +27,6 @@
 #include "trajectory.h"
 #include "trajectory_store.h"
 
-#ifndef MILLVIZ_VERSION
-#define MILLVIZ_VERSION "0.0.0"
-#endif
-
 namespace py = pybind11;
 namespace fs = std::filesystem;
 using namespace millviz;

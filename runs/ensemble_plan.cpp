@@ -23,10 +23,6 @@
 #include "serial.h"
 #include "simulation.h"
 
-#ifndef MILLVIZ_VERSION
-#define MILLVIZ_VERSION "0.0.0"
-#endif
-
 namespace millviz {
 
 namespace fs = std::filesystem;

@@ -22,10 +22,6 @@
 #include "run_folder.h"
 #include "trajectory_store.h"
 
-#ifndef MILLVIZ_VERSION
-#define MILLVIZ_VERSION "0.0.0"
-#endif
-
 namespace millviz {
 
 namespace fs = std::filesystem;

@@ -18,10 +18,6 @@
 #include "progress.h"
 #include "simulation.h"
 
-#ifndef MILLVIZ_VERSION
-#define MILLVIZ_VERSION "0.0.0"
-#endif
-
 namespace millviz {
 
 namespace fs = std::filesystem;

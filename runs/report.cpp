@@ -26,10 +26,6 @@
 #include "scene.h"
 #include "video.h"
 
-#ifndef MILLVIZ_VERSION
-#define MILLVIZ_VERSION "0.0.0"
-#endif
-
 namespace millviz {
 
 namespace fs = std::filesystem;

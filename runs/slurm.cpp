@@ -15,10 +15,6 @@
 #include "ensemble.h"
 #include "io.h"
 
-#ifndef MILLVIZ_VERSION
-#define MILLVIZ_VERSION "0.0.0"
-#endif
-
 namespace millviz {
 
 namespace fs = std::filesystem;

@@ -17,6 +17,7 @@ ALLOWED = {
     "figures": {"validation", "output", "render", "scenes", "util", "sim"},
     "runs": {"figures", "validation", "render", "output", "sim", "scenes", "util"},
     "app": {"runs", "figures", "validation", "render", "output", "sim", "scenes", "util"},
+    "python": {"runs", "figures", "validation", "render", "output", "sim", "scenes", "util"},
     "bench": {"render", "output", "sim", "scenes", "util"},
 }
 # figures/ reads runs through output/ and may take from sim/ only these include-light headers

@@ -14,7 +14,7 @@ import pathlib
 import re
 import sys
 
-FOLDERS = ["util", "scenes", "sim", "output", "validation", "render", "figures", "runs", "app", "bench"]
+FOLDERS = ["util", "scenes", "sim", "output", "validation", "render", "figures", "runs", "app", "python", "bench"]
 NOT_FUNCTION = re.compile(r"^\s*(if|for|while|switch|catch|do|else|try|namespace|struct|class|enum|union|extern)\b")
 
 
