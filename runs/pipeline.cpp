@@ -113,6 +113,21 @@ long decide_end(const RunRequest& req, const RunPlan& p, const Trajectory& traj,
 }  // namespace
 
 
+namespace {
+// The steps of the scene's snapshots and histograms and of the stills, and the last of them within the
+// horizon (the run must reach it): plan_run's and replay_run's.
+void set_output_steps(RunPlan& p, const std::vector<double>& still_times_s) {
+  const double dt = p.scene.dt_s;
+  p.snapshot_steps = steps_for_times(p.scene.snapshot_times_s, dt);
+  p.histogram_steps = steps_for_times(p.scene.histogram_times_s, dt);
+  p.still_steps = steps_for_times(still_times_s, dt);
+  p.last_output_step = 0;
+  for (const auto* v : {&p.snapshot_steps, &p.histogram_steps, &p.still_steps})
+    for (long st : *v)
+      if (st <= p.total_steps) p.last_output_step = std::max(p.last_output_step, st);
+}
+}  // namespace
+
 ReplayedRun replay_run(const Trajectory& traj, const Scene& scene) {
   RunPlan p;  // what plan_run decides of a run without stills or video, with nothing written
   p.scene = scene;
@@ -120,9 +135,7 @@ ReplayedRun replay_run(const Trajectory& traj, const Scene& scene) {
   p.t_end_s = scene.max_time_s;
   p.total_steps = std::lround(p.t_end_s / scene.dt_s);
   p.params = ReactionParams::from(scene);
-  for (const auto& v : {steps_for_times(scene.snapshot_times_s, scene.dt_s), steps_for_times(scene.histogram_times_s, scene.dt_s)})
-    for (long st : v)
-      if (st <= p.total_steps) p.last_output_step = std::max(p.last_output_step, st);
+  set_output_steps(p, {});
   Advance a;
   a.replay = replay_reaction(traj, p.params, scene.dt_s, scene.seed, p.total_steps);
   a.reaction_end = a.replay.end_step;
@@ -160,9 +173,7 @@ RunPlan plan_run(const RunRequest& req) {
   // snapshots/ is created when its first file is written (an interrupted run leaves no empty folder)
   // What the outputs need of the mechanics.
   p.params = ReactionParams::from(scene);
-  p.snapshot_steps = steps_for_times(scene.snapshot_times_s, dt);
-  p.histogram_steps = steps_for_times(scene.histogram_times_s, dt);
-  p.still_steps = steps_for_times(req.still_times_s, dt);
+  set_output_steps(p, req.still_times_s);
   p.frame_every = std::max(1L, std::lround(scene.frame_interval_s / dt));
   TrajectoryNeeds& needs = p.needs;
   needs.energy = scene.energy_balance;
@@ -176,9 +187,6 @@ RunPlan plan_run(const RunRequest& req) {
   needs.frame_steps = p.still_steps;
   needs.snapshot_steps = p.snapshot_steps;
   needs.snapshot_steps.insert(needs.snapshot_steps.end(), p.histogram_steps.begin(), p.histogram_steps.end());
-  for (const auto* v : {&p.snapshot_steps, &p.histogram_steps, &p.still_steps})
-    for (long st : *v)
-      if (st <= p.total_steps) p.last_output_step = std::max(p.last_output_step, st);
   return p;
 }
 
