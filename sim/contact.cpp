@@ -80,26 +80,56 @@ inline void advance_about(const Propagator& p, double s_eq, double& s, double& w
 }
 
 // [s] the first root in (0, t_left] of the free motion s(t) = s + w t + f t^2 / 2, given s >= 0 > s(t_left):
-// exact for f = 0, else 60 bisections (the root is unique on a parabola arc here).
+// the quadratic's smaller positive root in the cancellation-free form (q = -(w + sign(w) sqrt(D)) / 2,
+// roots s / q and 2 q / f, D = w^2 - 2 f s; Numerical Recipes 3rd ed. Eq. 5.6.4-5.6.5): for w < 0 it is
+// s / q = 2 s / (sqrt(D) - w), for w >= 0 (then f < 0) it is 2 q / f = -(w + sqrt(D)) / f. Clamped to
+// (0, t_left] against rounding (the root is known to lie there).
 double free_entry_time(double s, double w, double f, double t_left) {
-  if (f == 0.0) return s / (-w);
-  double lo = 0.0, hi = t_left;  // s(lo) >= 0 > s(hi)
-  for (int it = 0; it < 60; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (s + w * mid + 0.5 * f * mid * mid >= 0.0 ? lo : hi) = mid;
-  }
-  return hi;
+  if (f == 0.0) return std::min(s / (-w), t_left);
+  const double root_d = std::sqrt(std::max(w * w - 2.0 * f * s, 0.0));  // [m/s]
+  const double t = w < 0.0 ? 2.0 * s / (root_d - w) : -(w + root_d) / f;
+  return std::min(std::max(t, 0.0), t_left);
 }
 
-// [s] the end within (0, t_left] of a contact that ends inside the interval: 60 bisections on the exact
-// solution from (s, w).
-double contact_exit_time(const WallLaw& L, double s_eq, double s, double w, double t_left) {
-  double lo = 0.0, hi = t_left;
-  for (int it = 0; it < 60; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    double sm = s, wm = w;
-    advance_about(oscillator_propagator(L.omega0, L.zeta, mid), s_eq, sm, wm);
-    (in_contact(L, sm, wm) ? lo : hi) = mid;
+// A state of the in-contact oscillator, as the propagator from the contact's start gives it at time t.
+struct ContactState {
+  double t = 0, s = 0, w = 0;  // [s], [m], [m/s]
+};
+
+ContactState contact_state_at(const WallLaw& L, double s_eq, double s, double w, double t) {
+  ContactState c{t, s, w};
+  advance_about(oscillator_propagator(L.omega0, L.zeta, t), s_eq, c.s, c.w);
+  return c;
+}
+
+// [s] the end within (0, t_left] of a contact that ends inside the interval, with the state there: the root
+// of the exit function h, which is < 0 in contact: h = s (the gap closing) or, with no attraction, h = kappa s
+// + gamma w (the repulsive force -kappa s - gamma w of Eq. (1) reaching zero; it does so before s does, since
+// w >= 0 where s returns to 0). Safeguarded Newton (Numerical Recipes 3rd ed. section 9.4, rtsafe) on the
+// exact solution, h' from s' = w, w' = -omega0^2 (s - s_eq) - 2 zeta omega0 w, started from the regula falsi
+// point of the interval's ends and kept inside the bracket [lo, hi] (in contact at lo, not at hi); the result
+// is the bracket's out-of-contact end within a few ulps of the root. Five to seven propagator evaluations
+// where 60 bisections took 60.
+ContactState contact_exit(const WallLaw& L, double s_eq, double s, double w, double t_left, const ContactState& at_end) {
+  const double a = L.no_attraction ? L.kappa : 1.0, b = L.no_attraction ? L.gamma : 0.0;  // h = a s + b w
+  const double w0sq = L.omega0 * L.omega0, two_zw = 2.0 * L.zeta * L.omega0;              // [1/s^2], [1/s]
+  auto h_of = [&](const ContactState& c) { return a * c.s + b * c.w; };
+  auto dh_of = [&](const ContactState& c) { return a * c.w + b * (-w0sq * (c.s - s_eq) - two_zw * c.w); };
+  ContactState lo{0.0, s, w}, hi = at_end;
+  const double h0 = h_of(lo), h1 = h_of(hi);
+  double t = (h1 > h0) ? t_left * (-h0) / (h1 - h0) : 0.5 * t_left;  // regula falsi start
+  for (int it = 0; it < 100 && hi.t - lo.t > 16.0 * std::numeric_limits<double>::epsilon() * hi.t; ++it) {
+    if (!(t > lo.t && t < hi.t)) t = 0.5 * (lo.t + hi.t);
+    const ContactState c = contact_state_at(L, s_eq, s, w, t);
+    (in_contact(L, c.s, c.w) ? lo : hi) = c;
+    const double dh = dh_of(c), step = dh != 0.0 ? h_of(c) / dh : 0.0;
+    double next = t - step;
+    if (!(next > lo.t && next < hi.t) || !std::isfinite(next)) next = 0.5 * (lo.t + hi.t);
+    // Newton has converged on one side: probe just past the root so that the bracket closes there.
+    if (std::abs(next - t) <= 2.0 * std::numeric_limits<double>::epsilon() * t)
+      next = (c.t == lo.t) ? std::min(t * (1.0 + 8.0 * std::numeric_limits<double>::epsilon()), 0.5 * (t + hi.t))
+                           : std::max(t * (1.0 - 8.0 * std::numeric_limits<double>::epsilon()), 0.5 * (t + lo.t));
+    t = next;
   }
   return hi;
 }
@@ -141,8 +171,10 @@ double wall_flow(const WallLaw& L, double tau, double& s, double& w, double f) {
       return dissipated;
     }
     // The contact ends inside the interval: its end from the exact solution.
-    const double hi = contact_exit_time(L, s_eq, s, w, t_left);
-    advance_about(oscillator_propagator(L.omega0, L.zeta, hi), s_eq, s, w);
+    const ContactState end = contact_exit(L, s_eq, s, w, t_left, ContactState{t_left, s1, w1});
+    const double hi = end.t;
+    s = end.s;
+    w = end.w;
     if (!L.no_attraction) s = std::max(s, 0.0);
     dissipated += e0 - 0.5 * L.mass * w * w + L.mass * f * (s - s0);  // the spring holds nothing once released
     t_left -= hi;

@@ -3,7 +3,9 @@
 // the step resolves the 100-140 us contact to 0.1 %). Plus the exact propagator against closed forms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "contact.h"
 #include "simulation.h"
@@ -189,4 +191,86 @@ TEST(Stability, LiteralParticleWallNeedsTensOfNanoseconds) {
   EXPECT_FALSE(a.explicit_stable);
   EXPECT_GT(a.explicit_dt_max, 2.0e-8);
   EXPECT_LT(a.explicit_dt_max, 5.0e-8);
+}
+
+namespace {
+// An independent oracle for the exact wall flow: the same events (free flight under f, entry at s = 0, the
+// forced damped oscillator in contact, its end where the gap closes or, with no attraction, where the force
+// -kappa s - gamma w reaches zero), each event located by 200 bisections on the closed forms.
+struct OracleState {
+  double s, w;
+};
+bool oracle_in_contact(const WallLaw& L, double s, double w) {
+  return s < 0.0 && (!L.no_attraction || -L.kappa * s - L.gamma * w > 0.0);
+}
+OracleState oracle_contact_at(const WallLaw& L, double s_eq, OracleState c, double t) {
+  const Propagator p = oscillator_propagator(L.omega0, L.zeta, t);
+  const double u = c.s - s_eq;
+  return {p.p11 * u + p.p12 * c.w + s_eq, p.p21 * u + p.p22 * c.w};
+}
+OracleState oracle_flow(const WallLaw& L, double tau, OracleState c, double f) {
+  const double s_eq = L.mass * f / L.kappa;
+  bool contact = oracle_in_contact(L, c.s, c.w);
+  for (int event = 0; event < 8 && tau > 0.0; ++event) {
+    if (!contact) {
+      auto free_s = [&](double t) { return c.s + c.w * t + 0.5 * f * t * t; };
+      if (!(c.s >= 0.0 && free_s(tau) < 0.0)) return {free_s(tau), c.w + f * tau};
+      double lo = 0, hi = tau;
+      for (int k = 0; k < 200; ++k) (free_s(0.5 * (lo + hi)) >= 0.0 ? lo : hi) = 0.5 * (lo + hi);
+      c = {0.0, c.w + f * hi};
+      tau -= hi;
+      contact = true;
+      continue;
+    }
+    const OracleState end = oracle_contact_at(L, s_eq, c, tau);
+    if (oracle_in_contact(L, end.s, end.w)) return end;
+    double lo = 0, hi = tau;
+    for (int k = 0; k < 200; ++k) {
+      const OracleState m = oracle_contact_at(L, s_eq, c, 0.5 * (lo + hi));
+      (oracle_in_contact(L, m.s, m.w) ? lo : hi) = 0.5 * (lo + hi);
+    }
+    c = oracle_contact_at(L, s_eq, c, hi);
+    if (!L.no_attraction) c.s = std::max(c.s, 0.0);
+    tau -= hi;
+    contact = false;
+  }
+  return {c.s + c.w * tau + 0.5 * f * tau * tau, c.w + f * tau};
+}
+}  // namespace
+
+// The wall flow's closed-form entry and Newton-located exit against the bisection oracle: states drawn over
+// approach, release and pressed contacts (entry from free flight, exits in both contact-end readings,
+// forcing towards and away from the wall), for the design (underdamped) and literal (overdamped, zeta 16)
+// particle-wall sets and the ball-wall set, at the paper's 5 us step. The end states agree to 1e-9 of the
+// step's scale (a root located at the wrong event, or on the wrong function, is off by far more).
+TEST(WallFlow, EntriesAndExitsMatchABisectionOracle) {
+  struct Set {
+    double kappa, gamma, mass;
+  };
+  const Set sets[] = {{362.2, 4.85e-3, 7e-7}, {4.14e6, 55.452, 7e-7}, {1.0e6, 1.0, 8.4e-3}};
+  const double dt = 5e-6;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int exits = 0, entries = 0;
+  for (const Set& set : sets)
+    for (bool no_attr : {false, true}) {
+      WallLaw L;
+      L.init(set.kappa, set.gamma, set.mass, dt, no_attr);
+      for (int k = 0; k < 4000; ++k) {
+        const double v = 2.0 * u(rng);                    // [m/s]
+        const double s = v * dt * (0.5 + u(rng));         // [m] a gap or overlap of the step's scale
+        const double f = 2000.0 * u(rng);                 // [m/s^2] the other forces' normal part
+        double s1 = s, w1 = v;
+        wall_flow(L, dt, s1, w1, f);
+        const OracleState o = oracle_flow(L, dt, {s, v}, f);
+        const double scale_s = std::abs(v) * dt + std::abs(s) + 1e-12, scale_w = std::abs(v) + std::abs(f) * dt + 1e-9;
+        ASSERT_NEAR(s1, o.s, 1e-9 * scale_s) << "kappa " << set.kappa << " no_attr " << no_attr << " s " << s << " v " << v << " f " << f;
+        ASSERT_NEAR(w1, o.w, 1e-9 * scale_w) << "kappa " << set.kappa << " no_attr " << no_attr << " s " << s << " v " << v << " f " << f;
+        const bool was_in = oracle_in_contact(L, s, v);
+        exits += was_in && !oracle_in_contact(L, o.s, o.w);
+        entries += !was_in && s >= 0 && o.s < 0;
+      }
+    }
+  EXPECT_GT(exits, 500);  // the draw exercises both events
+  EXPECT_GT(entries, 500);
 }
