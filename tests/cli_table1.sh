@@ -8,8 +8,10 @@ set -u
 bin=$1; tmp=$2
 rm -rf "$tmp"; mkdir -p "$tmp"
 fail=0
-# 1000 particles, the design reading and a 0.2 s horizon: the 21.6 Hz runs with the largest rate ignite and spread
-printf '# every Table 1 run with a small charge (seed 1 stated: with it a run spreads within 0.2 s)\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n[integration]\nseed = 1\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' > "$tmp/keys.toml"
+# 1000 particles, the design reading, a 0.2 s horizon and alpha_min = 0.05: once a run with the largest rate
+# ignites, the low threshold makes it spread whatever the trajectory's bits (with the runs' own 0.3, whether
+# one spreads within 0.2 s hung on the seed's trajectory and changed with the engine's arithmetic)
+printf '# every Table 1 run with a small charge and alpha_min = 0.05, so that the fastest runs spread within 0.2 s\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n[integration]\nseed = 1\n[reaction]\nmax_time_s = 0.2\nalpha_min = 0.05\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' > "$tmp/keys.toml"
 MILLVIZ_CACHE_DIR="$tmp/cache-a" "$bin" table1 --keys "$tmp/keys.toml" --out "$tmp/a" > "$tmp/log-a" 2>&1 || { echo "FAIL: table1 (one engine thread) exited with $?"; cat "$tmp/log-a"; fail=1; }
 if [ "$(nproc)" -gt 1 ]; then  # the progress line names the second thread's share
   grep -q "the other trajectories' 7 runs" "$tmp/log-a" || { echo "FAIL: with one engine thread the runs did not go on two threads"; fail=1; }
