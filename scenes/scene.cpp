@@ -442,6 +442,68 @@ KeyRow times(const char* sec, const char* name, std::vector<double> Scene::*f, E
 
 const char* const kClassKeys[kPairClassCount] = {"ball_wall", "particle_wall", "particle_particle", "particle_ball"};
 
+// [contacts.target.<class>]: a class's set derived from a target restitution e and contact time t_c for an
+// effective mass m (a study's "e = 0.5 at t_c = 100 us for the ball against a wall"), in place of the set the
+// reading gives it. Inverting e = exp(-zeta pi / sqrt(1 - zeta^2)) and t_c = pi / omega_d (contact ending at
+// zero overlap; sim/contact.cpp analyse_contact): ln e = -gamma t_c / (2 m), omega_d = pi / t_c, so
+// gamma = -2 m ln(e) / t_c [kg/s] and kappa = m (pi^2 + ln(e)^2) / t_c^2 [kg/s^2]; or, at a stated kappa
+// ("powder-wall restitution at the particle stiffness"), gamma = 2 zeta sqrt(kappa m) with
+// zeta = -ln(e) / sqrt(pi^2 + ln(e)^2).
+std::vector<KeyRow> target_rows(int c) {
+  const Effect M = Effect::kMechanics;
+  const std::string sec = std::string("contacts.target.") + kClassKeys[c];
+  const std::string cls = pair_class_name(static_cast<PairClass>(c));
+  auto given = [sec](Reader& r, const char* key) {
+    std::string file;
+    return r.find(sec, key, &file) != nullptr;
+  };
+  std::vector<KeyRow> rows;
+  rows.push_back({sec, "restitution", "optional number", "-", "0 < value < 1 [-]", M,
+                  "target restitution e of the " + cls + " class, with contact_time_s or kappa_kg_s2 (replaces the reading's set for the class)",
+                  [=](Reader& r, Scene& s) {
+                    const bool has_e = given(r, "restitution"), has_t = given(r, "contact_time_s"), has_k = given(r, "kappa_kg_s2");
+                    const bool has_m = given(r, "mass_kg");
+                    if (!has_e && !has_t && !has_k && !has_m) return;
+                    std::string file;
+                    const char* first = has_e ? "restitution" : has_t ? "contact_time_s" : has_k ? "kappa_kg_s2" : "mass_kg";
+                    const toml::node* n = r.find(sec, first, &file);
+                    if (!has_e || has_t == has_k)
+                      r.collect([&]() -> int {
+                        r.fail(n, file, "table [" + sec + "] needs restitution (0 < value < 1 [-]) and one of contact_time_s "
+                                        "(0 < value <= 1 [s]) or kappa_kg_s2 (0 < value <= 1e+12 [kg/s^2]); mass_kg is optional "
+                                        "(default: the class's effective mass)");
+                      }, 0);
+                    const double e = has_e ? r.real(sec, "restitution", 0.0, 1.0, "-", true) : 0.5;
+                    if (has_e && e >= 1.0)
+                      r.collect([&]() -> int {
+                        r.fail(r.find(sec, "restitution", &file), file, "key [" + sec + "] restitution = 1 is an elastic contact, "
+                               "which no dashpot gives; accepted range: 0 < value < 1 [-]");
+                      }, 0);
+                    const double tc = has_t ? r.real(sec, "contact_time_s", 0.0, 1.0, "s", true) : 0.0;
+                    const double k = has_k ? r.real(sec, "kappa_kg_s2", 0.0, 1e12, "kg/s^2", true) : 0.0;
+                    const double m = has_m ? r.real(sec, "mass_kg", 0.0, 1.0, "kg", true) : s.effective_mass_kg(static_cast<PairClass>(c));
+                    if (!(e > 0.0 && e < 1.0 && (tc > 0.0) != (k > 0.0) && m > 0.0)) return;  // already reported
+                    const double le = std::log(e);
+                    if (tc > 0.0) {
+                      s.pair[c] = {m * (kPi * kPi + le * le) / (tc * tc), -2.0 * m * le / tc};  // [kg/s^2], [kg/s]
+                    } else {  // at a given stiffness: zeta = -ln e / sqrt(pi^2 + ln^2 e), gamma = 2 zeta sqrt(kappa m)
+                      const double zeta = -le / std::sqrt(kPi * kPi + le * le);
+                      s.pair[c] = {k, 2.0 * zeta * std::sqrt(k * m)};
+                    }
+                    s.pair_set_name[c] = "target";
+                  },
+                  {}});
+  rows.push_back({sec, "kappa_kg_s2", "optional number", "kg/s^2", range_of(0.0, 1e12, "kg/s^2", true), M,
+                  "stiffness kappa the target restitution is set at (instead of contact_time_s: gamma alone then gives e)", {}, {}});
+  rows.push_back({sec, "contact_time_s", "optional number", "s", range_of(0.0, 1.0, "s", true), M,
+                  "target contact time t_c of the " + cls + " class (with restitution)", {}, {}});
+  rows.push_back({sec, "mass_kg", "optional number", "kg", range_of(0.0, 1.0, "kg", true), M,
+                  "effective mass the target is designed for (default: the class's, " +
+                      std::string(c == 0 ? "the ball's mass" : c == 1 ? "the particle's mass" : c == 2 ? "half the particle's mass" : "the reduced mass of particle and ball") + ")",
+                  {}, {}});
+  return rows;
+}
+
 std::vector<KeyRow> contact_rows() {
   const Effect M = Effect::kMechanics;
   std::vector<KeyRow> rows = {
@@ -479,6 +541,10 @@ std::vector<KeyRow> contact_rows() {
                       },
                       {}});
     }
+  for (int c = 0; c < kPairClassCount; ++c) {
+    auto more = target_rows(c);
+    rows.insert(rows.end(), more.begin(), more.end());
+  }
   for (int c = 0; c < kPairClassCount; ++c) {
     const std::string n = pair_class_name(static_cast<PairClass>(c));
     rows.push_back({"contacts", n, "(derived)", "kg/s^2, kg/s", "", M,
@@ -746,7 +812,8 @@ std::vector<SceneKeyDoc> scene_schema() {
   for (const KeyRow& k : schema_rows()) {
     const toml::node* sec = t.at_path(k.section).node();
     const toml::node* n = k.read && sec && sec->is_table() ? sec->as_table()->get(k.name) : nullptr;
-    docs.push_back({k.section, k.name, k.type, k.unit, k.range, n ? node_text(*n) : "", effect_name(k.effect), k.doc});
+    const bool optional = k.type.rfind("optional ", 0) == 0;  // no value in base.toml: absent unless a scene gives it
+    docs.push_back({k.section, k.name, k.type, k.unit, k.range, n ? node_text(*n) : optional ? "absent" : "", effect_name(k.effect), k.doc});
   }
   return docs;
 }

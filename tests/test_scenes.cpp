@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "contact.h"
 #include "scene.h"
 
 using namespace millviz;
@@ -124,4 +125,41 @@ TEST(SceneSchema, EveryKeyHasItsDefaultAndTheHashFollowsTheEffect) {
   EXPECT_EQ(mechanical_input_hash(over("[reaction]\nalpha_min = 0.2\n")), mechanical_input_hash(base));
   EXPECT_EQ(mechanical_input_hash(over("[render]\ncamera = \"axial\"\n[video]\ncrf = 20\n")), mechanical_input_hash(base));
   EXPECT_NE(full_input_hash(over("[render]\ncamera = \"axial\"\n")), full_input_hash(base));
+}
+
+// [contacts.target.<class>]: a class's set from a target (e, t_c) or (e, kappa) for an effective mass; the
+// analytic restitution and contact time of the set it gives (sim/contact.h analyse_contact) are the target,
+// the other classes keep the reading's sets, the hash follows, and an incomplete or contradictory table is
+// refused naming file:line and what it needs.
+TEST(Scenes, ContactTargetsGiveTheirRestitutionAndContactTime) {
+  auto over = [](const std::string& keys) { return parse_scene({"t/target.toml", "base = \"run01\"\n" + keys}); };
+  const Scene base = load_scene("run01");
+  const Scene bw = over("[contacts.target.ball_wall]\nrestitution = 0.4\ncontact_time_s = 1.2e-4\n");
+  const int c = int(PairClass::BallWall);
+  const auto a = analyse_contact(bw.pair[c].kappa_kg_s2, bw.pair[c].gamma_kg_s, bw.effective_mass_kg(PairClass::BallWall), bw.dt_s);
+  EXPECT_NEAR(a.restitution, 0.4, 1e-12);
+  EXPECT_NEAR(a.contact_time, 1.2e-4, 1e-16);
+  EXPECT_EQ(bw.pair_set_name[c], "target");
+  for (int k = 1; k < kPairClassCount; ++k) EXPECT_EQ(bw.pair[k].kappa_kg_s2, base.pair[k].kappa_kg_s2);
+  EXPECT_NE(mechanical_input_hash(bw), mechanical_input_hash(base));
+  // at the particle stiffness, for a stated mass
+  const Scene pw = over("[contacts.target.particle_wall]\nrestitution = 0.2\nkappa_kg_s2 = 362.2\nmass_kg = 1e-6\n");
+  const int p = int(PairClass::ParticleWall);
+  EXPECT_EQ(pw.pair[p].kappa_kg_s2, 362.2);
+  EXPECT_NEAR(analyse_contact(pw.pair[p].kappa_kg_s2, pw.pair[p].gamma_kg_s, 1e-6, pw.dt_s).restitution, 0.2, 1e-12);
+  const std::pair<const char*, const char*> bad[] = {
+      {"[contacts.target.ball_wall]\nrestitution = 0.5\n", "t/target.toml:3: table [contacts.target.ball_wall] needs restitution"},
+      {"[contacts.target.ball_wall]\nrestitution = 0.5\ncontact_time_s = 1e-4\nkappa_kg_s2 = 1e6\n", "one of contact_time_s"},
+      {"[contacts.target.ball_wall]\nrestitution = 1.0\ncontact_time_s = 1e-4\n", "restitution = 1 is an elastic contact"},
+      {"[contacts.target.ball_wall]\nrestitution = 0.5\ncontact_time_s = -1e-4\n", "t/target.toml:4: key [contacts.target.ball_wall] contact_time_s = -1e-04 is out of range"},
+  };
+  for (const auto& [keys, want] : bad) {
+    std::string m;
+    try {
+      over(keys);
+    } catch (const SceneError& e) {
+      m = e.what();
+    }
+    EXPECT_NE(m.find(want), std::string::npos) << keys << "\nmessage: " << m;
+  }
 }
