@@ -30,5 +30,6 @@ void add_table1_command(CLI::App& app, Commands& out);     // table1 (cli_table1
 void add_figures_command(CLI::App& app, Commands& out);    // figures (cli_figures.cpp)
 void add_ensemble_commands(CLI::App& app, Commands& out);  // ensemble, task, collect (cli_ensemble.cpp)
 void add_tool_commands(CLI::App& app, Commands& out);      // convergence, check, list, bench, report, cache (cli_tools.cpp)
+void add_study_command(CLI::App& app, Commands& out);      // study (cli_study.cpp)
 
 }  // namespace millviz::cli

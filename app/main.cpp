@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
     cli::add_table1_command(app, commands);
     cli::add_ensemble_commands(app, commands);
     cli::add_tool_commands(app, commands);
+    cli::add_study_command(app, commands);
   } catch (const SceneError& e) {  // the embedded scenes' reading could not be read
     std::cerr << "millviz: " << e.what() << "\n";
     return kRuntimeFailure;

@@ -36,6 +36,7 @@ struct EnsembleRequest {
   bool plan_only = false;           // --plan/--slurm: write the plan into `out` and run nothing
   std::optional<SlurmOptions> slurm;  // --slurm: also write out/sweep.sbatch
   bool submit = false;              // --submit: sbatch it and print the job id
+  SceneText keys;                   // keys laid over every member's scene (a study point's); empty text: none
 };
 int ensemble_command(const EnsembleRequest& req);
 

@@ -251,7 +251,9 @@ std::vector<PlanMember> plan_members(const EnsembleRequest& req, const fs::path&
         m.run = base.name, m.reading = reading, m.seed = seed;
         m.scene_file = variant_file(base.name, reading, seed);
         m.out = fs::path("runs") / reading / ("seed" + std::to_string(seed)) / base.name;
-        m.scene_text = variant_text(ref, reading, seed);
+        m.scene_text = req.keys.text.empty() ? variant_text(ref, reading, seed)
+                                             : overlay_scene_text(ref, req.keys, {{"integration", "seed", std::to_string(seed)},
+                                                                                  {"contacts", "reading", "\"" + reading + "\""}});
         m.scene = parse_scene({(dir / m.scene_file).string(), m.scene_text});
         m.input_hash = full_input_hash(m.scene);
         m.horizon_s = horizon_of(m.scene);

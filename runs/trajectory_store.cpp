@@ -32,6 +32,20 @@ std::string file_digest(const fs::path& p) {
   return sha256_hex(ss.str());
 }
 
+
+TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
+  a.energy = a.energy || b.energy;
+  if (a.thresholds_m.empty()) a.t_relax_s = b.t_relax_s;
+  else if (!b.thresholds_m.empty()) a.t_relax_s = std::min(a.t_relax_s, b.t_relax_s);
+  a.thresholds_m.insert(a.thresholds_m.end(), b.thresholds_m.begin(), b.thresholds_m.end());
+  a.snapshot_steps.insert(a.snapshot_steps.end(), b.snapshot_steps.begin(), b.snapshot_steps.end());
+  a.frame_steps.insert(a.frame_steps.end(), b.frame_steps.begin(), b.frame_steps.end());
+  if (b.frame_every > 0) a.frame_every = b.frame_every;
+  return a;
+}
+
+}  // namespace
+
 // SHA-256 of this executable and of the C, C++, maths, GCC and OpenMP runtime libraries it has loaded:
 // the determinism contract is "same scene, same seed, same binary", and those libraries' code (libm's
 // exp and sqrt, libgomp's scheduling) is part of what computes the bits, so a cached trajectory is reused
@@ -59,19 +73,6 @@ const std::string& binary_digest() {
   }();
   return d;
 }
-
-TrajectoryNeeds merged(TrajectoryNeeds a, const TrajectoryNeeds& b) {
-  a.energy = a.energy || b.energy;
-  if (a.thresholds_m.empty()) a.t_relax_s = b.t_relax_s;
-  else if (!b.thresholds_m.empty()) a.t_relax_s = std::min(a.t_relax_s, b.t_relax_s);
-  a.thresholds_m.insert(a.thresholds_m.end(), b.thresholds_m.begin(), b.thresholds_m.end());
-  a.snapshot_steps.insert(a.snapshot_steps.end(), b.snapshot_steps.begin(), b.snapshot_steps.end());
-  a.frame_steps.insert(a.frame_steps.end(), b.frame_steps.begin(), b.frame_steps.end());
-  if (b.frame_every > 0) a.frame_every = b.frame_every;
-  return a;
-}
-
-}  // namespace
 
 TrajectoryStore::EntryLock::EntryLock(const fs::path& entry, bool wait) : path_(entry.string() + ".lock") {
   // The holder removes the lock file when it is done (while still holding it), so a process that waited

@@ -14,6 +14,9 @@
 
 namespace millviz {
 
+// SHA-256 of this executable and the runtime libraries that compute its bits (a cache entry, a study's provenance).
+const std::string& binary_digest();
+
 class TrajectoryStore {
  public:
   // `dir` empty: no cache; a run then keeps its resumable state in its own folder (`fallback` below).

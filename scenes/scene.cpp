@@ -709,6 +709,33 @@ Scene build(std::vector<Layer>& layers, const std::string& name) {
 
 }  // namespace
 
+std::string overlay_scene_text(const std::string& base_ref, const SceneText& keys, const std::vector<KeyValue>& set) {
+  toml::table t = parse_toml(keys);
+  if (const toml::node* b = t.get("base")) throw SceneError(where(*b, keys.path) + ": key base is not accepted here (the base is " + base_ref + ")");
+  for (const KeyValue& kv : set) {
+    toml::table* sec = &t;
+    std::string path;
+    for (std::size_t a = 0; a <= kv.section.size();) {  // the section's dotted path, tables created as needed
+      const std::size_t b = std::min(kv.section.find('.', a), kv.section.size());
+      const std::string part = kv.section.substr(a, b - a);
+      path += (path.empty() ? "" : ".") + part;
+      toml::node* n = sec->get(part);
+      if (n && !n->is_table()) throw SceneError(where(*n, keys.path) + ": " + path + " must be a table");
+      if (!n) n = &sec->insert(part, toml::table{}).first->second;
+      sec = n->as_table();
+      a = b + 1;
+    }
+    if (const toml::node* n = sec->get(kv.key))
+      throw SceneError(where(*n, keys.path) + ": key [" + kv.section + "] " + kv.key + " is set by the command (" + kv.value + ") and cannot be given here");
+    toml::table v = toml::parse("v = " + kv.value);
+    sec->insert(kv.key, *v.get("v"));
+  }
+  std::ostringstream o;
+  o << "base = \"" << base_ref << "\"\n" << toml::toml_formatter(t) << "\n";
+  return o.str();
+}
+
+
 const std::vector<std::string>& embedded_scene_names() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> v;

@@ -175,6 +175,16 @@ Scene parse_scene(const SceneText& text);  // for in-memory scenes (tests)
 // `name`; a message about a key names keys.path and the key's line there.
 Scene load_scene_over(const std::string& base_name, const SceneText& keys, const std::string& name);
 
+// A key set by a caller over a keys text: [section] key = value (value as TOML text, e.g. "3" or "\"literal\"").
+struct KeyValue {
+  std::string section, key, value;
+};
+// The text of a variant scene: `base = "base_ref"`, the TOML `keys` laid over it (a file's text without a base
+// key, e.g. a study point's keys) and the keys of `set` (an ensemble's seed and reading). A key that both
+// give, or a base key in `keys`, is refused (SceneError naming keys.path:line); the values are not checked
+// here (the scene loader checks them when it reads the text).
+std::string overlay_scene_text(const std::string& base_ref, const SceneText& keys, const std::vector<KeyValue>& set);
+
 // Resolved parameters as a flat list of (key, value-as-text, unit) for manifests and `check`.
 struct ResolvedParameter {
   std::string key, value, unit;

@@ -235,3 +235,16 @@ TEST(Compare, HolmStepsDownAndStopsAtTheFirstAcceptance) {
 
 }  // namespace
 }  // namespace millviz
+
+// The ids a study file may name (runs/study.h checks them before anything runs) are the ids the rows carry.
+TEST(Claims, StudyIdsAreTheRowsIds) {
+  std::vector<RunRecord> rs = {record("run01", 1, 0.139, 0.2), record("run05", 1, 0.139, 0.33), record("run09", 1, 0.139, 0.75)};
+  std::vector<std::string> ids;
+  for (const auto& r : evaluate_claims(rs))
+    if (r.id.rfind("impacts_per_swing_", 0) != 0) ids.push_back(r.id);
+  EXPECT_EQ(ids, fixed_claim_ids());
+  EXPECT_TRUE(is_claim_id("impacts_per_swing_14.6"));
+  EXPECT_TRUE(is_claim_id("at_walls"));
+  EXPECT_FALSE(is_claim_id("impacts_per_swing_"));
+  EXPECT_FALSE(is_claim_id("walls"));
+}

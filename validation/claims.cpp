@@ -549,6 +549,25 @@ std::vector<double> neighbour_pairs_kept(const SnapshotFile& s0, const std::vect
   return shares;
 }
 
+const std::vector<std::string>& fixed_claim_ids() {
+  static const std::vector<std::string> ids = {"restitution", "bursts_at_inversions", "k_effect", "nu_effect", "d_ig_effect",
+                                               "alpha_min_effect", "run4_spreads", "relaxation", "at_walls", "compact",
+                                               "figure3", "single_particle_time"};
+  return ids;
+}
+
+bool is_claim_id(const std::string& id) {
+  const std::string impacts = "impacts_per_swing_";
+  if (id.rfind(impacts, 0) == 0) {
+    char* end = nullptr;
+    const std::string nu = id.substr(impacts.size());
+    const double v = std::strtod(nu.c_str(), &end);
+    return !nu.empty() && end == nu.c_str() + nu.size() && v > 0;
+  }
+  const auto& f = fixed_claim_ids();
+  return std::find(f.begin(), f.end(), id) != f.end();
+}
+
 std::vector<ClaimRow> evaluate_claims(const std::vector<RunRecord>& runs) {
   std::map<std::string, std::vector<const RunRecord*>> by;
   for (const auto& r : runs) by[r.reading].push_back(&r);

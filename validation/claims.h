@@ -58,6 +58,10 @@ struct ClaimRow {
   std::string note;                // e.g. what its parameters give analytically; whether the verdict flips
 };
 
+// Whether `id` names a claim evaluate_claims can report: the fixed ids, or impacts_per_swing_<nu in Hz>.
+bool is_claim_id(const std::string& id);
+const std::vector<std::string>& fixed_claim_ids();  // every id but the per-frequency impacts ones, in the rows' order
+
 // Every claim for every reading present in `runs` (seeds: the distinct seeds of each reading).
 std::vector<ClaimRow> evaluate_claims(const std::vector<RunRecord>& runs);
 
