@@ -7,6 +7,8 @@
 # where its run folder goes); `collect` names both with their reasons, writes nothing and exits non-zero;
 # `collect --resubmit` writes an array of only those, run with sbatch --wait; task 1 resumes from its
 # checkpoint; then the collected outputs equal a local `millviz ensemble` of the same inputs bit for bit.
+# Then a small study (docs/studies.md) goes to the same cluster with `study --slurm --submit` (one array per
+# point) and, collected by `millviz study` once the arrays ran, equals the same study run locally.
 # Usage: cli_cluster.sh <millviz binary> <scratch folder>
 set -u
 bin=$1; tmp=$2; here=$(cd "$(dirname "$0")" && pwd)
@@ -178,4 +180,31 @@ done
 cmp -s files_local files_slurm || { diff files_local files_slurm | head; fail "the Slurm ensemble's run files are not the local ensemble's"; }
 [ $bad = 0 ] || exit 1
 python3 "$here/check_summary.py" "$s" || fail "the collected ensemble_summary.csv is not what its runs give"
-echo "ok: $n files of the Slurm ensemble (one task cancelled, one failed, both resubmitted) equal the local ensemble's"
+
+# ---- a study (docs/studies.md) through the same cluster: one array per point, then collected by the same command ----
+printf 'base = "run01"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' > st-tiny.toml
+cat > st.toml << 'EOT'
+description = "the ball-wall restitution on a small charge, through Slurm"
+runs = ["st-tiny.toml"]
+seeds = 2
+[vary]
+"contacts.target.ball_wall.restitution" = [0.4, 0.7]
+[fixed]
+"contacts.target.ball_wall.contact_time_s" = 1.4e-4
+[[claims]]
+id = "restitution"
+explains = "value_in"
+range = [0.45, 0.55]
+EOT
+MILLVIZ_CACHE_DIR="$tmp/cache-st" "$bin" study st.toml --out st-local --jobs 2 --no-progress > st-local.log 2>&1 || { cat st-local.log; fail "local study"; }
+"$bin" study st.toml --out st-slurm --slurm --partition test --time 10 --submit > st-submit.log 2>&1 || { cat st-submit.log; fail "study --slurm --submit"; }
+[ "$(grep -c '^slurm job [0-9]* submitted' st-submit.log)" -eq 2 ] || { cat st-submit.log; fail "study --slurm --submit did not submit one array per point"; }
+i=0; while [ -n "$(squeue -h 2> /dev/null)" ] && [ $i -lt $((5 * lim)) ]; do sleep 0.2; i=$((i + 1)); done
+for p in p01 p02; do
+  for t in 0 1; do [ -e "st-slurm/points/$p/tasks/$t/done.json" ] || { cat "st-slurm/points/$p/logs/task-$t.log"; fail "Slurm did not finish point $p task $t"; }; done
+done
+"$bin" study st.toml --out st-slurm --no-progress > st-collect.log 2>&1 || { cat st-collect.log; fail "collecting the Slurm study"; }
+for f in study.csv points/p01/ensemble_runs.csv points/p02/ensemble_runs.csv points/p01/claims.json points/p02/claims.json; do
+  cmp -s "st-local/$f" "st-slurm/$f" || fail "$f differs between the local study and the one run through Slurm"
+done
+echo "ok: $n files of the Slurm ensemble (one task cancelled, one failed, both resubmitted) equal the local ensemble's; the study through Slurm equals the local one"
