@@ -347,10 +347,11 @@ const ClaimRow* find_row(const PointClaims& pc, const std::string& id, const std
   return nullptr;
 }
 
-std::string csv_text(std::string v) {
+std::string csv_text(const std::string& v) {
   if (v.find_first_of(",\"\n") == std::string::npos) return v;
-  for (std::size_t i = 0; (i = v.find('"', i)) != std::string::npos; i += 2) v.insert(i, "\"");
-  return "\"" + v + "\"";
+  std::string q = "\"";
+  for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);  // RFC 4180: quotes doubled
+  return q + "\"";
 }
 
 std::string num(double v) { return std::isfinite(v) ? fmt(v) : ""; }

@@ -241,8 +241,9 @@ OracleState oracle_flow(const WallLaw& L, double tau, OracleState c, double f) {
 // The wall flow's closed-form entry and Newton-located exit against the bisection oracle: states drawn over
 // approach, release and pressed contacts (entry from free flight, exits in both contact-end readings,
 // forcing towards and away from the wall), for the design (underdamped) and literal (overdamped, zeta 16)
-// particle-wall sets and the ball-wall set, at the paper's 5 us step. The end states agree to 1e-9 of the
-// step's scale (a root located at the wrong event, or on the wrong function, is off by far more).
+// particle-wall sets and the ball-wall set, at the paper's 5 us step: speeds from 2 mm/s to 2 km/s and
+// forcing up to 6e6 m/s^2 (a particle pressed between ball and wall), log-uniform. The end states agree to
+// 1e-9 of the step's scale (a root located at the wrong event, or on the wrong function, is off by far more).
 TEST(WallFlow, EntriesAndExitsMatchABisectionOracle) {
   struct Set {
     double kappa, gamma, mass;
@@ -256,14 +257,14 @@ TEST(WallFlow, EntriesAndExitsMatchABisectionOracle) {
     for (bool no_attr : {false, true}) {
       WallLaw L;
       L.init(set.kappa, set.gamma, set.mass, dt, no_attr);
-      for (int k = 0; k < 4000; ++k) {
-        const double v = 2.0 * u(rng);                    // [m/s]
-        const double s = v * dt * (0.5 + u(rng));         // [m] a gap or overlap of the step's scale
-        const double f = 2000.0 * u(rng);                 // [m/s^2] the other forces' normal part
+      for (int k = 0; k < 20000; ++k) {
+        const double v = 2.0 * u(rng) * std::pow(10.0, 3.0 * u(rng));                    // [m/s]
+        const double s = (std::abs(v) + 1e-3) * dt * (0.5 * u(rng) + u(rng));         // [m] a gap or overlap of the step's scale
+        const double f = 2000.0 * u(rng) * std::pow(10.0, 3.0 * (u(rng) + 0.5));                 // [m/s^2] the other forces' normal part
         double s1 = s, w1 = v;
         wall_flow(L, dt, s1, w1, f);
         const OracleState o = oracle_flow(L, dt, {s, v}, f);
-        const double scale_s = std::abs(v) * dt + std::abs(s) + 1e-12, scale_w = std::abs(v) + std::abs(f) * dt + 1e-9;
+        const double scale_s = std::abs(v) * dt + std::abs(s) + std::abs(f) * dt * dt + 1e-12, scale_w = std::abs(v) + std::abs(f) * dt + 1e-9;
         ASSERT_NEAR(s1, o.s, 1e-9 * scale_s) << "kappa " << set.kappa << " no_attr " << no_attr << " s " << s << " v " << v << " f " << f;
         ASSERT_NEAR(w1, o.w, 1e-9 * scale_w) << "kappa " << set.kappa << " no_attr " << no_attr << " s " << s << " v " << v << " f " << f;
         const bool was_in = oracle_in_contact(L, s, v);
