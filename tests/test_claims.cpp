@@ -233,9 +233,6 @@ TEST(Compare, HolmStepsDownAndStopsAtTheFirstAcceptance) {
   EXPECT_EQ(holm_reject({}, 0.05), std::vector<bool>{});
 }
 
-}  // namespace
-}  // namespace millviz
-
 // The ids a study file may name (runs/study.h checks them before anything runs) are the ids the rows carry.
 TEST(Claims, StudyIdsAreTheRowsIds) {
   std::vector<RunRecord> rs = {record("run01", 1, 0.139, 0.2), record("run05", 1, 0.139, 0.33), record("run09", 1, 0.139, 0.75)};
@@ -248,3 +245,6 @@ TEST(Claims, StudyIdsAreTheRowsIds) {
   EXPECT_FALSE(is_claim_id("impacts_per_swing_"));
   EXPECT_FALSE(is_claim_id("walls"));
 }
+
+}  // namespace
+}  // namespace millviz

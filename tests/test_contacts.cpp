@@ -242,7 +242,7 @@ OracleState oracle_flow(const WallLaw& L, double tau, OracleState c, double f) {
 // approach, release and pressed contacts (entry from free flight, exits in both contact-end readings,
 // forcing towards and away from the wall), for the design (underdamped) and literal (overdamped, zeta 16)
 // particle-wall sets and the ball-wall set, at the paper's 5 us step: speeds from 2 mm/s to 2 km/s and
-// forcing up to 6e6 m/s^2 (a particle pressed between ball and wall), log-uniform. The end states agree to
+// forcing up to 6e7 m/s^2 (beyond a particle pressed between ball and wall), log-uniform. The end states agree to
 // 1e-9 of the step's scale (a root located at the wrong event, or on the wrong function, is off by far more).
 TEST(WallFlow, EntriesAndExitsMatchABisectionOracle) {
   struct Set {
