@@ -434,7 +434,7 @@ void write_md(const fs::path& dir, const Study& s, const std::vector<PointClaims
   for (const auto& pc : pcs) o << "| " << pc.point->name << " | " << pc.point->label << " |\n";
   md_priors(o, s, pcs);
   md_tables(o, s, pcs);
-  o << "\nPlots: `plots/<claim>__<key, dots as underscores>.png` (and .svg, .pdf): the primary median against the key, band: its 2.5–97.5 % interval over seeds.\n";
+  o << "\nPlots: `plots/<claim>__<key>.png`, .svg, .pdf (dots as underscores): the primary median against the key, band: its 2.5–97.5 % interval over seeds.\n";
   write_file_atomic(dir / "study.md", o.str());
 }
 
@@ -470,9 +470,9 @@ void write_plots(const fs::path& dir, const Study& s, const std::vector<PointCla
         for (double y : {c.lo, c.hi}) p.series.push_back({y == c.lo ? "prior range" : "", {p.xmin, p.xmax}, {y, y}, Series::Line, 7, true, {}, {}});
       f.panels.push_back(std::move(p));
       f.caption = c.id + " against " + s.vary[k].name() + "; line: median over seeds, band: 2.5-97.5 %.";
-      std::string key = s.vary[k].name();
-      std::replace(key.begin(), key.end(), '.', '_');  // a dot would read as the file's extension
-      write_figure(f, dir / "plots" / (c.id + "__" + key));
+      std::string stem = c.id + "__" + s.vary[k].name();
+      std::replace(stem.begin(), stem.end(), '.', '_');  // a dot would read as the file's extension (14.6, section.key)
+      write_figure(f, dir / "plots" / stem);
     }
   }
 }
