@@ -59,6 +59,8 @@ struct KinematicsKeys {
   double arm_length_m = 0;              // [m] fulcrum to vial centre L
   double phase_rad = 0;                 // [rad] phase phi of alpha(t)
   double k_alpha = 1;                   // [-] frequency ratio of alpha to theta
+  double lateral_amplitude_m = 0;       // [m] the fulcrum's sideways translation a cos(w t + phi_lat) (0: the paper's)
+  double lateral_phase_rad = 0;         // [rad] phi_lat
   std::array<double, 3> gravity_m_s2{};  // [m/s^2] gravity in the inertial frame (0 = off)
 };
 

@@ -38,24 +38,31 @@ VialFrameState vial_frame_state(const VialMotionParams& p, double t) {
   s.omega = Eigen::Vector3d(thd * sa, thd * ca, ald);
   s.omega_dot = Eigen::Vector3d(thdd * sa + thd * ald * ca, thdd * ca - thd * ald * sa, aldd);
   s.gravity_body = s.rotation.transpose() * p.gravity_inertial_m_s2;
+  // the fulcrum's translation d = a cos(w t + phi_lat) e_y and its derivatives [m], [m/s], [m/s^2]
+  const double ph = w * t + p.lateral_phase_rad, a = p.lateral_amplitude_m;
+  s.fulcrum_position = Eigen::Vector3d(0, a * std::cos(ph), 0);
+  s.fulcrum_velocity = Eigen::Vector3d(0, -a * w * std::sin(ph), 0);
+  s.fulcrum_accel_body = s.rotation.transpose() * Eigen::Vector3d(0, -a * w * w * std::cos(ph), 0);
   return s;
 }
 
 Eigen::Vector3d inertial_position(const VialMotionParams& p, double t, const Eigen::Vector3d& r) {
-  return vial_frame_state(p, t).rotation * (Eigen::Vector3d(0, 0, p.arm_length_m) + r);
+  const VialFrameState s = vial_frame_state(p, t);
+  return s.fulcrum_position + s.rotation * (Eigen::Vector3d(0, 0, p.arm_length_m) + r);
 }
 
 Eigen::Vector3d fictitious_acceleration(const VialMotionParams& p, const VialFrameState& s,
                                         const Eigen::Vector3d& r, const Eigen::Vector3d& v) {
   const Eigen::Vector3d rho = Eigen::Vector3d(0, 0, p.arm_length_m) + r;
-  return -(s.omega_dot.cross(rho) + s.omega.cross(s.omega.cross(rho)) + 2.0 * s.omega.cross(v)) + s.gravity_body;
+  return -(s.omega_dot.cross(rho) + s.omega.cross(s.omega.cross(rho)) + 2.0 * s.omega.cross(v)) + s.gravity_body -
+         s.fulcrum_accel_body;  // a translating frame's origin: -R^T d'' (zero in the paper's motion)
 }
 
 FictitiousMap fictitious_map(const VialMotionParams& p, const VialFrameState& s) {
   const Eigen::Matrix3d W = cross_matrix(s.omega);
   const Eigen::Matrix3d A = -(cross_matrix(s.omega_dot) + W * W);
   const Eigen::Matrix3d B = -2.0 * W;
-  const Eigen::Vector3d c = p.arm_length_m * A.col(2) + s.gravity_body;
+  const Eigen::Vector3d c = p.arm_length_m * A.col(2) + s.gravity_body - s.fulcrum_accel_body;
   FictitiousMap m;
   for (int i = 0; i < 3; ++i) {
     m.c[i] = c(i);

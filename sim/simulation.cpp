@@ -35,6 +35,8 @@ VialMotionParams vial_motion_params(const Mechanics& s) {
   p.arm_length_m = s.arm_length_m;
   p.phase_rad = s.phase_rad;
   p.k_alpha = s.k_alpha;
+  p.lateral_amplitude_m = s.lateral_amplitude_m;
+  p.lateral_phase_rad = s.lateral_phase_rad;
   p.gravity_inertial_m_s2 = Eigen::Vector3d(s.gravity_m_s2[0], s.gravity_m_s2[1], s.gravity_m_s2[2]);
   return p;
 }
