@@ -354,7 +354,7 @@ std::string csv_text(const std::string& v) {
   return q + "\"";
 }
 
-std::string num(double v) { return std::isfinite(v) ? fmt(v) : ""; }
+std::string csv_number(double v) { return std::isfinite(v) ? fmt(v) : ""; }
 
 void write_csv(const fs::path& dir, const Study& s, const std::vector<PointClaims>& pcs) {
   std::ostringstream o;
@@ -369,8 +369,8 @@ void write_csv(const fs::path& dir, const Study& s, const std::vector<PointClaim
         for (const auto& v : row->values) {
           o << pc.point->name << ',' << csv_text(pc.point->label);
           for (std::size_t k = 0; k < s.vary.size(); ++k) o << ',' << (pc.point->choice[k] >= 0 ? csv_text(s.vary[k].values[pc.point->choice[k]]) : "");
-          o << ',' << c.id << ',' << rd << ',' << csv_text(v.definition) << ',' << (v.primary ? "true" : "false") << ',' << num(v.value) << ','
-            << num(v.lo) << ',' << num(v.hi) << ',' << v.n << ',' << csv_text(v.verdict) << '\n';
+          o << ',' << c.id << ',' << rd << ',' << csv_text(v.definition) << ',' << (v.primary ? "true" : "false") << ',' << csv_number(v.value) << ','
+            << csv_number(v.lo) << ',' << csv_number(v.hi) << ',' << v.n << ',' << csv_text(v.verdict) << '\n';
         }
       }
   write_file_atomic(dir / "study.csv", o.str());
