@@ -138,6 +138,36 @@ def load_ensemble(path):
     return Ensemble(path)
 
 
+class Study:
+    """A study folder (millviz study, docs/studies.md): ``table`` (study.csv, one row per point, claim,
+    reading and definition: the median over seeds ``value``, its interval ``lo``/``hi``, ``verdict``),
+    ``info`` (study.json: millviz version, binary, every point's keys and folder), ``points`` (the point
+    names) and ``point(name)``, a point's ensemble as an Ensemble."""
+
+    def __init__(self, path):
+        self.dir = _os.fspath(path)
+        f = _os.path.join(self.dir, "study.csv")
+        if not _os.path.exists(f):
+            raise FileNotFoundError(f"{f}: no such file (run millviz study first; with --slurm, run it again once the jobs ran)")
+        self.table = _frame(f)
+        self.info = _millviz.read_json(_os.path.join(self.dir, "study.json"))
+
+    @property
+    def points(self):
+        return [p["name"] for p in self.info["points"]]
+
+    def point(self, name):
+        """One point's ensemble (DIR/points/<name>) as an Ensemble."""
+        if name not in self.points:
+            raise KeyError(f"{name}: not a point of {self.dir} (its points: {', '.join(self.points)})")
+        return Ensemble(_os.path.join(self.dir, "points", name))
+
+
+def load_study(path):
+    """A study folder (``out/study/<file stem>``) as a Study."""
+    return Study(path)
+
+
 def _toml_value(v):
     if isinstance(v, bool):
         return "true" if v else "false"

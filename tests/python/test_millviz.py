@@ -166,3 +166,25 @@ def test_load_ensemble(scratch, cli):
     assert set(e.claims_table.columns) >= {"claim", "reading", "definition", "primary", "verdict"}
     m = e.member("design", 2, "small")
     assert m.manifest["parameters"]
+
+
+def test_load_study(scratch, cli):
+    import subprocess
+    study = scratch / "study.toml"
+    study.write_text('description = "a one-point study"\nruns = ["%s"]\nseeds = 1\n'
+                     '[vary]\n"contacts.target.ball_wall.restitution" = [0.5]\n'
+                     '[fixed]\n"contacts.target.ball_wall.contact_time_s" = 1.4e-4\n'
+                     '[[claims]]\nid = "restitution"\nexplains = "agrees"\n' % (HERE / "small.toml"))
+    out = scratch / "study"
+    subprocess.run([cli, "study", str(study), "--out", str(out), "--no-progress"], check=True, env=dict(os.environ),
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    s = millviz.load_study(out)
+    header, rows = csv_columns(out / "study.csv")
+    assert list(s.table.columns) == header and len(s.table) == len(rows) >= 1
+    assert set(s.table["claim"]) == {"restitution"}
+    assert s.points == ["p01"]
+    assert s.info["points"][0]["label"] == "contacts.target.ball_wall.restitution = 0.5"
+    e = s.point("p01")
+    assert len(e.runs) == 1
+    with pytest.raises(KeyError):
+        s.point("p02")
