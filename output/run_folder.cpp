@@ -237,6 +237,13 @@ SnapshotFile read_vtk_snapshot(const fs::path& p) {
   return s;
 }
 
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
 std::vector<std::string> split_csv_line(const std::string& line) {
   std::vector<std::string> r(1);
   bool quoted = false;

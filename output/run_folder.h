@@ -86,6 +86,9 @@ RunData load_run(const std::string& name, const std::filesystem::path& dir);
 // One line of a millviz CSV file split at its commas; a field in double quotes may hold commas ("" is a
 // quote), as table1.csv's trajectory and end_reason do.
 std::vector<std::string> split_csv_line(const std::string& line);
+// A field as split_csv_line reads it back: as it is, or in double quotes (quotes doubled) when it holds a
+// comma, a quote or a line break.
+std::string csv_field(const std::string& v);
 // The rows of a run folder's CSV file after its header, split by split_csv_line; throws naming a missing file.
 std::vector<std::vector<std::string>> read_csv_rows(const std::filesystem::path& p);
 

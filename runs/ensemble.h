@@ -96,6 +96,10 @@ struct EnsemblePlan {
   std::optional<SlurmOptions> slurm;  // the options of --slurm (collect --resubmit uses them)
   std::vector<PlanTask> tasks;
 };
+// The runs of scene arguments: "table1" as the embedded runs 1-16, sorted, each once.
+std::vector<std::string> expand_scene_args(const std::vector<std::string>& scenes);
+// How a variant scene names the run it lays keys over: the embedded name, or the run file's absolute path.
+std::string base_reference(const Scene& base, const std::string& run_arg);
 // The plan of a request, in memory; checks every input (scenes, ranges, the Slurm options) and writes nothing.
 EnsemblePlan make_plan(const EnsembleRequest& req);
 // Writes the members' scene files, DIR/logs/ (Slurm), then DIR/plan.json, each file atomically and only

@@ -33,20 +33,6 @@ namespace {
 constexpr const char* kPlanFormat = "millviz ensemble plan";
 constexpr int kPlanVersion = 1;
 
-std::vector<std::string> expand(const std::vector<std::string>& scenes) {
-  std::vector<std::string> out;
-  for (const auto& s : scenes) {
-    if (s == "table1") {
-      for (const auto& n : embedded_scene_names())
-        if (n.rfind("run", 0) == 0) out.push_back(n);
-    } else {
-      out.push_back(s);
-    }
-  }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
-}
 
 // The variant scene of a member: the run with [integration] seed and [contacts] reading set, written
 // beside the outputs so that every member says exactly what it ran.
@@ -235,11 +221,11 @@ void check_request(const EnsembleRequest& req) {
 
 // The members of the ensemble in the order reading, seed, run, each with its variant scene parsed.
 std::vector<PlanMember> plan_members(const EnsembleRequest& req, const fs::path& dir) {
-  const std::vector<std::string> runs = expand(req.scenes);
+  const std::vector<std::string> runs = expand_scene_args(req.scenes);
   std::map<std::string, std::pair<Scene, std::string>> bases;  // run argument -> scene, its reference in a variant
   for (const auto& run : runs) {
     Scene base = load_scene(run);
-    const std::string ref = base.source.rfind("scenes/", 0) == 0 ? base.name : fs::absolute(run).string();
+    const std::string ref = base_reference(base, run);
     bases.emplace(run, std::make_pair(std::move(base), ref));
   }
   std::vector<PlanMember> members;
@@ -330,6 +316,25 @@ void read_settings(const json& j, const Field& top, EnsemblePlan& p) {
 }
 
 }  // namespace
+
+std::vector<std::string> expand_scene_args(const std::vector<std::string>& scenes) {
+  std::vector<std::string> out;
+  for (const auto& s : scenes) {
+    if (s == "table1") {
+      for (const auto& n : embedded_scene_names())
+        if (n.rfind("run", 0) == 0) out.push_back(n);
+    } else {
+      out.push_back(s);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::string base_reference(const Scene& base, const std::string& run_arg) {
+  return base.source.rfind("scenes/", 0) == 0 ? base.name : fs::absolute(run_arg).string();
+}
 
 EnsemblePlan make_plan(const EnsembleRequest& req) {
   check_request(req);

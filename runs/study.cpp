@@ -18,6 +18,7 @@
 #include "hash.h"
 #include "io.h"
 #include "plot.h"
+#include "run_folder.h"
 #include "trajectory_store.h"
 
 namespace millviz {
@@ -49,12 +50,6 @@ class StudyReader {
   toml::table t_;
 };
 
-std::string shortest(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 // A scalar as TOML value text; anything else is refused.
 std::string value_text(const StudyReader& r, const toml::node& n, const std::string& what) {
   if (auto s = n.as_string()) {
@@ -64,8 +59,8 @@ std::string value_text(const StudyReader& r, const toml::node& n, const std::str
   }
   if (auto i = n.as_integer()) return std::to_string(i->get());
   if (auto d = n.as_floating_point()) {
-    if (!std::isfinite(d->get())) r.fail(&n, what + " = " + shortest(d->get()) + " is not finite");
-    return shortest(d->get());
+    if (!std::isfinite(d->get())) r.fail(&n, what + " = " + fmt(d->get()) + " is not finite");
+    return fmt(d->get());
   }
   if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
   r.fail(&n, what + " must be a number, a text or true/false");
@@ -192,24 +187,11 @@ void read_claims(const StudyReader& r, Study& s) {
   }
 }
 
-std::vector<std::string> expanded_runs(const std::vector<std::string>& runs) {
-  std::vector<std::string> out;
-  for (const auto& r : runs) {
-    if (r != "table1") {
-      out.push_back(r);
-      continue;
-    }
-    for (int k = 1; k <= 16; ++k) out.push_back(std::string("run") + (k < 10 ? "0" : "") + std::to_string(k));
-  }
-  return out;
-}
-
 // Every point's keys over every run and reading, as the ensemble will load them: a bad value is refused
 // here, naming the study file and the varied key's line.
 void check_points(const Study& s, const std::vector<StudyPoint>& points) {
-  for (const auto& run : expanded_runs(s.runs)) {
-    const Scene base = load_scene(run);
-    const std::string ref = find_embedded_scene(run) ? run : fs::absolute(run).string();
+  for (const auto& run : expand_scene_args(s.runs)) {
+    const std::string ref = base_reference(load_scene(run), run);
     for (const auto& p : points)
       for (const auto& rd : s.readings) try {
           parse_scene({fs::absolute(s.file).string(), overlay_scene_text(ref, {s.file.string(), p.keys_text},
@@ -233,6 +215,9 @@ Study read_study(const fs::path& file) {
   s.text = read_file(file);
   const StudyReader r(file, s.text);
   read_header(r, s);
+  for (auto& run : s.runs)  // a scene file is named relative to the study file, as a scene's base is
+    if (run != "table1" && !find_embedded_scene(run) && fs::path(run).is_relative())
+      run = (file.parent_path() / run).lexically_normal().string();
   read_vary(r, s);
   read_claims(r, s);
   check_points(s, study_points(s));
@@ -347,19 +332,12 @@ const ClaimRow* find_row(const PointClaims& pc, const std::string& id, const std
   return nullptr;
 }
 
-std::string csv_text(const std::string& v) {
-  if (v.find_first_of(",\"\n") == std::string::npos) return v;
-  std::string q = "\"";
-  for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);  // RFC 4180: quotes doubled
-  return q + "\"";
-}
-
 std::string csv_number(double v) { return std::isfinite(v) ? fmt(v) : ""; }
 
 void write_csv(const fs::path& dir, const Study& s, const std::vector<PointClaims>& pcs) {
   std::ostringstream o;
   o << "point,label";
-  for (const auto& k : s.vary) o << ',' << csv_text(k.name());
+  for (const auto& k : s.vary) o << ',' << csv_field(k.name());
   o << ",claim,reading,definition,primary,value,lo,hi,n,verdict\n";
   for (const auto& pc : pcs)
     for (const auto& c : s.claims)
@@ -367,10 +345,10 @@ void write_csv(const fs::path& dir, const Study& s, const std::vector<PointClaim
         const ClaimRow* row = find_row(pc, c.id, rd);
         if (!row) continue;
         for (const auto& v : row->values) {
-          o << pc.point->name << ',' << csv_text(pc.point->label);
-          for (std::size_t k = 0; k < s.vary.size(); ++k) o << ',' << (pc.point->choice[k] >= 0 ? csv_text(s.vary[k].values[pc.point->choice[k]]) : "");
-          o << ',' << c.id << ',' << rd << ',' << csv_text(v.definition) << ',' << (v.primary ? "true" : "false") << ',' << csv_number(v.value) << ','
-            << csv_number(v.lo) << ',' << csv_number(v.hi) << ',' << v.n << ',' << csv_text(v.verdict) << '\n';
+          o << pc.point->name << ',' << csv_field(pc.point->label);
+          for (std::size_t k = 0; k < s.vary.size(); ++k) o << ',' << (pc.point->choice[k] >= 0 ? csv_field(s.vary[k].values[pc.point->choice[k]]) : "");
+          o << ',' << c.id << ',' << rd << ',' << csv_field(v.definition) << ',' << (v.primary ? "true" : "false") << ',' << csv_number(v.value) << ','
+            << csv_number(v.lo) << ',' << csv_number(v.hi) << ',' << v.n << ',' << csv_field(v.verdict) << '\n';
         }
       }
   write_file_atomic(dir / "study.csv", o.str());

@@ -182,20 +182,7 @@ cmp -s files_local files_slurm || { diff files_local files_slurm | head; fail "t
 python3 "$here/check_summary.py" "$s" || fail "the collected ensemble_summary.csv is not what its runs give"
 
 # ---- a study (docs/studies.md) through the same cluster: one array per point, then collected by the same command ----
-printf 'base = "run01"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.2\n[output]\nsnapshot_times_s = []\nhistogram_times_s = []\n' > st-tiny.toml
-cat > st.toml << 'EOT'
-description = "the ball-wall restitution on a small charge, through Slurm"
-runs = ["st-tiny.toml"]
-seeds = 2
-[vary]
-"contacts.target.ball_wall.restitution" = [0.4, 0.7]
-[fixed]
-"contacts.target.ball_wall.contact_time_s" = 1.4e-4
-[[claims]]
-id = "restitution"
-explains = "value_in"
-range = [0.45, 0.55]
-EOT
+cp "$here/study/tiny.toml" . && cp "$here/study/restitution.toml" st.toml
 MILLVIZ_CACHE_DIR="$tmp/cache-st" "$bin" study st.toml --out st-local --jobs 2 --no-progress > st-local.log 2>&1 || { cat st-local.log; fail "local study"; }
 "$bin" study st.toml --out st-slurm --slurm --partition test --time 10 --submit > st-submit.log 2>&1 || { cat st-submit.log; fail "study --slurm --submit"; }
 [ "$(grep -c '^slurm job [0-9]* submitted' st-submit.log)" -eq 2 ] || { cat st-submit.log; fail "study --slurm --submit did not submit one array per point"; }

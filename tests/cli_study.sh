@@ -7,29 +7,12 @@
 # with exit 2, naming file:line and what is accepted, with nothing written.
 # Usage: cli_study.sh <millviz binary> <scratch folder>
 set -u
-bin=$1; tmp=$2
+bin=$1; tmp=$2; here=$(cd "$(dirname "$0")" && pwd)
 case $bin in /*) ;; *) bin=$PWD/$bin ;; esac
 rm -rf "$tmp"; mkdir -p "$tmp"; cd "$tmp" || exit 1
 fail() { echo "FAIL: $*"; exit 1; }
 export MILLVIZ_CACHE_DIR="$tmp/cache"
-printf 'base = "run01"\n[charge]\nparticle_count = 300\n[reaction]\nmax_time_s = 0.4\n[output]\nsnapshot_times_s = [0.0, 0.1]\nhistogram_times_s = []\n' > tiny.toml
-cat > s.toml << 'EOT'
-description = "the ball-wall restitution on a small charge"
-runs = ["tiny.toml"]
-seeds = 2
-[vary]
-"contacts.target.ball_wall.restitution" = [0.4, 0.7]
-[fixed]
-"contacts.target.ball_wall.contact_time_s" = 1.4e-4
-[[claims]]
-id = "restitution"
-explains = "value_in"
-range = [0.45, 0.55]
-why = "the paper's 'about 0.5'"
-[[claims]]
-id = "at_walls"
-explains = "agrees"
-EOT
+cp "$here/study/tiny.toml" "$here/study/restitution.toml" . && mv restitution.toml s.toml
 "$bin" study s.toml --out a --no-progress > a.log 2>&1 || { cat a.log; fail "study exited $?"; }
 for f in study.csv study.md study.toml study.json points/p01/claims.json points/p02/claims.json \
          plots/restitution__contacts_target_ball_wall_restitution.png plots/restitution__contacts_target_ball_wall_restitution.svg; do
@@ -66,6 +49,9 @@ for f in study.csv study.md $(cd a && find points -type f \( -name '*.csv' -o -n
   n=$((n + 1))
 done
 [ $n -ge 20 ] || fail "only $n files compared"
+# a scene file in `runs` is named relative to the study file, whatever the working folder (plan only)
+(cd / && "$bin" study "$tmp/s.toml" --slurm --out "$tmp/elsewhere" > "$tmp/elsewhere.log" 2>&1) || { cat elsewhere.log; fail "the study from another folder"; }
+grep -qF "base = \\\"$tmp/tiny.toml\\\"" elsewhere/points/p01/plan.json || { grep -m1 '"scene"' elsewhere/points/p01/plan.json; fail "the plan's members do not name tiny.toml next to the study file"; }
 # another study in the same folder is refused, and nothing of the first is touched
 sed 's/0.4, 0.7/0.3, 0.6/' s.toml > other.toml
 rc=0; "$bin" study other.toml --out a --no-progress > o.log 2>&1 || rc=$?
@@ -94,4 +80,4 @@ bad missing "" "missing.toml: description"
 [ -e nofile.toml ] && rm nofile.toml
 rc=0; "$bin" study nofile.toml --no-progress > nf.log 2>&1 || rc=$?
 [ $rc -eq 2 ] && grep -q 'nofile.toml: no such study file' nf.log || { cat nf.log; fail "a missing study file: exit $rc"; }
-echo "ok: the study's outputs; killed after point 1 and resumed, $n files equal the uninterrupted study's; another study and 8 bad files refused"
+echo "ok: the study's outputs; runs named relative to the study file; killed after point 1 and resumed, $n files equal the uninterrupted study's; another study and 8 bad files refused"
