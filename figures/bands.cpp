@@ -66,9 +66,11 @@ const Seeds& need(const std::map<std::string, Seeds>& runs, const std::string& n
   return it->second;
 }
 
+// "dies out in m of N seeds" on a second line of a title or legend entry.
 std::string seeds_note(const Seeds& s) {
   const int m = died_out(s);
-  return m > 0 ? " (dies out in " + std::to_string(m) + " of " + std::to_string(s.size()) + " seeds)" : "";
+  const std::string n = "dies out in " + std::to_string(m) + " of " + std::to_string(s.size()) + " seeds";
+  return m == 0 ? "" : "\n" + n;  // a title's or a legend entry's second line
 }
 
 std::vector<double> grid(double t1, int n) {
@@ -97,7 +99,7 @@ Series alpha_cum_band(const Seeds& s, const std::vector<double>& x, const std::s
 void figure3(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& csv, std::string& caption) {
   const Seeds& s = need(runs, "run01");
   Panel p;
-  p.xlabel = "x [m]", p.ylabel = "f(x) [1/m]";
+  p.xlabel = "x [m]", p.ylabel = "f(x) [m<sup>\u22121</sup>]";
   csv << "panel,series,x_m,median,q05,q95,seeds\n";
   for (std::size_t k = 0; k < 3 && k < s.front().hists.size(); ++k) {
     std::vector<std::vector<double>> y;
@@ -105,27 +107,27 @@ void figure3(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& 
       if (r.hists.size() > k) y.push_back(r.hists[k].f_per_m);
     const auto& h = s.front().hists[k];
     char lab[96];
-    std::snprintf(lab, sizeof lab, "t = %.4f s (t/T = %.3f)", h.t_s, h.t_s / s.front().scene.period_s());
+    std::snprintf(lab, sizeof lab, "t = %.4f s, t/T = %.3f", h.t_s, h.t_s / s.front().scene.period_s());
     p.series.push_back(band(lab, h.x_m, y, static_cast<int>(k), csv, "a,t=" + fmt(h.t_s)));
   }
   p.xmin = -0.5 * s.front().scene.vial_length_m, p.xmax = 0.5 * s.front().scene.vial_length_m;
   f.panels = {p};
-  f.width_px = 1200, f.height_px = 700;
+  f.width_cm = kSingleColumnCm, f.height_cm = 7;
   caption = "Figure 3 over " + std::to_string(s.size()) + " seeds: f(x) of the powder's x coordinate at three times of swing 3 "
-            "(run01); line: median, band: 5-95 % of the seeds.";
+            "(run01); line: median, band: 5\u201395 % of the seeds.";
 }
 
 void figure4b(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& csv, std::string& caption) {
   const Seeds& s = need(runs, "run01");
   Panel p;
-  p.title = "(b) alpha_cum, run01" + seeds_note(s);
-  p.xlabel = "t [s]", p.ylabel = "alpha_cum [-]";
+  p.title = "(b) \u03b1<sub>cum</sub>, run01" + seeds_note(s);
+  p.xlabel = "t [s]", p.ylabel = "\u03b1<sub>cum</sub> [\u2013]";
   csv << "panel,series,t_s,median,q05,q95,seeds\n";
   p.series.push_back(alpha_cum_band(s, grid(last_time(s), 600), "median of " + std::to_string(s.size()) + " seeds", 0, csv, "b,alpha_cum"));
   p.ymin = -0.02, p.ymax = 1.02, p.legend_bottom_right = true;
   f.panels = {p};
-  f.width_px = 1000, f.height_px = 650;
-  caption = "Figure 4(b) over " + std::to_string(s.size()) + " seeds: alpha_cum(t) of run01; line: median, band: 5-95 % of the seeds.";
+  f.width_cm = kSingleColumnCm, f.height_cm = 6.5;
+  caption = "Figure 4(b) over " + std::to_string(s.size()) + " seeds: \u03b1_cum(t) of run01; line: median, band: 5\u201395 % of the seeds.";
 }
 
 void figure5(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& csv, std::string& caption) {
@@ -160,22 +162,24 @@ void figure5(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& 
     }
     Panel u, d;
     u.title = std::string(letters[k]) + " " + name + seeds_note(s);
-    u.xlabel = d.xlabel = "t [s]", u.ylabel = "F(t_ig) [-]", d.ylabel = "dF/dt [1/s]";
+    u.xlabel = d.xlabel = "t [s]", u.ylabel = "F(t<sub>ig</sub>) [\u2013]", d.ylabel = "dF/dt [s<sup>\u22121</sup>]";
     u.series = {band("", xc, F, k, csv, name + ",cumulative")};
-    d.series = {band("bin " + fmt(bin) + " s", xh, D, k, csv, name + ",derivative")};
+    d.series = {band("bin " + fmt_sig(bin * 1e3, 3) + " ms", xh, D, k, csv, name + ",derivative")};
     d.series[0].style = Series::Step;
     for (double v = 0; v <= t1; v += 0.5 * s.front().scene.period_s()) u.vlines.push_back(v);
     d.vlines = u.vlines;
     u.xmin = d.xmin = t0 - bin, u.xmax = d.xmax = t1 + bin;
-    u.legend = false;
+    u.legend = d.legend = false;  // the bin in the lower panel's title: a legend of one entry would shorten its axes
+    d.title = "bin " + fmt_sig(bin * 1e3, 3) + " ms";
     up.push_back(u), down.push_back(d);
     ++k;
   }
-  f.rows = 2, f.cols = 4, f.width_px = 2400, f.height_px = 900;
+  f.rows = 2, f.cols = 4, f.width_cm = kDoubleColumnCm, f.height_cm = 10;
   f.panels = up;
   f.panels.insert(f.panels.end(), down.begin(), down.end());
   caption = "Figure 5 over " + std::to_string(need(runs, "run04").size()) + " seeds: F(t_ig) (upper) and dF/dt (lower) of runs 4, 6, 10, 13; "
-            "line: median, band: 5-95 % of the seeds; dashed: inversion points t = jT/2.";
+            "line: median, band: 5\u201395 % of the seeds; inversion points t = jT/2 as dashed lines, or as ticks along the upper axis "
+            "where there are more than " + std::to_string(kMaxFullMarks) + ".";
 }
 
 void figure6(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& csv, std::string& caption) {
@@ -184,15 +188,15 @@ void figure6(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& 
     std::vector<std::string> runs;
     const char* what;
   };
-  const std::vector<G> groups = {{"(a) k (14.6 Hz, d_ig = 7e-4 m)", {"run01", "run05", "run09"}, "k"},
-                                 {"(b) nu (k = 684.5 1/s, d_ig = 7e-4 m)", {"run16", "run01", "run02"}, "nu"},
-                                 {"(c) d_ig (14.6 Hz, k = 684.5 1/s)", {"run01", "run04"}, "d_ig"}};
+  const std::vector<G> groups = {{"(a) k (14.6 Hz, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run01", "run05", "run09"}, "k"},
+                                 {"(b) \u03bd (k = 684.5 s<sup>\u22121</sup>, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run16", "run01", "run02"}, "nu"},
+                                 {"(c) d<sub>ig</sub> (14.6 Hz, k = 684.5 s<sup>\u22121</sup>)", {"run01", "run04"}, "d_ig"}};
   csv << "panel,series,t_s,median,q05,q95,seeds\n";
   const char* pl[] = {"a", "b", "c"};
   for (std::size_t g = 0; g < groups.size(); ++g) {
     Panel p;
     p.title = groups[g].title;
-    p.xlabel = "t [s]", p.ylabel = "alpha_cum [-]";
+    p.xlabel = "t [s]", p.ylabel = "\u03b1<sub>cum</sub> [\u2013]";
     double tmax = 0;
     for (const auto& n : groups[g].runs) tmax = std::max(tmax, last_time(need(runs, n)));
     if (g > 0) tmax = std::min(tmax, 0.5);
@@ -200,17 +204,20 @@ void figure6(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& 
     for (const auto& n : groups[g].runs) {
       const Seeds& s = need(runs, n);
       const Scene& sc = s.front().scene;
-      char lab[160];
-      const double v = groups[g].what[0] == 'k' ? sc.rate_constant_per_s : groups[g].what[0] == 'n' ? sc.frequency_hz : sc.ignition_gap_m;
-      std::snprintf(lab, sizeof lab, "%s: %s = %g%s", n.c_str(), groups[g].what, v, seeds_note(s).c_str());
+      const char w = groups[g].what[0];
+      const std::string lab = markup_escape(n) + ": " +
+                              (w == 'k' ? "k = " + number_markup(sc.rate_constant_per_s) + " s<sup>\u22121</sup>"
+                               : w == 'n' ? "\u03bd = " + number_markup(sc.frequency_hz) + " Hz"
+                                          : "d<sub>ig</sub> = " + number_markup(sc.ignition_gap_m) + " m") +
+                              seeds_note(s);
       p.series.push_back(alpha_cum_band(s, grid(tmax, 600), lab, c++, csv, std::string(pl[g]) + "," + n));
     }
     p.ymin = -0.02, p.ymax = 1.02, p.legend_bottom_right = true;
     f.panels.push_back(p);
   }
-  f.cols = 3, f.width_px = 2100, f.height_px = 650;
-  caption = "Figure 6 over " + std::to_string(need(runs, "run01").size()) + " seeds: alpha_cum(t) for different (a) k, (b) nu, "
-            "(c) d_ig; line: median, band: 5-95 % of the seeds.";
+  f.cols = 3, f.width_cm = kDoubleColumnCm, f.height_cm = 6.5;
+  caption = "Figure 6 over " + std::to_string(need(runs, "run01").size()) + " seeds: \u03b1_cum(t) for different (a) k, (b) \u03bd, "
+            "(c) d_ig; line: median, band: 5\u201395 % of the seeds.";
 }
 
 }  // namespace

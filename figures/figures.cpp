@@ -28,11 +28,9 @@ const RunData& need(const std::map<std::string, RunData>& runs, const std::strin
   return it->second;
 }
 
-std::string label_k(double k) {
-  char b[64];
-  std::snprintf(b, sizeof b, "k = %.4g 1/s", k);
-  return b;
-}
+// "k = 684.5 s⁻¹" as markup (label_k) and as plain text for captions (caption_k).
+std::string label_k(double k) { return "k = " + number_markup(k) + " s<sup>\u22121</sup>"; }
+std::string caption_k(double k) { return "k = " + fmt_sig(k) + " s\u207b\u00b9"; }
 
 Series curve(const std::string& label, const std::vector<double>& x, const std::vector<double>& y, int colour) {
   Series s;
@@ -86,7 +84,7 @@ void draw_figure2(const Runs& runs, FigureDraft& d) {
   const SnapshotFile a = r.snapshot(s0), b = r.snapshot(s1);
   auto ctx = create_gl_context();
   RenderSettings rs;
-  rs.width_px = 960, rs.height_px = 540;
+  rs.width_px = 1280, rs.height_px = 720;  // 378 ppi in a panel of half the double column
   Renderer ren(*ctx, rs);
   csv << "panel,t_s,particle_id,x_m,y_m,z_m,alpha\n";
   int k = 0;
@@ -105,9 +103,7 @@ void draw_figure2(const Runs& runs, FigureDraft& d) {
     write_png(out / img, Image{rs.width_px, rs.height_px, ren.render(fd)});
     o.files.push_back(img);
     Panel p;
-    char ttl[96];
-    std::snprintf(ttl, sizeof ttl, k == 0 ? "(a) initial ordered configuration, t = %.4g s" : "(b) relaxed, reaction spreading, t = %.4g s", sn->t_s);
-    p.title = ttl;
+    p.title = std::string(k == 0 ? "(a) initial ordered configuration, t = " : "(b) relaxed, reaction spreading, t = ") + number_markup(sn->t_s) + " s";
     p.image_png = (out / img).string();
     f.panels.push_back(p);
     for (std::size_t i = 0; i < sn->alpha.size(); ++i)
@@ -115,9 +111,9 @@ void draw_figure2(const Runs& runs, FigureDraft& d) {
           << fmt(sn->xyz[3 * i + 1]) << ',' << fmt(sn->xyz[3 * i + 2]) << ',' << fmt(sn->alpha[i]) << '\n';
     ++k;
   }
-  f.cols = 2, f.width_px = 1800, f.height_px = 560;
+  f.cols = 2, f.width_cm = kDoubleColumnCm, f.height_cm = 5.6;
   o.caption = "Figure 2: (a) initial and (b) relaxed configurations of ball and powder, 14.6 Hz (run01, seed " +
-              std::to_string(s.seed) + "); colour: conversion degree alpha (blue low, red high), side view in the vial frame.";
+              std::to_string(s.seed) + "); colour: conversion degree \u03b1 (blue low, red high), side view in the vial frame; scale bar in the vial's axial plane.";
 }
 
 // Figure 3: f(x) of the powder's x coordinate at three times of one swing.
@@ -129,13 +125,13 @@ void draw_figure3(const Runs& runs, FigureDraft& d) {
   if (r.hists.size() < 3) throw std::runtime_error("figure 3 needs three x histograms in run01");
   Panel p;
   p.xlabel = "x [m]";
-  p.ylabel = "f(x) [1/m]";
-  const char* names[] = {"just after maximum vial velocity", "between maximum velocity and inversion", "just after inversion"};
+  p.ylabel = "f(x) [m<sup>\u22121</sup>]";
+  const char* names[] = {"after max. velocity", "max. velocity \u2192 inversion", "after inversion"};
   csv << "t_s,phase_t_over_T,x_center_m,f_per_m\n";
   for (int k = 0; k < 3; ++k) {
     const auto& h = r.hists[k];
     char lab[128];
-    std::snprintf(lab, sizeof lab, "t = %.4f s (t/T = %.3f), %s", h.t_s, h.t_s / r.scene.period_s(), names[k]);
+    std::snprintf(lab, sizeof lab, "t = %.4f s, t/T = %.3f: %s", h.t_s, h.t_s / r.scene.period_s(), names[k]);
     Series s = curve(lab, h.x_m, h.f_per_m, k);
     s.style = Series::LinePoints;
     p.series.push_back(s);
@@ -144,9 +140,9 @@ void draw_figure3(const Runs& runs, FigureDraft& d) {
   }
   p.xmin = -0.5 * r.scene.vial_length_m, p.xmax = 0.5 * r.scene.vial_length_m;
   f.panels.push_back(p);
-  f.width_px = 1200, f.height_px = 700;
+  f.width_cm = kSingleColumnCm, f.height_cm = 7.5;
   o.caption = "Figure 3: distributions f(x) of the powder's x coordinate (bins " + fmt(r.scene.histogram_bin_m) +
-              " m), three times of swing 3 at 14.6 Hz (run01). Vial bases at x = +-" + fmt(0.5 * r.scene.vial_length_m) + " m.";
+              " m), three times of swing 3 at 14.6 Hz (run01). Vial bases at x = \u00b1" + fmt(0.5 * r.scene.vial_length_m) + " m.";
 }
 
 // Figure 4: (a) alpha(t) of three initial nearest neighbours (Eq. 2), (b) alpha_cum(t) (Eq. 3).
@@ -175,9 +171,9 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
   Panel a, b;
   a.title = "(a)";
   a.xlabel = b.xlabel = "t [s]";
-  a.ylabel = "alpha [-]";
+  a.ylabel = "\u03b1 [\u2013]";
   b.title = "(b)";
-  b.ylabel = "alpha_cum [-]";
+  b.ylabel = "\u03b1<sub>cum</sub> [\u2013]";
   csv << "panel,series,t_s,value\n";
   const double tmax = horizon(r);
   for (int k = 0; k < 3; ++k) {
@@ -190,23 +186,23 @@ void draw_figure4(const Runs& runs, FigureDraft& d) {
       csv << "a,particle " << id << ',' << fmt(tt) << ',' << fmt(al.back()) << '\n';
     }
     char lab[96];
-    if (std::isfinite(r.t_ig[id])) std::snprintf(lab, sizeof lab, "particle %d, t_ig = %.5f s", id, r.t_ig[id]);
+    if (std::isfinite(r.t_ig[id])) std::snprintf(lab, sizeof lab, "particle %d, t<sub>ig</sub> = %.5f s", id, r.t_ig[id]);
     else std::snprintf(lab, sizeof lab, "particle %d, never ignited", id);
     a.series.push_back(curve(lab, t, al, k));
   }
   if (dies_out(r.ignited)) {  // a degenerate panel says why
-    const std::string why = " run01 died out: " + std::to_string(r.ignited) + " ignited in this seed";
+    const std::string why = "\nrun01 died out: " + std::to_string(r.ignited) + " ignited in this seed";
     a.title += why, b.title += why;
   }
   a.ymin = -0.02, a.ymax = 1.02;
-  b.series.push_back(curve("alpha_cum, run01", r.ac_t, r.ac, 0));
+  b.series.push_back(curve("\u03b1<sub>cum</sub>, run01", r.ac_t, r.ac, 0));
   b.legend_bottom_right = true;
   b.ymin = -0.02, b.ymax = 1.02;
   for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << "b,alpha_cum," << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
-  f.cols = 2, f.width_px = 1600, f.height_px = 650;
+  f.cols = 2, f.width_cm = kDoubleColumnCm, f.height_cm = 6.5;
   f.panels = {a, b};
-  o.caption = "Figure 4: (a) alpha(t) of three particles that are nearest neighbours in the initial lattice, (b) alpha_cum(t); run01 (" +
-              label_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ", seed " + std::to_string(s.seed) + ")." +
+  o.caption = "Figure 4: (a) \u03b1(t) of three particles that are nearest neighbours in the initial lattice, (b) \u03b1_cum(t); run01 (" +
+              caption_k(s.rate_constant_per_s) + ", n = " + fmt(s.avrami_exponent) + ", seed " + std::to_string(s.seed) + ")." +
               (dies_out(r.ignited) ? " It died out in this seed: see --seeds N." : "") +
               (r.seed_note.empty() ? "" : " (" + r.seed_note + ")");
 }
@@ -229,11 +225,11 @@ void draw_figure5(const Runs& runs, FigureDraft& d) {
     std::sort(t.begin(), t.end());
     Panel u, d;
     u.title = std::string(letters[k]) + " " + name + ", " + label_k(r.scene.rate_constant_per_s);
-    if (t.size() < 2) u.title += " (died out after the first ignition)";
-    if (!r.seed_note.empty()) u.title += " (" + r.seed_note + ")";
+    if (t.size() < 2) u.title += "\ndied out after the first ignition";
+    if (!r.seed_note.empty()) u.title += "\n" + markup_escape(r.seed_note);
     u.xlabel = d.xlabel = "t [s]";
-    u.ylabel = "F(t_ig) [-]";
-    d.ylabel = "dF/dt [1/s]";
+    u.ylabel = "F(t<sub>ig</sub>) [\u2013]";
+    d.ylabel = "dF/dt [s<sup>\u22121</sup>]";
     const double t0 = t.empty() ? 0 : t.front(), t1 = t.empty() ? 1 : std::max(t.back(), t0 + bin);
     std::vector<double> cx, cy, hx, hy;
     for (std::size_t q = 0; q < t.size(); ++q) {
@@ -249,23 +245,26 @@ void draw_figure5(const Runs& runs, FigureDraft& d) {
     }
     Series sc = curve("", cx, cy, k);
     sc.style = Series::Step;
-    Series sh = curve("bin " + fmt(bin) + " s", hx, hy, k);
+    Series sh = curve("bin " + fmt_sig(bin * 1e3, 3) + " ms", hx, hy, k);
     sh.style = Series::Step;
     u.series = {sc};
     d.series = {sh};
     u.vlines = d.vlines = inversion_points(r.scene.period_s(), t1);
     u.xmin = d.xmin = t0 - bin, u.xmax = d.xmax = t1 + bin;
-    u.legend = false;
+    u.legend = d.legend = false;  // the bin in the lower panel's title: a legend of one entry would shorten its axes
+    d.title = "bin " + fmt_sig(bin * 1e3, 3) + " ms";
     for (std::size_t q = 0; q < cx.size(); ++q) csv << name << ",cumulative," << fmt(cx[q]) << ',' << fmt(cy[q]) << '\n';
     for (std::size_t q = 0; q < hx.size(); ++q) csv << name << ",derivative," << fmt(hx[q]) << ',' << fmt(hy[q]) << '\n';
     up.push_back(u);
     down.push_back(d);
     ++k;
   }
-  f.rows = 2, f.cols = 4, f.width_px = 2400, f.height_px = 900;
+  f.rows = 2, f.cols = 4, f.width_cm = kDoubleColumnCm, f.height_cm = 10;
   f.panels = up;
   f.panels.insert(f.panels.end(), down.begin(), down.end());
-  o.caption = "Figure 5: cumulative distribution of ignition times F (upper) and dF/dt (lower, bins 3.5e-4 to 1.4e-3 s), runs 4, 6, 10, 13; dashed: inversion points t = jT/2.";
+  o.caption = "Figure 5: cumulative distribution of ignition times F (upper) and dF/dt (lower, bins 0.35 to 1.4 ms), runs 4, 6, 10, 13; "
+              "inversion points t = jT/2 as dashed lines, or as ticks along the upper axis where there are more than " +
+              std::to_string(kMaxFullMarks) + ".";
 }
 
 // Figure 6: alpha_cum(t) against k, nu and d_ig.
@@ -277,9 +276,9 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
     std::string title;
     std::vector<std::string> runs;
   };
-  const std::vector<G> groups = {{"(a) k (14.6 Hz, d_ig = 7e-4 m)", {"run01", "run05", "run09"}},
-                                 {"(b) nu (k = 684.5 1/s, d_ig = 7e-4 m)", {"run16", "run01", "run02"}},
-                                 {"(c) d_ig (14.6 Hz, k = 684.5 1/s)", {"run01", "run04"}}};
+  const std::vector<G> groups = {{"(a) k (14.6 Hz, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run01", "run05", "run09"}},
+                                 {"(b) \u03bd (k = 684.5 s<sup>\u22121</sup>, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run16", "run01", "run02"}},
+                                 {"(c) d<sub>ig</sub> (14.6 Hz, k = 684.5 s<sup>\u22121</sup>)", {"run01", "run04"}}};
   csv << "panel,run,t_s,alpha_cum\n";
   const char* pl[] = {"a", "b", "c"};
   int g = 0;
@@ -287,18 +286,17 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
     Panel p;
     p.title = gr.title;
     p.xlabel = "t [s]";
-    p.ylabel = "alpha_cum [-]";
+    p.ylabel = "\u03b1<sub>cum</sub> [\u2013]";
     int c = 0;
     double tmax = 0;
     for (const auto& n : gr.runs) {
       const RunData& r = need(runs, n);
-      char lab[128];
-      if (g == 0) std::snprintf(lab, sizeof lab, "%s: k = %g 1/s", n.c_str(), r.scene.rate_constant_per_s);
-      else if (g == 1) std::snprintf(lab, sizeof lab, "%s: nu = %g Hz", n.c_str(), r.scene.frequency_hz);
-      else std::snprintf(lab, sizeof lab, "%s: d_ig = %g m", n.c_str(), r.scene.ignition_gap_m);
-      std::string label = lab;
-      if (dies_out(r.ignited)) label += " (died out: " + std::to_string(r.ignited) + " ignited)";
-      if (!r.seed_note.empty()) label += " (" + r.seed_note + ")";
+      std::string label = markup_escape(n) + ": ";
+      if (g == 0) label += label_k(r.scene.rate_constant_per_s);
+      else if (g == 1) label += "\u03bd = " + number_markup(r.scene.frequency_hz) + " Hz";
+      else label += "d<sub>ig</sub> = " + number_markup(r.scene.ignition_gap_m) + " m";
+      if (dies_out(r.ignited)) label += "\ndied out: " + std::to_string(r.ignited) + " ignited";
+      if (!r.seed_note.empty()) label += "\n" + markup_escape(r.seed_note);
       p.series.push_back(curve(label, r.ac_t, r.ac, c++));
       for (std::size_t q = 0; q < r.ac_t.size(); ++q) csv << pl[g] << ',' << n << ',' << fmt(r.ac_t[q]) << ',' << fmt(r.ac[q]) << '\n';
       if (g > 0) tmax = std::max(tmax, r.t05_s > 0 ? 2.5 * r.t05_s : horizon(r));
@@ -309,8 +307,8 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
     f.panels.push_back(p);
     ++g;
   }
-  f.cols = 3, f.width_px = 2100, f.height_px = 650;
-  o.caption = "Figure 6: alpha_cum(t) for different (a) k, (b) nu, (c) d_ig (Table 1 runs; alpha_min = 0.3).";
+  f.cols = 3, f.width_cm = kDoubleColumnCm, f.height_cm = 6.5;
+  o.caption = "Figure 6: \u03b1_cum(t) for different (a) k, (b) \u03bd, (c) d_ig (Table 1 runs; \u03b1_min = 0.3).";
 }
 
 }  // namespace

@@ -218,11 +218,11 @@ void write_work_precision(const Points& wp, const Study& st, const std::vector<d
   const Scene& base = st.base;
   const double t0 = st.t0;
   Figure f;
-  f.cols = 3, f.width_px = 2100, f.height_px = 700;
-  const char* titles[3] = {"(a) ball position error at t0 + h_short", "(b) powder centre-of-mass error at t0 + h_short",
-                           "(c) alpha_cum L2 error over the long horizon"};
+  f.cols = 3, f.width_cm = kDoubleColumnCm, f.height_cm = 6.5;
+  const char* titles[3] = {"(a) ball position at t<sub>0</sub> + h<sub>short</sub>", "(b) powder centre of mass at t<sub>0</sub> + h<sub>short</sub>",
+                           "(c) \u03b1<sub>cum</sub> over the long horizon"};
   const char* keys[3] = {"ball", "com", "alpha_l2"};
-  const char* ylabels[3] = {"|x_ball - x_ref| [m]", "|x_com - x_com,ref| [m]", "L2 error of alpha_cum [-]"};
+  const char* ylabels[3] = {"|x<sub>ball</sub> \u2212 x<sub>ref</sub>| [m]", "|x<sub>com</sub> \u2212 x<sub>com,ref</sub>| [m]", "L<sub>2</sub> error of \u03b1<sub>cum</sub> [\u2013]"};
   for (int k = 0; k < 3; ++k) {
     Panel p;
     p.title = titles[k];
@@ -234,13 +234,13 @@ void write_work_precision(const Points& wp, const Study& st, const std::vector<d
       auto it = m.find(keys[k]);
       if (it == m.end()) continue;
       Series s;
-      s.label = sc + " walls";
+      s.label = markup_escape(sc) + " walls";
       for (auto [w, e] : it->second) s.x.push_back(w), s.y.push_back(e);
       s.style = Series::LinePoints;
       s.colour = c++;
       p.series.push_back(s);
     }
-    if (p.series.empty()) p.title += " (no data: no ignition, or no error)";
+    if (p.series.empty()) p.title += "\nno data: no ignition, or no error";
     f.panels.push_back(p);
   }
   char cap[256];

@@ -422,9 +422,9 @@ void write_plots(const fs::path& dir, const Study& s, const std::vector<PointCla
     if (s.vary[k].numbers.empty()) continue;
     for (const auto& c : s.claims) {
       Figure f;
-      f.width_px = 900, f.height_px = 600;
+      f.width_cm = kSingleColumnCm, f.height_cm = 6.5;
       Panel p;
-      p.xlabel = s.vary[k].name(), p.ylabel = c.id + " (primary definition)";
+      p.xlabel = markup_escape(s.vary[k].name()), p.ylabel = markup_escape(c.id) + " (primary definition)";
       int colour = 0;
       for (const auto& rd : s.readings) {
         Series line;
@@ -447,7 +447,7 @@ void write_plots(const fs::path& dir, const Study& s, const std::vector<PointCla
       if (c.explains == "value_in")  // the prior's range, dashed
         for (double y : {c.lo, c.hi}) p.series.push_back({y == c.lo ? "prior range" : "", {p.xmin, p.xmax}, {y, y}, Series::Line, 7, true, {}, {}});
       f.panels.push_back(std::move(p));
-      f.caption = c.id + " against " + s.vary[k].name() + "; line: median over seeds, band: 2.5-97.5 %.";
+      f.caption = c.id + " against " + s.vary[k].name() + "; line: median over seeds, band: 2.5\u201397.5 %.";
       std::string stem = c.id + "__" + s.vary[k].name();
       std::replace(stem.begin(), stem.end(), '.', '_');  // a dot would read as the file's extension (14.6, section.key)
       write_figure(f, dir / "plots" / stem);

@@ -9,7 +9,7 @@ PACKAGES="
   libgtest-dev libgmock-dev libbenchmark-dev
   libosmesa6-dev libegl-dev libegl-mesa0
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
-  libcairo2-dev fonts-dejavu-core
+  libcairo2-dev libpango1.0-dev fonts-dejavu-core
   libssl-dev
   python3 python3-vtk9 python3-numpy python3-websockets
   python3-dev pybind11-dev python3-pybind11 python3-pandas python3-pytest python3-nbclient python3-ipykernel python3-nbformat python3-matplotlib
