@@ -84,7 +84,9 @@ void draw_figure2(const Runs& runs, FigureDraft& d) {
   const SnapshotFile a = r.snapshot(s0), b = r.snapshot(s1);
   auto ctx = create_gl_context();
   RenderSettings rs;
-  rs.width_px = 1280, rs.height_px = 720;  // 378 ppi in a panel of half the double column
+  rs.width_px = 1560, rs.height_px = 720;  // 460 ppi in a panel of half the double column; room right of the vial for the bar
+  rs.overlay_text_scale = 2.5;             // 15 px labels would print at 3 pt there; 2.5x: about 7 pt
+  rs.overlay_time = false;                 // the panel's title gives the time
   Renderer ren(*ctx, rs);
   csv << "panel,t_s,particle_id,x_m,y_m,z_m,alpha\n";
   int k = 0;
@@ -111,7 +113,7 @@ void draw_figure2(const Runs& runs, FigureDraft& d) {
           << fmt(sn->xyz[3 * i + 1]) << ',' << fmt(sn->xyz[3 * i + 2]) << ',' << fmt(sn->alpha[i]) << '\n';
     ++k;
   }
-  f.cols = 2, f.width_cm = kDoubleColumnCm, f.height_cm = 5.6;
+  f.cols = 2, f.width_cm = kDoubleColumnCm, f.height_cm = 4.5;
   o.caption = "Figure 2: (a) initial and (b) relaxed configurations of ball and powder, 14.6 Hz (run01, seed " +
               std::to_string(s.seed) + "); colour: conversion degree \u03b1 (blue low, red high), side view in the vial frame; scale bar in the vial's axial plane.";
 }

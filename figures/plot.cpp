@@ -4,9 +4,6 @@
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
 #include <cairo.h>
-#include <fontconfig/fontconfig.h>
-#include <pango/pangocairo.h>
-#include <pango/pangofc-fontmap.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,23 +15,11 @@
 #include <stdexcept>
 
 #include "io.h"
+#include "text.h"
 
 namespace millviz {
 
 namespace fs = std::filesystem;
-
-const fs::path& figure_font_path() {
-  static const fs::path p = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-  if (!fs::exists(p))
-    throw std::runtime_error(p.string() + " not found: install fonts-dejavu-core (scripts/install-deps.sh)");
-  return p;
-}
-
-std::string markup_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) o += c == '&' ? "&amp;" : c == '<' ? "&lt;" : c == '>' ? "&gt;" : std::string(1, c);
-  return o;
-}
 
 std::string number_markup(double v, int digits) {
   if (!std::isfinite(v)) return std::isnan(v) ? "NaN" : v > 0 ? "\u221e" : "\u2212\u221e";
@@ -62,42 +47,6 @@ const double kPalette[][3] = {{0.000, 0.447, 0.698}, {0.835, 0.369, 0.000}, {0.0
                               {0.800, 0.475, 0.655}, {0.902, 0.624, 0.000}, {0.337, 0.706, 0.914},
                               {0.941, 0.894, 0.259}, {0.0, 0.0, 0.0}};
 
-// Pango's font map over a fontconfig configuration holding only the figure font, so that the layout
-// does not depend on the fonts the machine has; no hinting, unrounded glyph positions, 72 units per inch
-// (one user unit = 1 pt at the stated size, whatever surface).
-struct Fonts {
-  PangoFontMap* map = nullptr;
-  PangoContext* ctx = nullptr;
-  cairo_font_options_t* options = nullptr;
-  Fonts() {
-    FcConfig* cfg = FcConfigCreate();
-    if (!cfg || !FcConfigAppFontAddFile(cfg, reinterpret_cast<const FcChar8*>(figure_font_path().c_str())))
-      throw std::runtime_error("fontconfig cannot load " + figure_font_path().string());
-    map = pango_cairo_font_map_new_for_font_type(CAIRO_FONT_TYPE_FT);
-    if (!map) throw std::runtime_error("Pango has no cairo font map for FreeType fonts");
-    pango_fc_font_map_set_config(PANGO_FC_FONT_MAP(map), cfg);
-    FcConfigDestroy(cfg);  // the font map holds its own reference
-    ctx = pango_font_map_create_context(map);
-    options = cairo_font_options_create();
-    cairo_font_options_set_antialias(options, CAIRO_ANTIALIAS_GRAY);
-    cairo_font_options_set_hint_style(options, CAIRO_HINT_STYLE_NONE);
-    cairo_font_options_set_hint_metrics(options, CAIRO_HINT_METRICS_OFF);
-    pango_cairo_context_set_font_options(ctx, options);
-    pango_cairo_context_set_resolution(ctx, 72);
-    pango_context_set_round_glyph_positions(ctx, FALSE);
-  }
-  ~Fonts() {
-    cairo_font_options_destroy(options);
-    g_object_unref(ctx);
-    g_object_unref(map);
-  }
-};
-
-Fonts& fonts() {
-  static Fonts f;
-  return f;
-}
-
 // A text item of the SVG: the left end of its baseline [pt], its rotation [degrees], size [pt], markup.
 struct SvgText {
   double x, y, angle_deg, size;
@@ -110,44 +59,8 @@ struct Text {
   std::vector<SvgText>* svg = nullptr;
   std::string figure;  // for errors
 
-  struct Layout {
-    std::unique_ptr<PangoLayout, void (*)(void*)> p{nullptr, g_object_unref};
-    double w = 0, h = 0, baseline = 0;  // logical extents [pt]
-  };
-  // <sub>/<sup> as explicit spans (0.7 of the size, shifted by 0.22 down or 0.38 up, as svg_markup):
-  // Pango's own scale them from font metrics and not from an absolute size.
-  static std::string spans(const std::string& m, double size) {
-    std::string o = m;
-    const auto pu = [](double pt) { return std::to_string(static_cast<long>(std::lround(pt * PANGO_SCALE))); };
-    for (const auto& [tag, rise] : {std::pair<std::string, double>{"sub", -0.22}, {"sup", 0.38}}) {
-      const std::string open = "<span size=\"" + pu(0.7 * size) + "\" rise=\"" + pu(rise * size) + "\">";
-      for (std::size_t k; (k = o.find("<" + tag + ">")) != std::string::npos;) o.replace(k, 5, open);
-      for (std::size_t k; (k = o.find("</" + tag + ">")) != std::string::npos;) o.replace(k, 6, "</span>");
-    }
-    return o;
-  }
-  Layout layout(const std::string& text, double size) const {
-    const std::string markup = spans(text, size);
-    pango_cairo_update_context(cr, fonts().ctx);
-    Layout l;
-    l.p.reset(pango_layout_new(fonts().ctx));
-    PangoFontDescription* d = pango_font_description_from_string("DejaVu Sans");
-    pango_font_description_set_absolute_size(d, size * PANGO_SCALE);
-    pango_layout_set_font_description(l.p.get(), d);
-    pango_font_description_free(d);
-    GError* err = nullptr;
-    if (!pango_parse_markup(markup.c_str(), -1, 0, nullptr, nullptr, nullptr, &err)) {
-      const std::string why = err ? err->message : "invalid markup";
-      if (err) g_error_free(err);
-      throw std::invalid_argument(figure + ": text \"" + text + "\" is not valid Pango markup (" + why + "); escape &, < and >");
-    }
-    pango_layout_set_markup(l.p.get(), markup.c_str(), -1);
-    PangoRectangle ink, logical;
-    pango_layout_get_extents(l.p.get(), &ink, &logical);
-    l.w = static_cast<double>(logical.width) / PANGO_SCALE, l.h = static_cast<double>(logical.height) / PANGO_SCALE;
-    l.baseline = static_cast<double>(pango_layout_get_baseline(l.p.get())) / PANGO_SCALE;
-    return l;
-  }
+  using Layout = TextLayout;
+  Layout layout(const std::string& text, double size) const { return text_layout(cr, text, size, figure); }
   double width(const std::string& m, double size) const { return m.empty() ? 0 : layout(m, size).w; }
   double height(double size) const { return layout("Ag", size).h; }
   // Text anchored at (x, y) [pt]: ax, ay in [0, 1] of its logical box (0: left/top, 1: right/bottom),
@@ -173,7 +86,7 @@ struct Text {
     cairo_rotate(cr, angle);
     cairo_move_to(cr, ox, oy);
     cairo_set_source_rgb(cr, 0, 0, 0);
-    pango_cairo_show_layout(cr, l.p.get());
+    pango_cairo_show_layout(cr, l.layout.get());
     cairo_restore(cr);
   }
 };
@@ -619,6 +532,16 @@ cairo_status_t append(void* closure, const unsigned char* data, unsigned int len
   return CAIRO_STATUS_SUCCESS;
 }
 
+// A length of the SVG [pt] to 0.001 pt (no binary tails such as 4.8999999999999995).
+std::string svg_num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", v);
+  std::string s = b;
+  while (s.back() == '0') s.pop_back();
+  if (s.back() == '.') s.pop_back();
+  return s == "-0" ? "0" : s;
+}
+
 // Pango markup as SVG character data: <sub>/<sup> as smaller tspans shifted by dy; entities kept.
 std::string svg_markup(const std::string& m, double size) {
   std::ostringstream o;
@@ -629,14 +552,14 @@ std::string svg_markup(const std::string& m, double size) {
       const bool sub = m[k + 3] == 'b';
       const std::size_t e = m.find(sub ? "</sub>" : "</sup>", k);
       const double dy = (sub ? 0.22 : -0.38) * size + back;
-      o << "<tspan font-size=\"" << fmt(0.7 * size) << "\" dy=\"" << fmt(dy) << "\">" << m.substr(k + 5, e - k - 5) << "</tspan>";
+      o << "<tspan font-size=\"" << svg_num(0.7 * size) << "\" dy=\"" << svg_num(dy) << "\">" << m.substr(k + 5, e - k - 5) << "</tspan>";
       back = -(sub ? 0.22 : -0.38) * size;
       k = e == std::string::npos ? m.size() : e + 6;
       continue;
     }
     std::size_t e = std::min(m.find("<sub>", k), m.find("<sup>", k));
     if (e == std::string::npos) e = m.size();
-    if (back != 0) o << "<tspan dy=\"" << fmt(back) << "\">" << m.substr(k, e - k) << "</tspan>", back = 0;
+    if (back != 0) o << "<tspan dy=\"" << svg_num(back) << "\">" << m.substr(k, e - k) << "</tspan>", back = 0;
     else o << m.substr(k, e - k);
     k = e;
   }
@@ -648,8 +571,8 @@ std::string svg_with_text(std::string svg, const std::vector<SvgText>& texts, co
   std::ostringstream t;
   t << "<g font-family=\"DejaVu Sans\" fill=\"#000000\">\n";
   for (const auto& s : texts) {
-    t << "<text x=\"" << fmt(s.x) << "\" y=\"" << fmt(s.y) << "\" font-size=\"" << fmt(s.size) << "\"";
-    if (s.angle_deg != 0) t << " transform=\"rotate(" << fmt(s.angle_deg) << ' ' << fmt(s.x) << ' ' << fmt(s.y) << ")\"";
+    t << "<text x=\"" << svg_num(s.x) << "\" y=\"" << svg_num(s.y) << "\" font-size=\"" << svg_num(s.size) << "\"";
+    if (s.angle_deg != 0) t << " transform=\"rotate(" << svg_num(s.angle_deg) << ' ' << svg_num(s.x) << ' ' << svg_num(s.y) << ")\"";
     t << ">" << svg_markup(s.markup, s.size) << "</text>\n";
   }
   t << "</g>\n";
@@ -667,8 +590,7 @@ int figure_width_px(const Figure& f) { return static_cast<int>(std::lround(f.wid
 int figure_height_px(const Figure& f) { return static_cast<int>(std::lround(f.height_cm / 2.54 * kFigurePpi)); }
 
 void write_figure(const Figure& f, const fs::path& stem) {
-  static std::mutex m;  // one Pango context for every figure
-  std::lock_guard<std::mutex> lock(m);
+  const auto lock = text_lock();  // one Pango context for every figure and the renderer's overlays
   const std::string name = stem.filename().string();
   std::string png, svg, pdf;
   {

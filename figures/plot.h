@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "text.h"  // markup_escape, figure_font_path
+
 namespace millviz {
 
 // A journal's column widths [cm] and the raster resolution of PNGs and of renders inside figures [1/inch].
@@ -50,13 +52,9 @@ struct Figure {
   std::vector<Panel> panels;    // row-major
 };
 
-// Markup-escaped plain text (&, <, >), for run names and other text that is not markup.
-std::string markup_escape(const std::string& s);
 // A number as markup with `digits` significant digits: plain between 0.01 and 10^4, else as
 // "7×10<sup>−4</sup>"; a typographic minus.
 std::string number_markup(double v, int digits = 4);
-// Font file used for every figure; throws when it is missing (package fonts-dejavu-core).
-const std::filesystem::path& figure_font_path();
 // The PNG's size [px] of a figure at kFigurePpi.
 int figure_width_px(const Figure& f);
 int figure_height_px(const Figure& f);

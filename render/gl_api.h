@@ -19,6 +19,7 @@
   X(glBindTexture) \
   X(glBindVertexArray) \
   X(glBlendFunc) \
+  X(glBlendFuncSeparate) \
   X(glBlitFramebuffer) \
   X(glBufferData) \
   X(glCheckFramebufferStatus) \
@@ -99,6 +100,7 @@ void set_current(const Table* t);
 #define glBindTexture ::millviz::glapi::current().glBindTexture
 #define glBindVertexArray ::millviz::glapi::current().glBindVertexArray
 #define glBlendFunc ::millviz::glapi::current().glBlendFunc
+#define glBlendFuncSeparate ::millviz::glapi::current().glBlendFuncSeparate
 #define glBlitFramebuffer ::millviz::glapi::current().glBlitFramebuffer
 #define glBufferData ::millviz::glapi::current().glBufferData
 #define glCheckFramebufferStatus ::millviz::glapi::current().glCheckFramebufferStatus

@@ -2,7 +2,6 @@
 #include "constants.h"
 
 #include "gl_api.h"  // every gl* call goes through the current context's table
-#include <stb_easy_font.h>
 
 #include <cmath>
 #include <cstdio>
@@ -12,6 +11,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "colormap.h"
+#include "overlay.h"
 
 namespace millviz {
 
@@ -122,29 +122,6 @@ void main() {
 }
 )";
 
-// 2-D overlay in pixels (origin top left): text quads, the colour bar, lines.
-const char* kOverlayVs = R"(#version 330 core
-layout(location = 0) in vec2 pos;
-layout(location = 1) in vec4 col;
-layout(location = 2) in float u;
-uniform vec2 size;
-out vec4 v_col;
-out float v_u;
-void main() {
-  v_col = col;
-  v_u = u;
-  gl_Position = vec4(2.0 * pos.x / size.x - 1.0, 1.0 - 2.0 * pos.y / size.y, 0.0, 1.0);
-}
-)";
-const char* kOverlayFs = R"(#version 330 core
-in vec4 v_col;
-in float v_u;
-uniform sampler2D cmap;
-out vec4 colour;
-void main() {
-  colour = v_u >= 0.0 ? vec4(texture(cmap, vec2(v_u * (10.0 / 11.0) + 0.5 / 11.0, 0.5)).rgb, 1.0) : v_col;
-}
-)";
 
 GLuint compile(GLenum type, const std::string& src) {
   GLuint s = glCreateShader(type);
@@ -275,71 +252,6 @@ std::vector<float> rings_mesh(float r, float h, int n) {
   return v;
 }
 
-struct OverlayVertex {
-  float x, y;
-  float r, g, b, a;
-  float u;  // >= 0: colour-map coordinate; < 0: use the vertex colour
-};
-
-void quad(std::vector<OverlayVertex>& v, float x0, float y0, float x1, float y1, std::array<float, 4> c, float u0 = -1,
-          float u1 = -1, bool vertical_map = false) {
-  // u varies along y (bottom = u0 .. top = u1) when vertical_map
-  auto vx = [&](float x, float y, float u) { v.push_back({x, y, c[0], c[1], c[2], c[3], u}); };
-  const float ub = u0, ut = vertical_map ? u1 : u0;
-  vx(x0, y1, ub), vx(x1, y1, ub), vx(x1, y0, ut);
-  vx(x0, y1, ub), vx(x1, y0, ut), vx(x0, y0, ut);
-}
-
-// Text through stb_easy_font (quads of 4 vertices), scaled by `scale` about (x, y).
-void text(std::vector<OverlayVertex>& v, float x, float y, float scale, const std::string& s, std::array<float, 4> c) {
-  thread_local char buf[60000];  // per thread: the video thread and the stills draw at the same time
-  std::string t = s;
-  unsigned char col[4] = {255, 255, 255, 255};
-  const int quads = stb_easy_font_print(0, 0, t.data(), col, buf, sizeof buf);
-  for (int q = 0; q < quads; ++q) {
-    float p[4][2];
-    for (int k = 0; k < 4; ++k) {
-      float xy[2];
-      std::memcpy(xy, buf + (q * 4 + k) * 16, sizeof xy);
-      p[k][0] = x + scale * xy[0];
-      p[k][1] = y + scale * xy[1];
-    }
-    for (int k : {0, 1, 2, 0, 2, 3}) v.push_back({p[k][0], p[k][1], c[0], c[1], c[2], c[3], -1});
-  }
-}
-
-float text_width(const std::string& s, float scale) {
-  std::string t = s;
-  return scale * static_cast<float>(stb_easy_font_width(t.data()));
-}
-
-// The overlay's triangles in pixels: the colour bar with its frame, ticks, labels and title, and the line
-// with time and swing phase.
-std::vector<OverlayVertex> overlay_vertices(const FrameData& f, int W, int H) {
-  std::vector<OverlayVertex> v;
-  const float scale = std::max(1.0f, std::round(H / 360.0f));
-  const std::array<float, 4> white{0.92f, 0.93f, 0.95f, 1.0f};
-  const float bar_w = 6 * scale, bar_h = 0.45f * H;
-  const float bx = W - 40 * scale - bar_w, by = 0.5f * (H - bar_h);
-  quad(v, bx - 1, by - 1, bx + bar_w + 1, by + bar_h + 1, white);
-  quad(v, bx, by, bx + bar_w, by + bar_h, white, 0.0f, 1.0f, true);
-  for (int k = 0; k <= 4; ++k) {
-    const float y = by + bar_h * (1.0f - k / 4.0f);
-    quad(v, bx + bar_w, y - 0.5f * scale, bx + bar_w + 3 * scale, y + 0.5f * scale, white);
-    char lab[16];
-    std::snprintf(lab, sizeof lab, "%.2f", k / 4.0);
-    text(v, bx + bar_w + 4 * scale, y - 3 * scale, scale, lab, white);
-  }
-  const std::string title = "alpha";
-  text(v, bx + 0.5f * bar_w - 0.5f * text_width(title, scale), by - 12 * scale, scale, title, white);
-  char info[128];
-  if (f.period_s > 0)
-    std::snprintf(info, sizeof info, "t = %.4f s    swing phase t/T = %.3f", f.t_s, f.t_s / f.period_s);
-  else
-    std::snprintf(info, sizeof info, "t = %.4f s", f.t_s);
-  text(v, 8 * scale, 6 * scale, H >= 360 ? scale * 1.5f : scale, info, white);
-  return v;
-}
 
 }  // namespace
 
@@ -370,15 +282,24 @@ void camera_matrices(const RenderSettings& s_, float R, float vial_length_m, flo
 
 }
 
+float axis_px_per_m(const RenderSettings& s, float vial_radius_m, float vial_length_m) {
+  float v[16], p[16];
+  camera_matrices(s, vial_radius_m, vial_length_m, v, p);
+  const glm::mat4 view = glm::make_mat4(v), proj = glm::make_mat4(p);
+  const glm::vec3 right(view[0][0], view[1][0], view[2][0]);  // the camera's x axis in vial coordinates
+  const glm::vec4 a = proj * view * glm::vec4(0, 0, 0, 1), b = proj * view * glm::vec4(1e-2f * right, 1);
+  const float dx = 0.5f * s.width_px * (b.x / b.w - a.x / a.w), dy = 0.5f * s.height_px * (b.y / b.w - a.y / a.w);
+  return std::sqrt(dx * dx + dy * dy) / 1e-2f;  // [px per m] for a 1 cm segment through the centre
+}
+
 struct Renderer::Gl {
   GLuint fbo = 0, colour_rb = 0, depth_rb = 0;         // drawing target (multisampled when msaa > 0)
   GLuint resolve_fbo = 0, resolve_rb = 0;              // single-sample target when msaa > 0
   GLuint bg_fbo = 0, bg_colour_rb = 0, bg_depth_rb = 0;  // the static back half of the vial, drawn once
   bool bg_valid = false;
-  GLuint sphere_prog = 0, mesh_prog = 0, overlay_prog = 0;
+  GLuint sphere_prog = 0, mesh_prog = 0;
   GLuint cmap_tex = 0;
   GLuint quad_vbo = 0, inst_vbo = 0, scalar_vbo = 0, sphere_vao = 0;
-  GLuint overlay_vao = 0, overlay_vbo = 0;
   Mesh ball, vial, rings;
   float vial_r = -1, vial_h = -1;
   std::vector<std::uint8_t> rows;  // read-back buffer, bottom row first
@@ -387,7 +308,6 @@ struct Renderer::Gl {
   void create_targets(const RenderSettings& s);
   void create_colour_map();
   void create_sphere_vao();
-  void create_overlay_vao();
   // Per frame, in the order render_into() calls them.
   void rebuild_vial(float R, float Hh);
   void mesh_uniforms(const glm::mat4& model, const glm::mat4& view, const glm::mat4& proj, glm::vec4 base, float spec,
@@ -396,7 +316,6 @@ struct Renderer::Gl {
   void draw_ball(const FrameData& f, const glm::mat4& view, const glm::mat4& proj);
   void draw_powder(const FrameData& f, std::size_t n, const glm::mat4& view, const glm::mat4& proj);
   void draw_outlines(const RenderSettings& s, const glm::mat4& view, const glm::mat4& proj);
-  void draw_overlay(const std::vector<OverlayVertex>& v, int W, int H);
   void read_back(const RenderSettings& s, std::vector<std::uint8_t>& out);
 };
 
@@ -448,20 +367,6 @@ void Renderer::Gl::create_sphere_vao() {
   glBindVertexArray(0);
 }
 
-void Renderer::Gl::create_overlay_vao() {
-  glGenVertexArrays(1, &overlay_vao);
-  glBindVertexArray(overlay_vao);
-  glGenBuffers(1, &overlay_vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, overlay_vbo);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), nullptr);
-  glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), reinterpret_cast<void*>(2 * sizeof(float)));
-  glEnableVertexAttribArray(2);
-  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex), reinterpret_cast<void*>(6 * sizeof(float)));
-  glBindVertexArray(0);
-}
-
 Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), gl_(std::make_unique<Gl>()) {
   if (s.width_px < 16 || s.height_px < 16 || s.width_px > 8192 || s.height_px > 8192)
     throw RenderError("image size " + std::to_string(s.width_px) + "x" + std::to_string(s.height_px) +
@@ -477,7 +382,6 @@ Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), 
 
   g.sphere_prog = program(kSphereVs, kSphereFs, true);
   g.mesh_prog = program(kMeshVs, kMeshFs, true);
-  g.overlay_prog = program(kOverlayVs, kOverlayFs, false);
 
   // colour map: 11 texels, linear filtering reproduces the linear interpolation of conversion_colour()
   g.create_colour_map();
@@ -487,7 +391,6 @@ Renderer::Renderer(GlContext& ctx, const RenderSettings& s) : ctx_(ctx), s_(s), 
 
   g.ball = upload(sphere_mesh(48, 24), GL_TRIANGLES);
 
-  g.create_overlay_vao();
   if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL error while creating the renderer");
 }
 
@@ -501,12 +404,11 @@ Renderer::~Renderer() {
   glDeleteRenderbuffers(5, rbs);
   glDeleteProgram(g.sphere_prog);
   glDeleteProgram(g.mesh_prog);
-  glDeleteProgram(g.overlay_prog);
   glDeleteTextures(1, &g.cmap_tex);
-  GLuint bufs[] = {g.quad_vbo, g.inst_vbo, g.scalar_vbo, g.overlay_vbo, g.ball.vbo, g.vial.vbo, g.rings.vbo};
-  glDeleteBuffers(7, bufs);
-  GLuint vaos[] = {g.sphere_vao, g.overlay_vao, g.ball.vao, g.vial.vao, g.rings.vao};
-  glDeleteVertexArrays(5, vaos);
+  GLuint bufs[] = {g.quad_vbo, g.inst_vbo, g.scalar_vbo, g.ball.vbo, g.vial.vbo, g.rings.vbo};
+  glDeleteBuffers(6, bufs);
+  GLuint vaos[] = {g.sphere_vao, g.ball.vao, g.vial.vao, g.rings.vao};
+  glDeleteVertexArrays(4, vaos);
 }
 
 std::vector<std::uint8_t> Renderer::render(const FrameData& f) {
@@ -583,23 +485,14 @@ void Renderer::Gl::draw_powder(const FrameData& f, std::size_t n, const glm::mat
 
 void Renderer::Gl::draw_outlines(const RenderSettings& s, const glm::mat4& view, const glm::mat4& proj) {
   glEnable(GL_BLEND);
-  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  // colour blended, alpha kept opaque (the frame stays opaque where a translucent outline is drawn)
+  glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_FALSE);
   glUseProgram(mesh_prog);
   glDisable(GL_DEPTH_TEST);
   mesh_uniforms(glm::mat4(1), view, proj, {0.85f, 0.88f, 0.92f, 0.55f}, 0.0f, 0.0f);
   glBindVertexArray(rings.vao);
   if (s.draw_vial) glDrawArrays(GL_LINES, 0, rings.count);
-}
-
-void Renderer::Gl::draw_overlay(const std::vector<OverlayVertex>& v, int W, int H) {
-  glUseProgram(overlay_prog);
-  glUniform2f(glGetUniformLocation(overlay_prog, "size"), static_cast<float>(W), static_cast<float>(H));
-  glUniform1i(glGetUniformLocation(overlay_prog, "cmap"), 0);
-  glBindVertexArray(overlay_vao);
-  glBindBuffer(GL_ARRAY_BUFFER, overlay_vbo);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(OverlayVertex)), v.data(), GL_STREAM_DRAW);
-  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(v.size()));
 }
 
 void Renderer::Gl::read_back(const RenderSettings& s, std::vector<std::uint8_t>& out) {
@@ -653,14 +546,15 @@ void Renderer::render_into(const FrameData& f, std::vector<std::uint8_t>& out) {
   // 4. outlines of both bases on top
   g.draw_outlines(s_, view, proj);
 
-  // 5. overlay: colour bar with ticks, time and swing phase
-  if (s_.overlay) g.draw_overlay(overlay_vertices(f, W, H), W, H);
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
   glEnable(GL_DEPTH_TEST);
   glBindVertexArray(0);
-
   g.read_back(s_, out);
+
+  // 5. overlay: colour bar, time and swing phase, scale bar (cairo and Pango, on the CPU)
+  if (s_.overlay)
+    draw_overlay(out, W, H, {f.t_s, f.period_s, axis_px_per_m(s_, R, f.vial_length_m), s_.overlay_text_scale, s_.overlay_time});
 }
 
 }  // namespace millviz

@@ -33,13 +33,18 @@ struct RenderSettings {
   int width_px = 1280, height_px = 720;
   int msaa_samples = 0;             // 0: off
   CameraPreset camera = CameraPreset::Side;
-  bool overlay = true;              // colour bar, time and phase
+  bool overlay = true;              // colour bar, time and phase, scale bar (render/overlay.h)
+  double overlay_text_scale = 1;    // the overlay's sizes against a 720-pixel-high frame's
+  bool overlay_time = true;         // the overlay's time and phase line
   bool draw_vial = true;            // false: particles and ball only (analytic tests)
 };
 
 // View and projection (column-major 4x4, OpenGL conventions) that render() uses for these settings and
 // this vial; a CPU reference can reproduce the rays from them.
 void camera_matrices(const RenderSettings& s, float vial_radius_m, float vial_length_m, float view[16], float proj[16]);
+
+// Image scale [px/m] in the plane through the vial's centre facing the camera (the overlay's scale bar).
+float axis_px_per_m(const RenderSettings& s, float vial_radius_m, float vial_length_m);
 
 class Renderer {
  public:

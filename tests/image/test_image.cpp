@@ -19,6 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include "colormap.h"
+#include "overlay.h"
+#include "plot.h"
 #include "figures.h"
 #include "replay.h"
 #include "trajectory.h"
@@ -206,36 +208,55 @@ FrameData one_sphere(float a) {
 }
 
 // Same lighting as the renderer's shader: ambient 0.32 + 0.68 Lambert + Blinn-Phong (exponent 40, 0.25).
-// A figure's PDF (figures/plot.cpp): a PDF file of one page whose size in points is the PNG's in pixels,
-// with the figure font (DejaVu Sans) embedded; pdfinfo (poppler-utils), when installed, must agree.
-void check_pdf(const fs::path& pdf, int width, int height) {
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A figure's PDF (figures/plot.cpp): one page of a journal's column width (8.5 or 17.5 cm) whose size in
+// points is the PNG's pixels at 300 ppi, with the figure font (DejaVu Sans) embedded and its text
+// extractable; pdfinfo and pdftotext (poppler-utils) must agree.
+void check_pdf(const fs::path& pdf, int width_px, int height_px) {
   ASSERT_TRUE(fs::exists(pdf)) << pdf << " was not written";
-  std::ifstream in(pdf, std::ios::binary);
-  const std::string b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string b = slurp(pdf);
   EXPECT_EQ(b.rfind("%PDF-1.", 0), 0u) << pdf << " does not start with %PDF-1.";
   EXPECT_NE(b.find("%%EOF", b.size() > 16 ? b.size() - 16 : 0), std::string::npos) << pdf << " has no %%EOF at its end";
   std::size_t pages = 0;
   for (std::size_t at = b.find("/Type /Page"); at != std::string::npos; at = b.find("/Type /Page", at + 1))
     pages += b.compare(at, 12, "/Type /Pages") != 0;
   EXPECT_EQ(pages, 1u) << pdf;
-  const std::string box = "/MediaBox [ 0 0 " + std::to_string(width) + " " + std::to_string(height) + " ]";
-  EXPECT_NE(b.find(box), std::string::npos) << pdf << ": no " << box;
   EXPECT_NE(b.find("DejaVuSans"), std::string::npos) << pdf << ": the figure font DejaVu Sans is not embedded";
-  if (std::system("command -v pdfinfo > /dev/null 2>&1") == 0) {
-    const fs::path info = pdf.string() + ".info";
-    ASSERT_EQ(std::system(("pdfinfo '" + pdf.string() + "' > '" + info.string() + "' 2>&1").c_str()), 0) << pdf;
-    std::ifstream ii(info);
-    const std::string t((std::istreambuf_iterator<char>(ii)), std::istreambuf_iterator<char>());
-    auto field = [&](const std::string& key) {  // "Key:   value" -> "value"
-      const auto at = t.find("\n" + key + ":");
-      if (at == std::string::npos) return std::string();
-      const auto v = t.find_first_not_of(' ', at + key.size() + 2), e = t.find('\n', at + 1);
-      return t.substr(v, e - v);
-    };
-    EXPECT_EQ(field("Pages"), "1") << t;
-    EXPECT_EQ(field("Page size"), std::to_string(width) + " x " + std::to_string(height) + " pts") << t;
-    fs::remove(info);
-  }
+  const fs::path info = pdf.string() + ".info";
+  ASSERT_EQ(std::system(("pdfinfo '" + pdf.string() + "' > '" + info.string() + "' 2>&1").c_str()), 0) << pdf;
+  const std::string t = slurp(info);
+  fs::remove(info);
+  auto field = [&](const std::string& key) {  // "Key:   value" -> "value"
+    const auto at = t.find("\n" + key + ":");
+    if (at == std::string::npos) return std::string();
+    const auto v = t.find_first_not_of(' ', at + key.size() + 2), e = t.find('\n', at + 1);
+    return t.substr(v, e - v);
+  };
+  EXPECT_EQ(field("Pages"), "1") << t;
+  double w = 0, h = 0;
+  ASSERT_EQ(std::sscanf(field("Page size").c_str(), "%lf x %lf pts", &w, &h), 2) << t;
+  const bool column = std::abs(w - 8.5 / 2.54 * 72) < 0.01 || std::abs(w - 17.5 / 2.54 * 72) < 0.01;
+  EXPECT_TRUE(column) << pdf << ": " << w << " pt wide, neither 8.5 nor 17.5 cm";
+  EXPECT_NEAR(w / 72 * 300, width_px, 0.51) << pdf << ": the PNG is not the page at 300 ppi";
+  EXPECT_NEAR(h / 72 * 300, height_px, 0.51) << pdf << ": the PNG is not the page at 300 ppi";
+  const fs::path txt = pdf.string() + ".txt";
+  ASSERT_EQ(std::system(("pdftotext '" + pdf.string() + "' '" + txt.string() + "'").c_str()), 0) << pdf;
+  EXPECT_GT(slurp(txt).size(), 10u) << pdf << ": no extractable text";
+  fs::remove(txt);
+}
+
+// A figure's SVG: its labels as <text> elements in the named figure font, none as glyph outlines.
+void check_svg(const fs::path& svg, std::size_t min_texts) {
+  const std::string b = slurp(svg);
+  std::size_t texts = 0;
+  for (std::size_t at = b.find("<text "); at != std::string::npos; at = b.find("<text ", at + 1)) ++texts;
+  EXPECT_GE(texts, min_texts) << svg << ": labels are not <text> elements";
+  EXPECT_NE(b.find("font-family=\"DejaVu Sans\""), std::string::npos) << svg << ": the font is not named";
+  EXPECT_EQ(b.find("<symbol"), std::string::npos) << svg << ": glyphs drawn as outlines";
 }
 
 glm::vec3 shade(glm::vec3 base, glm::vec3 n, glm::vec3 d) {
@@ -451,6 +472,7 @@ TEST(Image, FigureChecksumsOnASmallRun) {
     Image img = read_png(png);
     check_baseline("figure" + std::to_string(f), img, "cairo " + cairo);
     check_pdf(dir / pdf_name, img.width, img.height);
+    check_svg(dir / ("fig" + std::to_string(f) + ".svg"), f == 2 ? 2 : 10);  // figure 2: the panel titles
   }
   {  // the PDF's bytes do not depend on the day (a fixed creation date) nor on the run (two writes, same bytes)
     auto bytes = [&] {
@@ -551,4 +573,104 @@ TEST(ImageTolerance, FallbackRejectsUniformShiftAndRecolouredParticles) {
             << md.mean_diff[2] << ", largest block " << md.max_block_mad << "\n";
   const std::string wd = fallback_failures(md);
   EXPECT_NE(wd.find("block"), std::string::npos) << "five recoloured particles must fail the block check: " << wd;
+}
+
+// ---- plots (figures/plot.cpp): text as text with real symbols, legends off the data, clear refusals ----
+
+// "α" and a subscript in a label: a Pango glyph in the PNG's raster, a <text> with a <tspan> in the SVG,
+// and extractable text in the PDF.
+TEST(Plot, GreekLabelIsTextInEveryFormat) {
+  const fs::path dir = scratch_path("millviz_plot_greek");
+  fs::create_directories(dir);
+  Figure f;
+  f.width_cm = kSingleColumnCm, f.height_cm = 6;
+  Panel p;
+  p.xlabel = "t [s]", p.ylabel = "\u03b1<sub>cum</sub> [\u2013]";
+  p.series.push_back({"d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m", {0, 1, 2}, {0, 0.5, 1}});
+  f.panels = {p};
+  write_figure(f, dir / "greek");
+  const std::string svg = slurp(dir / "greek.svg");
+  EXPECT_NE(svg.find(">\u03b1<tspan font-size=\"5.6\" dy=\"1.76\">cum</tspan>"), std::string::npos) << svg.substr(0, 4000);
+  EXPECT_NE(svg.find("<tspan font-size=\"4.9\" dy=\"-2.66\">\u22124</tspan>"), std::string::npos);  // 7 pt legend
+  const fs::path txt = dir / "greek.txt";
+  ASSERT_EQ(std::system(("pdftotext '" + (dir / "greek.pdf").string() + "' '" + txt.string() + "'").c_str()), 0);
+  EXPECT_NE(slurp(txt).find("\u03b1"), std::string::npos) << "the PDF's text has no \u03b1: " << slurp(txt);
+  const Image png = read_png(dir / "greek.png");
+  EXPECT_EQ(png.width, 1004);  // 8.5 cm at 300 ppi
+  check_pdf(dir / "greek.pdf", png.width, png.height);
+  fs::remove_all(dir);
+}
+
+// The SVG position of a legend label [pt] (its <text> element's x and y).
+std::pair<double, double> svg_text_at(const std::string& svg, const std::string& text) {
+  const std::size_t e = svg.find(">" + text + "</text>");
+  if (e == std::string::npos) return {-1, -1};
+  const std::size_t s = svg.rfind("<text ", e);
+  double x = -1, y = -1;
+  std::sscanf(svg.c_str() + s, "<text x=\"%lf\" y=\"%lf\"", &x, &y);
+  return {x, y};
+}
+
+// A curve along the top of the axes' left half: the legend does not go top left (its default) but to
+// a free corner; a panel with no free corner puts it below the axes.
+TEST(Plot, LegendGoesWhereNoDataIs) {
+  const fs::path dir = scratch_path("millviz_plot_legend");
+  fs::create_directories(dir);
+  Figure f;
+  f.width_cm = kSingleColumnCm, f.height_cm = 6;
+  Panel p;
+  p.xlabel = "x", p.ylabel = "y", p.xmin = 0, p.xmax = 1, p.ymin = 0, p.ymax = 1;
+  p.series.push_back({"upper left", {0, 0.1, 0.2, 0.3, 0.4, 0.5}, {0.98, 0.95, 0.97, 0.95, 0.97, 0.95}});
+  f.panels = {p};
+  write_figure(f, dir / "a");
+  const auto [x, y] = svg_text_at(slurp(dir / "a.svg"), "upper left");
+  ASSERT_GE(x, 0) << "no legend text";
+  const double w = kSingleColumnCm / 2.54 * 72;
+  EXPECT_GT(x, 0.5 * w) << "the legend sits on the curve at the upper left";
+  // every corner taken: a curve through all four
+  f.panels[0].series[0] = {"everywhere", {0, 0.02, 0.98, 1, 1, 0.98, 0.02, 0}, {0.02, 0.98, 0.98, 0.02, 0.98, 0.02, 0.02, 0.98}};
+  write_figure(f, dir / "b");
+  const auto [bx, by] = svg_text_at(slurp(dir / "b.svg"), "everywhere");
+  const auto [lx, ly] = svg_text_at(slurp(dir / "b.svg"), "x");  // the x axis label
+  ASSERT_GE(by, 0);
+  EXPECT_GT(by, ly) << "a legend with no free corner goes below the axes, under the x label";
+  fs::remove_all(dir);
+}
+
+TEST(Plot, RefusesBadMarkupAndAnImageBelow300Ppi) {
+  const fs::path dir = scratch_path("millviz_plot_refuse");
+  fs::create_directories(dir);
+  Figure f;
+  Panel p;
+  p.xlabel = "a < b";  // not markup: must be escaped
+  f.panels = {p};
+  try {
+    write_figure(f, dir / "bad");
+    ADD_FAILURE() << "unescaped < accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("a < b"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "bad.png")) << "a refused figure left a file";
+  f.panels[0].xlabel = markup_escape("a < b");
+  EXPECT_NO_THROW(write_figure(f, dir / "ok"));
+  // a 200-pixel image across half a double column (8.6 cm): 59 ppi
+  write_png(dir / "small.png", Image{200, 100, std::vector<std::uint8_t>(200 * 100 * 4, 255)});
+  Figure g;
+  g.cols = 2;
+  g.panels = {Panel{}, Panel{}};
+  g.panels[0].image_png = (dir / "small.png").string();
+  try {
+    write_figure(g, dir / "lowres");
+    ADD_FAILURE() << "a 59 ppi render accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("ppi"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Overlay, ScaleBarIsARoundLengthUpToASixthOfTheWidth) {
+  EXPECT_DOUBLE_EQ(scale_bar_length_m(13300, 1280), 1e-2);  // 1280/6 px = 16 mm at 13.3 px/mm -> 10 mm
+  EXPECT_DOUBLE_EQ(scale_bar_length_m(13300, 700), 5e-3);   // 8.8 mm -> 5 mm
+  EXPECT_DOUBLE_EQ(scale_bar_length_m(1e6, 1280), 2e-4);    // 213 um -> 200 um
+  EXPECT_EQ(scale_bar_length_m(0, 1280), 0);
 }
