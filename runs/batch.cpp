@@ -1,6 +1,9 @@
 // Batches grouped by trajectory, and the executors that run their jobs (runs/batch.h).
 #include "batch.h"
 
+#include "progress.h"
+#include "trajectory_store.h"
+
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -61,6 +64,21 @@ Batch make_batch(const std::vector<std::string>& args) {
   for (auto& [a, s] : runs) b.args.push_back(a), b.scenes.push_back(std::move(s));
   b.groups = group_by_trajectory(b.scenes);
   return b;
+}
+
+std::vector<double> batch_run_costs(const Batch& b, const TrajectoryStore& store, int threads) {
+  std::vector<double> c(b.scenes.size(), 0);
+  for (const auto& g : b.groups) {
+    double end = 0;
+    for (std::size_t k : g.runs) end = std::max(end, expected_end_s(b.scenes[k]));
+    bool first = true;
+    for (std::size_t k : g.runs) {  // the first run simulates the trajectory; the others replay on it
+      const Scene& s = b.scenes[k];
+      c[k] = first ? estimated_run_cost_s(s, store.cached_seconds(s), end, threads) : estimated_run_cost_s(s, 0, 0, threads);
+      first = false;
+    }
+  }
+  return c;
 }
 
 double group_cost(const TrajectoryGroup& g) { return g.horizon_s * static_cast<double>(g.runs.size()); }

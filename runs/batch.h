@@ -46,6 +46,11 @@ Batch make_batch(const std::vector<std::string>& args);
 // replays costs far less than the trajectory, but more runs mean more outputs and a longer horizon).
 double group_cost(const TrajectoryGroup& g);
 
+class TrajectoryStore;
+// Estimated wall time [s] of each of the batch's runs, by index (estimated_run_cost_s, progress.h): a
+// group's first run simulates from what `store` holds to the group's latest expected end; the others replay.
+std::vector<double> batch_run_costs(const Batch& b, const TrajectoryStore& store, int threads);
+
 // Where a batch's jobs (one per group) run. A job is a function of its index and the lane it runs on; the
 // lane tells a job whether it owns the command's progress line and a spare core for its proximity log.
 struct Lane {

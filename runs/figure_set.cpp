@@ -128,6 +128,7 @@ DrawnRun run_drawn_seed(const std::string& n, const Scene& s, const fs::path& ou
     r.log_thread = log_thread_default(threads);
     r.engine_on_log_core = true;  // the runs go one after another: nothing else uses the log's core before the log
     r.store = &store, r.progress = progress, r.command = &cp;
+    if (k > 0) cp.add_item(estimated_run_cost_s(s, 0, expected_end_s(s), threads));  // another seed: a new trajectory
     cp.start("run " + n + (k ? " seed " + std::to_string(seed) : ""));
     sum = run_scene(r);
     cp.finish();
@@ -168,6 +169,9 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   std::ostringstream runs_md, seeds_md;
   // progress over the runs and then the figures (a figure takes seconds; a run up to minutes)
   CommandProgress cp("figures", batch.scenes.size() + want.size(), progress);
+  std::vector<double> costs = batch_run_costs(batch, store, threads);
+  for (int n : want) costs.push_back(estimated_figure_cost_s(n));
+  cp.set_costs(costs);
   std::vector<RunRecord> records;
   for (std::size_t k = 0; k < batch.scenes.size(); ++k) {
     const std::string& n = batch.args[k];

@@ -26,34 +26,45 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 namespace {
 
-// Progress line on stderr, refreshed at most every 0.5 s, only on a terminal. Inside a command of several
-// runs (`command`), it names the run ("[4/16 run09]") and gives the whole command's ETA too.
+// A run's progress on stderr: on a terminal one line refreshed at most every 0.5 s, otherwise a plain
+// line at most every 10 s. Inside a command of several runs (`command`), it names the run ("[4/16
+// run09]"), reports the share of the run done to the command and gives the whole command's ETA. The run's
+// end is its expected end (expected_end_s) until the replay decides it (set_end), never beyond the
+// horizon; frames drawn from a recorded trajectory count as their own stage (frames()).
 class Progress {
  public:
-  Progress(bool enabled, long total_steps, double dt, const CommandProgress* command,
-           std::function<void(double, double)> callback = {})
-      : on_(enabled && isatty(STDERR_FILENO)), total_(total_steps), dt_(dt), command_(command), callback_(std::move(callback)),
-        t0_(Clock::now()), last_(t0_) {}
+  Progress(bool enabled, const RunPlan& p, int threads, const CommandProgress* command, std::function<void(double, double)> callback = {})
+      : on_(enabled), tty_(isatty(STDERR_FILENO) != 0), total_(p.total_steps), dt_(p.scene.dt_s), scene_(p.scene),
+        threads_(threads), command_(command), callback_(std::move(callback)), t0_(Clock::now()), last_(t0_) {
+    end_ = std::min(total_, std::lround(expected_end_s(p.scene) / dt_));
+  }
+  void set_end(long e) { end_ = std::clamp(e, 0L, total_); }
   void update(long step) {
     if (!on_ && !callback_) return;
     if (first_ < 0) first_ = step, t0_ = Clock::now(), last_ = t0_;  // a run extending a cached trajectory starts there
-    auto now = Clock::now();
-    if (std::chrono::duration<double>(now - last_).count() < 0.5 && step < total_) return;
-    last_ = now;
+    if (!due() && step < total_) return;
     if (callback_) callback_(step * dt_, total_ * dt_);
-    if (!on_) return;
     const double el = seconds_since(t0_);
     const double rate = el > 0 ? (step - first_) / el : 0;
-    const double eta = rate > 0 ? (total_ - step) / rate : -1;
-    std::string line = "\r  " + (command_ ? command_->prefix() : std::string()) + "t = " + fixed4(step * dt_) +
-                       " / " + fixed4(total_ * dt_) + " s   " + fmt_sig(rate, 3) + " steps/s   ETA " +
-                       (eta >= 0 ? fmt_duration(eta) : std::string("-"));
-    if (command_) {
-      const double all = command_->eta_s(eta);
-      line += "   all: " + (all >= 0 ? fmt_duration(all) : std::string("-"));
-    }
-    std::fprintf(stderr, "%s   ", line.c_str());
-    std::fflush(stderr);
+    const long end = std::max(end_, step);
+    const double eta = rate > 0 ? (end - step) / rate : -1;
+    if (command_)  // the share done of the run's estimated cost, which follows its end as the replay learns it
+      command_->item_progress(static_cast<double>(step - first_) / std::max(1L, end - first_),
+                              estimated_run_cost_s(scene_, first_ * dt_, end * dt_, threads_));
+    if (!on_) return;
+    print("t = " + fixed4(step * dt_) + " s of " + fixed4(end * dt_) + " (horizon " + fixed4(total_ * dt_) + ")   " +
+          fmt_sig(rate, 3) + " steps/s   ETA " + (eta >= 0 ? fmt_duration(eta) : std::string("-")));
+  }
+  // Frames drawn from the recorded trajectory before any step is simulated: `done` of `total` pushed to
+  // the video (while the engine advances, the step line speaks for both).
+  void frames(long done, long total) {
+    if (!on_ || first_ >= 0) return;
+    if (frames_first_ < 0) frames_first_ = done, frames_t0_ = Clock::now();
+    if (!due() && done < total) return;
+    const double el = seconds_since(frames_t0_);
+    const double rate = done > frames_first_ && el > 0 ? (done - frames_first_) / el : 0;
+    print("video frame " + std::to_string(done) + " of " + std::to_string(total) + " (recorded trajectory)   ETA " +
+          (rate > 0 ? fmt_duration((total - done) / rate) : std::string("-")));
   }
   static std::string fixed4(double t_s) {
     char b[32];
@@ -61,16 +72,34 @@ class Progress {
     return b;
   }
   void done() {
-    if (on_ && last_ != t0_) std::fprintf(stderr, "\n");
+    if (on_ && tty_ && printed_) std::fprintf(stderr, "\n");
   }
 
  private:
-  bool on_;
-  long total_, first_ = -1;
+  bool due() {
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < (tty_ ? 0.5 : 10.0)) return false;
+    last_ = now;
+    return true;
+  }
+  void print(const std::string& what) {
+    std::string line = "  " + (command_ ? command_->prefix() : std::string()) + what;
+    if (command_) {
+      const double all = command_->eta_s(-1);
+      line += "   all: " + (all >= 0 ? fmt_duration(all) : std::string("-"));
+    }
+    std::fprintf(stderr, tty_ ? "\r%s   " : "%s\n", line.c_str());
+    std::fflush(stderr);
+    printed_ = true;
+  }
+  bool on_, tty_, printed_ = false;
+  long total_, end_, first_ = -1, frames_first_ = -1;
   double dt_;
+  const Scene& scene_;
+  int threads_;
   const CommandProgress* command_;
   std::function<void(double, double)> callback_;
-  Clock::time_point t0_, last_;
+  Clock::time_point t0_, last_, frames_t0_;
 };
 
 }  // namespace
@@ -121,7 +150,10 @@ void set_output_steps(RunPlan& p, const std::vector<double>& still_times_s) {
   p.snapshot_steps = steps_for_times(p.scene.snapshot_times_s, dt);
   p.histogram_steps = steps_for_times(p.scene.histogram_times_s, dt);
   p.still_steps = steps_for_times(still_times_s, dt);
-  p.last_output_step = 0;
+  p.spread_candidates.clear();
+  if (p.scene.snapshot_count > 0)  // the run's end is not known yet: candidates every 1/128 of the horizon
+    for (int k = 0; k <= 128; ++k) p.spread_candidates.push_back(std::lround(static_cast<double>(p.total_steps) * k / 128));
+  p.last_output_step = 0;  // (the candidates do not hold a run back)
   for (const auto* v : {&p.snapshot_steps, &p.histogram_steps, &p.still_steps})
     for (long st : *v)
       if (st <= p.total_steps) p.last_output_step = std::max(p.last_output_step, st);
@@ -187,6 +219,7 @@ RunPlan plan_run(const RunRequest& req) {
   needs.frame_steps = p.still_steps;
   needs.snapshot_steps = p.snapshot_steps;
   needs.snapshot_steps.insert(needs.snapshot_steps.end(), p.histogram_steps.begin(), p.histogram_steps.end());
+  needs.snapshot_steps.insert(needs.snapshot_steps.end(), p.spread_candidates.begin(), p.spread_candidates.end());
   return p;
 }
 
@@ -199,15 +232,17 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
   a.threads_before_log = req.threads;
   if (req.log_thread && req.engine_on_log_core && traj.set_threads_before_log(req.threads + 1))
     a.threads_before_log = req.threads + 1;
+  Progress progress(req.progress, p, req.threads, req.command, req.on_progress);
   long video_done = -1;  // last step whose frame went to the video
+  long pushed = 0;
   auto feed_video = [&](long upto) {  // ignitions up to `upto` are final: the replay is causal
     if (!video) return;
     const ReactionResult* rr = p.with_reaction ? &a.replay.result : nullptr;
+    const long total = upto / p.frame_every + 1;  // frames up to `upto` (a recorded trajectory's: all at once)
     for (auto it = traj.frames().upper_bound(video_done); it != traj.frames().end() && it->first <= upto; ++it)
-      if (it->first % p.frame_every == 0) video->push(it->second, rr);
+      if (it->first % p.frame_every == 0) video->push(it->second, rr), progress.frames(++pushed, total);
     video_done = std::max(video_done, upto);
   };
-  Progress progress(req.progress, p.total_steps, p.scene.dt_s, req.command, req.on_progress);
   const auto t0 = Clock::now();
   auto last_save = Clock::now();
   const long chunk = std::max(1L, std::lround(0.02 / p.scene.dt_s));
@@ -221,6 +256,7 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
       a.reaction_end = a.replay.end_step;
     }
     const long e = decide_end(req, p, traj, a);
+    if (e >= 0) progress.set_end(e);
     if (e >= 0 && e <= traj.steps()) {
       a.end = e;
       feed_video(e);
@@ -249,6 +285,21 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
   return a;
 }
 
+std::vector<long> snapshot_steps_written(const RunPlan& p, long end) {
+  std::vector<long> st = p.snapshot_steps;
+  const int n = p.scene.snapshot_count;
+  for (int j = 0; j < n && !p.spread_candidates.empty(); ++j) {  // the candidate nearest j/(n-1) of the end
+    const double want = n == 1 ? static_cast<double>(end) : static_cast<double>(end) * j / (n - 1);
+    long best = p.spread_candidates.front();
+    for (long c : p.spread_candidates)
+      if (c <= end && std::abs(static_cast<double>(c) - want) < std::abs(static_cast<double>(best) - want)) best = c;
+    st.push_back(best);
+  }
+  std::sort(st.begin(), st.end());
+  st.erase(std::unique(st.begin(), st.end()), st.end());
+  return st;
+}
+
 void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Advance& a, const ReactionResult* rr,
                              RunFolder& folder) {
   const Scene& scene = p.scene;
@@ -257,7 +308,7 @@ void write_mechanics_outputs(const RunPlan& p, const Trajectory& traj, const Adv
   if (scene.energy_balance) folder.write(run_files::kEnergy, energy_csv(traj.indicators(), a.end, scene.dt_s));
   if (scene.compactness_log) folder.write(run_files::kCompactness, compactness_csv(traj.indicators(), a.end, scene.dt_s));
   std::vector<std::pair<double, std::string>> series;  // (simulated time [s], .vtp file relative to snapshots/)
-  for (long st : p.snapshot_steps) {
+  for (long st : snapshot_steps_written(p, a.end)) {
     if (st > a.end || !traj.snapshots().count(st)) continue;
     std::vector<double> alpha;
     if (rr) alpha = rr->alphas(static_cast<double>(st) * scene.dt_s);  // Eq. (2) per particle

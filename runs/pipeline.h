@@ -39,10 +39,14 @@ struct RunPlan {
   long total_steps = 0;     // horizon in steps
   ReactionParams params;
   std::vector<long> snapshot_steps, histogram_steps, still_steps;
+  std::vector<long> spread_candidates;  // steps recorded for [output] snapshot_count (129 over the horizon)
   long frame_every = 1;     // steps between video frames
   TrajectoryNeeds needs;
   long last_output_step = 0;  // snapshots, histograms and stills within the horizon must be reached
 };
+// The snapshot steps a run that ended at step `end` writes: the scene's times, and [output] snapshot_count
+// of the candidates, each the nearest to j/(count - 1) of the end.
+std::vector<long> snapshot_steps_written(const RunPlan& p, long end);
 // Validates the request (horizon, stability, output folders, --at times); throws SceneError/OutputError.
 RunPlan plan_run(const RunRequest& req);
 

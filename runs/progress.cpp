@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 
@@ -18,10 +19,33 @@ double CommandProgress::elapsed_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
 }
 
+void CommandProgress::add_item(double cost_s) {
+  ++total_;
+  if (costs_.empty()) return;
+  const std::size_t at = std::min(costs_.size(), current_ > 0 ? current_ : done_);  // after the current item
+  costs_.insert(costs_.begin() + static_cast<std::ptrdiff_t>(at), cost_s);
+}
+
+void CommandProgress::item_progress(double fraction, double cost_s) const {
+  item_fraction_ = std::clamp(fraction, 0.0, 1.0);
+  item_cost_ = cost_s;
+}
+
 double CommandProgress::eta_s(double item_left_s) const {
-  const std::size_t finished = done_ - done0_;  // done by this command (not found done at its start)
   const std::size_t left = total_ > done_ ? total_ - done_ : 0;
   if (left == 0) return 0;
+  if (costs_.size() == total_) {  // estimated costs: what is left, scaled by measured over estimated so far
+    const std::size_t cur = current_ > 0 ? current_ - 1 : done_;  // index of the current (or next) item
+    const double cur_cost = current_ > 0 && item_cost_ >= 0 ? item_cost_ : costs_[cur];
+    const double cur_done = current_ > 0 ? item_fraction_ * cur_cost : 0;
+    double est_done = cur_done, est_left = -cur_done;
+    for (std::size_t k = done0_; k < cur; ++k) est_done += costs_[k];
+    for (std::size_t k = cur; k < total_; ++k) est_left += k == cur ? cur_cost : costs_[k];
+    const double el = elapsed_s();
+    const double scale = est_done > 0 && el > 0 ? std::clamp(el / est_done, 0.05, 20.0) : 1.0;
+    return std::max(0.0, est_left * scale);
+  }
+  const std::size_t finished = done_ - done0_;  // done by this command (not found done at its start)
   if (finished == 0) return -1;
   const double per_item = finished_at_s_ / static_cast<double>(finished);  // mean of the finished items
   if (current_ > 0 && item_left_s >= 0) return item_left_s + per_item * static_cast<double>(left - 1);
@@ -44,6 +68,7 @@ std::string CommandProgress::prefix() const {
 void CommandProgress::start(const std::string& name, const std::string& detail) {
   name_ = name;
   current_ = done_ + 1;
+  item_fraction_ = 0, item_cost_ = -1;
   item_t0_ = std::chrono::steady_clock::now();
   if (!on_) return;
   if (pending_newline_) std::fprintf(stderr, "\n"), pending_newline_ = false;
@@ -76,5 +101,26 @@ void CommandProgress::end_line() {
   if (on_ && tty_ && pending_newline_) std::fprintf(stderr, "\n");
   pending_newline_ = false;
 }
+
+double expected_end_s(const Scene& s) {
+  double last_output = 0;
+  for (const auto* v : {&s.snapshot_times_s, &s.histogram_times_s})
+    for (double t : *v) last_output = std::max(last_output, t);
+  if (!s.reaction_enabled) return std::max(last_output, s.t_end_s);
+  const double T = s.period_s();
+  const double t_first = (s.relaxation_periods + 0.5) * T;
+  // Eq. (2): alpha(t) = 1 - exp(-(k t)^n) reaches alpha_min after (-ln(1 - alpha_min))^(1/n) / k
+  const double t_window = std::pow(-std::log(1 - s.alpha_min), 1 / s.avrami_exponent) / s.rate_constant_per_s;
+  const double spread = std::max(s.ignition_gap_m < 3e-4 ? 0.25 : 0.15, 7 * t_window);
+  return std::min(s.max_time_s, std::max(last_output, t_first + spread));
+}
+
+double estimated_run_cost_s(const Scene& s, double from_s, double to_s, int threads) {
+  const double steps = std::max(0.0, to_s - from_s) / s.dt_s;
+  const double reading = s.reading == "literal" ? 1.35 : 1.0;  // the literal reading's walls (docs/speed.md)
+  return steps * s.particle_count * kNsPerParticleStep * 1e-9 * reading / std::max(1, threads) + 0.8;  // + replay, outputs
+}
+
+double estimated_figure_cost_s(int number) { return number == 2 ? 0.5 : 0.1; }
 
 }  // namespace millviz

@@ -1,14 +1,18 @@
-// Progress over a whole command (`table1`, `figures`, `ensemble`): items (runs) done of the total, the
-// elapsed wall time and an ETA, on stderr. A terminal gets one line refreshed in place; anything else
-// (a log file) gets one line per change, so a log stays readable. The ETA assumes that the items left
-// cost on average what the finished ones cost (a run that simulates costs far more than one that only
-// replays on a cached trajectory, so the ETA is a rough one early in a command).
+// Progress over a whole command (`table1`, `figures`, `ensemble`): items (runs, figures) done of the
+// total, the elapsed wall time and an ETA, on stderr. A terminal gets one line refreshed in place;
+// anything else (a log file) gets one line per change, so a log stays readable. With estimated costs
+// (set_costs, docs/outputs.md "Progress and ETAs"), the ETA is the estimate of what is left scaled by what
+// the work so far took against its estimate; the current item reports the share of it that is done.
+// Without them, the items left are taken to cost what the finished ones did on average.
 #pragma once
 
 #include <chrono>
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <vector>
+
+#include "scene.h"
 
 namespace millviz {
 
@@ -25,6 +29,12 @@ class CommandProgress {
   void set_done(std::size_t done, std::size_t done_before_start);
   // Text for a run's own progress line: "[k/N name] " (empty when there is no current item).
   std::string prefix() const;
+  // Estimated costs [s] of the items in the order they start (they may grow: add_item).
+  void set_costs(std::vector<double> costs_s) { costs_ = std::move(costs_s); }
+  // One more item of estimated cost `cost_s` (a seed tried again), inserted after the current one.
+  void add_item(double cost_s);
+  // The current item: the share of it done [0, 1] and its estimated cost now [s] (a run learns its end).
+  void item_progress(double fraction, double cost_s) const;
   // ETA of the whole command [s] when the current item needs `item_left_s` more; < 0: unknown.
   double eta_s(double item_left_s) const;
   // "d of N done, <elapsed>, ETA <eta>" for the refreshed line.
@@ -40,8 +50,23 @@ class CommandProgress {
   std::size_t total_ = 0, done_ = 0, done0_ = 0, current_ = 0;
   std::size_t last_printed_ = std::numeric_limits<std::size_t>::max();
   double finished_at_s_ = 0;  // [s] elapsed when the last item finished
+  std::vector<double> costs_;  // estimated cost of each item [s]
+  mutable double item_fraction_ = 0, item_cost_ = -1;  // of the current item (item_progress)
   bool on_ = true, tty_ = false, pending_newline_ = false;
   std::chrono::steady_clock::time_point t0_, item_t0_;
 };
+
+// Estimated wall time [s] of a run before it runs (docs/outputs.md "Progress and ETAs"): the mechanics
+// from `from_s` to `to_s` of simulated time at kNsPerParticleStep per particle-step and thread (1.35
+// times that for the literal reading), plus 0.8 s for the replay and the outputs. expected_end_s: where
+// a run is expected to end, the outputs' last time or, with the reaction, the first ignition (relaxation
+// + half a period) plus a spread of the larger of 0.15 s (0.25 s for d_ig below 0.3 mm) and 7 times the
+// time a particle takes to reach alpha_min (Eq. 2), at most the horizon; set by eye on 0.1.0's 16-seed
+// Table 1 ensemble (design reading): 0.72 to 1.17 of each run's median simulated time.
+double expected_end_s(const Scene& s);
+double estimated_run_cost_s(const Scene& s, double from_s, double to_s, int threads);
+// A figure's drawing [s] (figure 2 renders two frames, 0.5 s; a plot 0.1 s, as measured).
+double estimated_figure_cost_s(int number);
+constexpr double kNsPerParticleStep = 30;  // [ns] one thread, docs/speed.md
 
 }  // namespace millviz

@@ -13,6 +13,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -414,6 +415,34 @@ class Report {
     body_ << "</section>\n";
   }
 
+  // Each study folder under out/study/ (millviz study's default): its study.md, and links to its plots.
+  void studies() {
+    body_ << "<section id=\"studies\"><h2>Studies</h2>\n";
+    std::vector<fs::path> dirs;
+    if (fs::is_directory(out_ / "study"))
+      for (const auto& e : fs::directory_iterator(out_ / "study"))
+        if (fs::exists(e.path() / "study.md")) dirs.push_back(e.path());
+    std::sort(dirs.begin(), dirs.end());
+    if (dirs.empty())
+      body_ << "<p class=\"note\">No study yet (<code>millviz study validation/studies/&lt;name&gt;.toml</code> writes "
+               "<code>out/study/&lt;name&gt;/</code>; docs/studies.md).</p>\n";
+    for (const auto& d : dirs) {
+      body_ << "<h3>" << esc(d.filename().string()) << "</h3>\n<p>From <a href=\"" << esc(url(d / "study.md", dir_))
+            << "\">study/" << esc(d.filename().string()) << "/study.md</a>; data: <a href=\"" << esc(url(d / "study.csv", dir_))
+            << "\">study.csv</a>.</p>\n" << Markdown(d, dir_, 2).html(strip_title(read_file(d / "study.md")));
+      std::vector<fs::path> plots;
+      if (fs::is_directory(d / "plots"))
+        for (const auto& e : fs::directory_iterator(d / "plots"))
+          if (e.path().extension() == ".png") plots.push_back(e.path());
+      std::sort(plots.begin(), plots.end());
+      if (plots.empty()) continue;
+      body_ << "<p>Plots (PNG; SVG and PDF beside each):";
+      for (const auto& pl : plots) body_ << " <a href=\"" << esc(url(pl, dir_)) << "\">" << esc(pl.stem().string()) << "</a>";
+      body_ << "</p>\n";
+    }
+    body_ << "</section>\n";
+  }
+
   void provenance() {
     body_ << "<section id=\"provenance\"><h2>Provenance of the runs</h2>\n"
              "<p>From each run folder's manifest.json (every parameter with its unit is there): <code>&lt;run&gt;/</code> "
@@ -464,14 +493,22 @@ class Report {
          "h1{margin-bottom:0}h2{border-bottom:1px solid #ccc;margin-top:2em}nav a{margin-right:1em}\n"
          "table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}th,td{border:1px solid #ccc;padding:2px 6px;"
          "text-align:left;vertical-align:top}th{background:#f2f2f2}.scroll{overflow-x:auto}\n"
-         "img,video{max-width:100%;height:auto}figure{margin:1em 0}figcaption{font-size:0.9em;color:#444}\n"
+         "img,video{max-width:100%;height:auto}img.fig{width:calc(var(--w,100%) * 1.6)}figure{margin:1em 0}"
+         "figcaption{font-size:0.9em;color:#444}\n"
          ".missing{background:#fff4e0;border-left:4px solid #e0a030;padding:4px 8px}.note{color:#555}.small{font-size:0.85em}\n"
-         "code{background:#f4f4f4;padding:0 2px}#t1 td:not(.small){white-space:nowrap}\n</style>\n</head>\n<body>\n";
+         "code{background:#f4f4f4;padding:0 2px}#t1 td:not(.small){white-space:nowrap}\n"
+         // print (A4): no navigation, a figure never split over pages and never taller than one, tables whole
+         "@page{size:A4;margin:12mm}\n"
+         "@media print{body{max-width:none;padding:0;font-size:9pt}nav{display:none}h2{break-before:page;margin-top:0}"
+         "figure{break-inside:avoid}img{max-height:240mm;object-fit:contain}img.fig{width:var(--w,100%)}video{display:none}"
+         "a{color:inherit;text-decoration:none}.scroll{overflow:visible}table{font-size:7pt;break-inside:auto}"
+         "tr{break-inside:avoid}}\n</style>\n</head>\n<body>\n";
     o << "<h1>millviz report</h1>\n<p class=\"note\">millviz " MILLVIZ_VERSION " (" MILLVIZ_GIT_REVISION
          "), over the outputs folder that holds this page's report/ folder. Paper: Cincotti, Traversari, Pia and Delogu, "
          "<i>Adv. Mater. Sci. Eng.</i> 2020, 8032985.</p>\n"
          "<nav><a href=\"#table1\">Table 1</a><a href=\"#figures\">Figures</a><a href=\"#video\">Video</a>"
-         "<a href=\"#validation\">Checks</a><a href=\"#ensemble\">Seeds</a><a href=\"#provenance\">Provenance</a></nav>\n";
+         "<a href=\"#validation\">Checks</a><a href=\"#ensemble\">Seeds</a><a href=\"#studies\">Studies</a>"
+         "<a href=\"#provenance\">Provenance</a></nav>\n";
     if (!missing_.empty()) {
       o << "<section id=\"missing\"><h2>Not made yet</h2>\n<ul>\n";
       for (const auto& [what, command] : missing_) o << "<li>" << esc(what) << ": <code>" << esc(command) << "</code></li>\n";
@@ -509,10 +546,22 @@ class Report {
     }
     return c;
   }
+  // A figure's printed width [cm] from its PNG's (300 ppi, figures/plot.h); 0 when unknown (an older PNG).
+  static double printed_width_cm(const fs::path& png) {
+    std::ifstream in(png, std::ios::binary);
+    unsigned char h[24] = {};
+    if (!in.read(reinterpret_cast<char*>(h), sizeof h) || h[1] != 'P' || h[12] != 'I') return 0;
+    const unsigned w = (h[16] << 24) | (h[17] << 16) | (h[18] << 8) | h[19];
+    const double cm = w / 300.0 * 2.54;
+    return cm > 8.4 && cm < 17.6 ? cm : 0;  // the journal column widths only
+  }
   void image_with_links(const fs::path& dir, const std::string& stem, const std::string& caption, const std::string& command,
                         const fs::path& sub) {
-    body_ << "<a href=\"" << esc(url(dir / (stem + ".png"), dir_)) << "\"><img src=\"" << esc(url(dir / (stem + ".png"), dir_))
-          << "\" alt=\"" << esc(stem) << "\"></a>\n<figcaption>" << esc(caption) << "<br>Files:";
+    const double cm = printed_width_cm(dir / (stem + ".png"));
+    body_ << "<a href=\"" << esc(url(dir / (stem + ".png"), dir_)) << "\"><img class=\"fig\" src=\"" << esc(url(dir / (stem + ".png"), dir_))
+          << "\" alt=\"" << esc(stem) << "\"";
+    if (cm > 0) body_ << " style=\"--w:" << fmt_sig(cm, 3) << "cm\"";  // its size in print, 1.6 times that on screen
+    body_ << "></a>\n<figcaption>" << esc(caption) << "<br>Files:";
     std::vector<std::string> absent;
     for (const char* ext : {".png", ".svg", ".pdf", ".csv"}) {
       const fs::path f = dir / (stem + ext);
@@ -599,6 +648,7 @@ int report_command(const std::string& out_dir) {
   r.figures();
   r.video();
   r.validation();
+  r.studies();
   r.provenance();
   write_file_atomic(dir / "index.html", r.page());
   std::printf("wrote %s (%zu item(s) not made yet, listed on the page)\n", (dir / "index.html").string().c_str(), r.missing_count());

@@ -109,6 +109,18 @@ int table1_command(const Table1Request& req) {
   const auto mine = ThreadExecutor(two_lanes ? 2 : 1).main_jobs(costs);
   for (std::size_t g : mine) main_runs += runs.groups[g].runs.size();
   CommandProgress cp("table1", main_runs + (mine.size() < runs.groups.size() ? 1 : 0), req.progress);
+  {  // estimated costs in the order the items start: the main lane's runs, then the wait for the other lane
+    const std::vector<double> run_costs = batch_run_costs(runs, store, req.threads);
+    std::vector<double> c;
+    double main_s = 0, other_s = 0;
+    for (std::size_t g : mine)  // in the order the main lane runs them
+      for (std::size_t k : runs.groups[g].runs) c.push_back(run_costs[k]), main_s += run_costs[k];
+    for (std::size_t g = 0; g < runs.groups.size(); ++g)
+      if (std::find(mine.begin(), mine.end(), g) == mine.end())
+        for (std::size_t k : runs.groups[g].runs) other_s += run_costs[k];
+    if (mine.size() < runs.groups.size()) c.push_back(std::max(0.0, other_s - main_s));  // what the other lane has left then
+    cp.set_costs(c);
+  }
   ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t) {
     cp.start("the other trajectories' " + std::to_string(runs.scenes.size() - main_runs) + " runs", "(run beside the first)");
   });

@@ -140,6 +140,16 @@ fs::path TrajectoryStore::default_dir() {
   return fs::path(".cache") / "millviz";
 }
 
+double TrajectoryStore::cached_seconds(const Scene& s) const {
+  if (!enabled()) return 0;
+  const fs::path f = file_for(s);
+  if (auto it = held_.find(f.string()); it != held_.end()) return static_cast<double>(it->second->steps()) * s.dt_s;
+  std::ifstream in(f.string() + ".json");
+  const std::string j((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto at = j.find("\"simulated_time_s\": ");
+  return at == std::string::npos || !fs::exists(f) ? 0.0 : std::atof(j.c_str() + at + 20);
+}
+
 fs::path TrajectoryStore::file_for(const Scene& s) const {
   const std::string key =
       sha256_hex(mechanical_input_hash(s) + "|impact_gap_m=" + fmt(s.impact_gap_m) + "|binary=" + binary_digest());

@@ -62,6 +62,9 @@ class TrajectoryStore {
   // Removes an entry (trajectory and description) unless another process holds its lock; false then.
   static bool remove_entry(const std::filesystem::path& entry);
 
+  // Simulated time [s] that a held or stored trajectory of `s` has (0: none); for estimates only.
+  double cached_seconds(const Scene& s) const;
+
   // Keeps a trajectory in memory for the next find() of this process.
   void hold(const std::filesystem::path& file, std::unique_ptr<Trajectory> t) { held_[file.string()] = std::move(t); }
   // Drops a held trajectory (its memory) once no later run needs it.

@@ -658,6 +658,8 @@ std::vector<KeyRow> output_rows() {
       text("video", "preset", {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"},
            &Scene::x264_preset, V, "x264 speed preset (docs/outputs.md \"Encoder preset\")"),
       times("output", "snapshot_times_s", &Scene::snapshot_times_s, O, "times of the VTK snapshots"),
+      integer("output", "snapshot_count", "snapshots", 0, 1000, &Scene::snapshot_count, O,
+              "VTK snapshots evenly spaced from 0 to the simulated end (to 1/128 of the horizon), besides snapshot_times_s; 0: none"),
       times("output", "histogram_times_s", &Scene::histogram_times_s, O, "times of the x histograms (the default: Figure 3's, in swing 3 at 14.6 Hz)"),
   };
 }

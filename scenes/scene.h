@@ -130,6 +130,7 @@ struct ReactionKeys {
 // [output]
 struct OutputKeys {
   std::vector<double> snapshot_times_s;   // [s] VTK snapshots
+  int snapshot_count = 0;                 // VTK snapshots evenly spaced over the simulated time, besides those
   std::vector<double> histogram_times_s;  // [s] x-coordinate histograms
   double histogram_bin_m = 0;             // [m] bin width of the histograms
   bool impact_log = true;                 // write impacts.csv

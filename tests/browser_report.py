@@ -2,8 +2,9 @@
 """The report of a small real run in a real browser: Debian's chromium, headless, driven over the DevTools
 protocol (python3-websockets). Fails on any console error or uncaught exception, any resource that failed
 to load, any <img> with naturalWidth 0, a <video> whose duration is not the MP4's (ffprobe), or a link to
-a file that does not exist or an anchor that is not on the page. Keeps a screenshot (report.png, and a
-small report_small.png) in the scratch folder.
+a file that does not exist or an anchor that is not on the page, or, printed on A4, a figure larger than a
+page or free to split. Keeps a screenshot (report.png, and a small report_small.png) and Chromium's PDF
+of the printed page (report.pdf) in the scratch folder.
 
 Usage: browser_report.py <millviz> <scratch folder> <millviz_report_fixture>   (makes the outputs, then checks)
        browser_report.py --check <outputs folder> <scratch>     (checks the report of existing outputs)
@@ -126,6 +127,15 @@ PAGE_STATE = """(async () => {
 })()"""
 
 
+# A4's printable area at 12 mm margins in CSS pixels (96 per inch): 186 x 273 mm.
+PRINT_W, PRINT_H = 703, 1031
+PRINT_STATE = """JSON.stringify([...document.querySelectorAll('figure')].map(f => {
+  const b = f.getBoundingClientRect(), i = f.querySelector('img');
+  return {id: f.id || (i ? i.getAttribute('src') : ''), w: b.width, h: b.height, scroll: document.documentElement.scrollWidth,
+          breakInside: getComputedStyle(f).breakInside};
+}))"""
+
+
 async def browse(index, shot):
     prof = tempfile.mkdtemp(prefix="millviz-chromium-")
     cmd = ["chromium", "--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run", "--no-default-browser-check",
@@ -167,6 +177,15 @@ async def browse(index, shot):
             top = await cdp.call("Page.captureScreenshot", s, format="png")
             with open(shot.replace(".png", "_top.png"), "wb") as f:
                 f.write(base64.b64decode(top["data"]))
+            # printed on A4 (12 mm margins, the page's @page): every figure fits one page, and Chromium's PDF
+            await cdp.call("Emulation.setEmulatedMedia", s, media="print")
+            await cdp.call("Emulation.setDeviceMetricsOverride", s, width=PRINT_W, height=PRINT_H, deviceScaleFactor=1, mobile=False)
+            r = await cdp.call("Runtime.evaluate", s, expression=PRINT_STATE, returnByValue=True)
+            state["print"] = json.loads(r["result"]["value"])
+            pdf = await cdp.call("Page.printToPDF", s, paperWidth=8.27, paperHeight=11.69, marginTop=0.47, marginBottom=0.47,
+                                 marginLeft=0.47, marginRight=0.47, preferCSSPageSize=True)
+            with open(shot.replace(".png", ".pdf"), "wb") as f:
+                f.write(base64.b64decode(pdf["data"]))
             events = list(cdp.events)
             reader.cancel()
             return state, events
@@ -249,6 +268,21 @@ def check(out, tmp, expect_missing):
     for text in state["missing"]:
         if "millviz " not in text:
             fail("a missing item without the command that makes it: " + text)
+    figs = state.get("print", [])
+    if expect_missing and len(figs) < 5:
+        fail("printed: %d figures, expected at least Figures 2-6" % len(figs))
+    for f in figs:
+        if f["h"] > PRINT_H or f["w"] > PRINT_W + 0.5:
+            fail("printed on A4, figure %s is %.0f x %.0f px: larger than a page's %d x %d" % (f["id"], f["w"], f["h"], PRINT_W, PRINT_H))
+        if f["breakInside"] != "avoid":
+            fail("printed, figure %s may be split over pages (break-inside %s)" % (f["id"], f["breakInside"]))
+    pdf = shot.replace(".png", ".pdf")
+    info = subprocess.run(["pdfinfo", pdf], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True).stdout
+    pages = [l.split()[-1] for l in info.splitlines() if l.startswith("Pages:")]
+    if not pages or int(pages[0]) < 2:
+        fail("Chromium's PDF of the report (%s) has no pages or one: %s" % (pdf, info.strip()[-200:]))
+    else:
+        print("printed: %s pages (%s), %d figures, each within a page" % (pages[0], pdf, len(figs)))
     # a smaller copy of the top of the page for README
     small = os.path.join(tmp, "report_small.png")
     subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", shot.replace(".png", "_top.png"), "-vf", "scale=800:-1", small], check=False)
