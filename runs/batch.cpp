@@ -99,6 +99,7 @@ int ThreadExecutor::run(const std::vector<double>& costs, const JobFn& job) {
   int worst = kOk;
   std::exception_ptr beside_failure;
   std::thread other;
+  std::atomic<bool> beside_done{false};
   if (!beside.empty())
     other = std::thread([&] {
       // this thread only (Linux: nice is per thread; a refusal leaves it at the default)
@@ -111,6 +112,7 @@ int ThreadExecutor::run(const std::vector<double>& costs, const JobFn& job) {
       } catch (...) {
         beside_failure = std::current_exception();
       }
+      beside_done = true;
     });
   int here = kOk;
   try {
@@ -123,7 +125,7 @@ int ThreadExecutor::run(const std::vector<double>& costs, const JobFn& job) {
     throw;
   }
   if (other.joinable()) {
-    if (on_wait_) on_wait_(beside.size());
+    if (on_wait_) on_wait_(beside.size(), beside_done);
     other.join();
   }
   if (beside_failure) std::rethrow_exception(beside_failure);

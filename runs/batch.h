@@ -4,6 +4,7 @@
 // not depend on the executor or on the number of lanes; only the wall time does (docs/speed.md).
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -75,7 +76,10 @@ class Executor {
 // `on_wait(n)` is called when the main lane has finished and n jobs still run beside it (progress).
 class ThreadExecutor final : public Executor {
  public:
-  explicit ThreadExecutor(int lanes, std::function<void(std::size_t)> on_wait = {})
+  // on_wait(jobs beside, done): called on the calling thread when its jobs are done and the other lane's
+  // are not; `done` turns true when the other lane has stopped (finished or failed).
+  using WaitFn = std::function<void(std::size_t, const std::atomic<bool>&)>;
+  explicit ThreadExecutor(int lanes, WaitFn on_wait = {})
       : lanes_(lanes < 2 ? 1 : 2), on_wait_(std::move(on_wait)) {}
   int run(const std::vector<double>& costs, const JobFn& job) override;
   int lanes() const { return lanes_; }
@@ -84,7 +88,7 @@ class ThreadExecutor final : public Executor {
 
  private:
   int lanes_;
-  std::function<void(std::size_t)> on_wait_;
+  WaitFn on_wait_;
 };
 
 // Forked worker processes sharing one queue of the jobs, the costliest first, so that the last job to

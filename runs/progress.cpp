@@ -69,11 +69,23 @@ void CommandProgress::start(const std::string& name, const std::string& detail) 
   name_ = name;
   current_ = done_ + 1;
   item_fraction_ = 0, item_cost_ = -1;
+  last_tick_ = item_t0_;
   item_t0_ = std::chrono::steady_clock::now();
   if (!on_) return;
   if (pending_newline_) std::fprintf(stderr, "\n"), pending_newline_ = false;
   std::fprintf(stderr, "%s: [%zu of %zu] %s%s%s; %s\n", command_.c_str(), current_, total_, name.c_str(),
                detail.empty() ? "" : " ", detail.c_str(), summary().c_str());
+  std::fflush(stderr);
+}
+
+void CommandProgress::tick() {
+  if (!on_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (std::chrono::duration<double>(now - last_tick_).count() < (tty_ ? 0.5 : 10.0)) return;
+  last_tick_ = now;
+  std::fprintf(stderr, tty_ ? "\r%s: [%zu of %zu] %s; %s   " : "%s: [%zu of %zu] %s; %s\n", command_.c_str(), current_, total_,
+               name_.c_str(), summary().c_str());
+  pending_newline_ = tty_;
   std::fflush(stderr);
 }
 
@@ -116,8 +128,12 @@ double expected_end_s(const Scene& s) {
 }
 
 double estimated_run_cost_s(const Scene& s, double from_s, double to_s, int threads) {
-  const double steps = std::max(0.0, to_s - from_s) / s.dt_s;
+  // the first four swings cost 0.65 of a later step (the powder still a block, few contacts), as the
+  // figures' runs measured (run 16's 0.31 s at 11.6 Hz, run 13's 2 s at 14.6 Hz, design reading)
+  const double early_end = 4 * s.period_s(), a = std::max(0.0, from_s), b = std::max(a, to_s);
+  const double early = std::max(0.0, std::min(b, early_end) - std::min(a, early_end)), late = (b - a) - early;
   const double reading = s.reading == "literal" ? 1.35 : 1.0;  // the literal reading's walls (docs/speed.md)
+  const double steps = (0.65 * early + late) / s.dt_s;
   return steps * s.particle_count * kNsPerParticleStep * 1e-9 * reading / std::max(1, threads) + 0.8;  // + replay, outputs
 }
 

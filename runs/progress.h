@@ -25,6 +25,9 @@ class CommandProgress {
   void start(const std::string& name, const std::string& detail = "");
   // The current item finished.
   void finish();
+  // A line for the current item now, when one is due (on a terminal every 0.5 s, else every 10 s): for
+  // an item that reports no steps of its own (a wait for the runs beside).
+  void tick();
   // Items done so far set from outside (the ensemble counts finished run folders); prints on change.
   void set_done(std::size_t done, std::size_t done_before_start);
   // Text for a run's own progress line: "[k/N name] " (empty when there is no current item).
@@ -53,12 +56,13 @@ class CommandProgress {
   std::vector<double> costs_;  // estimated cost of each item [s]
   mutable double item_fraction_ = 0, item_cost_ = -1;  // of the current item (item_progress)
   bool on_ = true, tty_ = false, pending_newline_ = false;
-  std::chrono::steady_clock::time_point t0_, item_t0_;
+  std::chrono::steady_clock::time_point t0_, item_t0_, last_tick_;
 };
 
 // Estimated wall time [s] of a run before it runs (docs/outputs.md "Progress and ETAs"): the mechanics
-// from `from_s` to `to_s` of simulated time at kNsPerParticleStep per particle-step and thread (1.35
-// times that for the literal reading), plus 0.8 s for the replay and the outputs. expected_end_s: where
+// from `from_s` to `to_s` of simulated time at kNsPerParticleStep per particle-step and thread (0.65 of
+// it in the first four swings, 1.35 times it for the literal reading), plus 0.8 s for the replay and the
+// outputs. expected_end_s: where
 // a run is expected to end, the outputs' last time or, with the reaction, the first ignition (relaxation
 // + half a period) plus a spread of the larger of 0.15 s (0.25 s for d_ig below 0.3 mm) and 7 times the
 // time a particle takes to reach alpha_min (Eq. 2), at most the horizon; set by eye on 0.1.0's 16-seed
@@ -67,6 +71,6 @@ double expected_end_s(const Scene& s);
 double estimated_run_cost_s(const Scene& s, double from_s, double to_s, int threads);
 // A figure's drawing [s] (figure 2 renders two frames, 0.5 s; a plot 0.1 s, as measured).
 double estimated_figure_cost_s(int number);
-constexpr double kNsPerParticleStep = 30;  // [ns] one thread, docs/speed.md
+constexpr double kNsPerParticleStep = 40;  // [ns] one thread, a step of a run past its first swings (with its log)
 
 }  // namespace millviz

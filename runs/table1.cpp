@@ -7,6 +7,10 @@
 #include <map>
 #include <sstream>
 #include <vector>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
 
 #include "batch.h"
 #include "io.h"
@@ -109,20 +113,37 @@ int table1_command(const Table1Request& req) {
   const auto mine = ThreadExecutor(two_lanes ? 2 : 1).main_jobs(costs);
   for (std::size_t g : mine) main_runs += runs.groups[g].runs.size();
   CommandProgress cp("table1", main_runs + (mine.size() < runs.groups.size() ? 1 : 0), req.progress);
+  std::vector<double> run_costs = batch_run_costs(runs, store, req.threads);
+  for (std::size_t g = 0; g < runs.groups.size(); ++g)  // beside the first: the log on the engine's thread
+    if (std::find(mine.begin(), mine.end(), g) == mine.end())
+      for (std::size_t k : runs.groups[g].runs) run_costs[k] *= runs.scenes[k].reading == "literal" ? 2.25 : 1.92;  // docs/speed.md
   {  // estimated costs in the order the items start: the main lane's runs, then the wait for the other lane
-    const std::vector<double> run_costs = batch_run_costs(runs, store, req.threads);
     std::vector<double> c;
-    double main_s = 0, other_s = 0;
+    double other_s = 0;
     for (std::size_t g : mine)  // in the order the main lane runs them
-      for (std::size_t k : runs.groups[g].runs) c.push_back(run_costs[k]), main_s += run_costs[k];
+      for (std::size_t k : runs.groups[g].runs) c.push_back(run_costs[k]);
     for (std::size_t g = 0; g < runs.groups.size(); ++g)
       if (std::find(mine.begin(), mine.end(), g) == mine.end())
         for (std::size_t k : runs.groups[g].runs) other_s += run_costs[k];
-    if (mine.size() < runs.groups.size()) c.push_back(std::max(0.0, other_s - main_s));  // what the other lane has left then
+    // the wait: the other lane's whole estimate, its share done counted as it goes (it runs at a lower
+    // priority, so most of it is left when the main lane is done)
+    if (mine.size() < runs.groups.size()) c.push_back(other_s);
     cp.set_costs(c);
   }
-  ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t) {
+  // the runs beside: their estimated costs done so far [ms], so that the wait for them has a share done
+  double beside_s = 0;
+  for (std::size_t g = 0; g < runs.groups.size(); ++g)
+    if (std::find(mine.begin(), mine.end(), g) == mine.end())
+      for (std::size_t k : runs.groups[g].runs) beside_s += run_costs[k];
+  std::atomic<long> beside_done_ms{0}, beside_partial_ms{0};  // finished runs; the share of the current run
+  ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t, const std::atomic<bool>& done) {
     cp.start("the other trajectories' " + std::to_string(runs.scenes.size() - main_runs) + " runs", "(run beside the first)");
+    while (!done) {
+      const double d = 1e-3 * static_cast<double>(beside_done_ms.load() + beside_partial_ms.load());
+      cp.item_progress(beside_s > 0 ? d / beside_s : 0, beside_s);
+      cp.tick();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
   });
   std::vector<RunSummary> sums(runs.scenes.size());
   const auto t0 = Clock::now();
@@ -136,8 +157,14 @@ int table1_command(const Table1Request& req) {
       r.store = lane.main ? &store : &own;
       r.progress = lane.main && req.progress;  // the progress line is the main lane's
       if (lane.main) r.command = &cp, cp.start(runs.scenes[k].name, run_detail(runs.scenes[k]));
+      const double end = expected_end_s(runs.scenes[k]);
+      if (!lane.main)  // the share of this run's estimate done, as its simulated time goes to its expected end
+        r.on_progress = [&, end, k](double t_s, double) {
+          beside_partial_ms = std::lround(1e3 * run_costs[k] * std::min(1.0, t_s / std::max(end, 1e-9)));
+        };
       sums[k] = run_scene(r);
       if (lane.main) cp.finish();
+      else beside_done_ms += std::lround(1e3 * run_costs[k]), beside_partial_ms = 0;
     }
     return kOk;
   });
