@@ -35,10 +35,12 @@ constexpr int kPlanVersion = 1;
 
 
 // The variant scene of a member: the run with [integration] seed and [contacts] reading set, written
-// beside the outputs so that every member says exactly what it ran.
+// beside the outputs so that every member says exactly what it ran. A member writes the scene's
+// snapshot_times_s (the claims read them) but not the series evenly spaced over the run
+// ([output] snapshot_count = 0): nine more snapshots of 0.9 MB per run would more than double an ensemble.
 std::string variant_text(const std::string& base_ref, const std::string& reading, int seed) {
   return "base = \"" + base_ref + "\"\n[integration]\nseed = " + std::to_string(seed) + "\n[contacts]\nreading = \"" + reading +
-         "\"\n";
+         "\"\n[output]\nsnapshot_count = 0\n";
 }
 fs::path variant_file(const std::string& run, const std::string& reading, int seed) {
   return fs::path("scenes") / reading / (run + "-seed" + std::to_string(seed) + ".toml");

@@ -153,6 +153,18 @@ DrawnRun run_drawn_seed(const std::string& n, const Scene& s, const fs::path& ou
 }
 }  // namespace
 
+namespace {
+// Progress over the runs and then the figures, each item weighted by its estimated cost (progress.h).
+CommandProgress figures_progress(const Batch& batch, const TrajectoryStore& store, const std::set<int>& want, int threads,
+                                 bool progress) {
+  CommandProgress cp("figures", batch.scenes.size() + want.size(), progress);
+  std::vector<double> costs = batch_run_costs(batch, store, threads);
+  for (int n : want) costs.push_back(estimated_figure_cost_s(n));
+  cp.set_costs(costs);
+  return cp;
+}
+}  // namespace
+
 int figures_command(const std::vector<std::string>& which, const std::string& out_dir, int threads, bool progress) {
   const std::set<int> want = parse_figures(which);
   const fs::path out = out_dir.empty() ? fs::path("out") / "figures" : fs::path(out_dir);
@@ -167,11 +179,7 @@ int figures_command(const std::vector<std::string>& which, const std::string& ou
   TrajectoryStore store(TrajectoryStore::default_dir());
   std::map<std::string, RunData> data;
   std::ostringstream runs_md, seeds_md;
-  // progress over the runs and then the figures (a figure takes seconds; a run up to minutes)
-  CommandProgress cp("figures", batch.scenes.size() + want.size(), progress);
-  std::vector<double> costs = batch_run_costs(batch, store, threads);
-  for (int n : want) costs.push_back(estimated_figure_cost_s(n));
-  cp.set_costs(costs);
+  CommandProgress cp = figures_progress(batch, store, want, threads, progress);
   std::vector<RunRecord> records;
   for (std::size_t k = 0; k < batch.scenes.size(); ++k) {
     const std::string& n = batch.args[k];

@@ -233,8 +233,7 @@ Advance advance_until_decided(const RunRequest& req, const RunPlan& p, Trajector
   if (req.log_thread && req.engine_on_log_core && traj.set_threads_before_log(req.threads + 1))
     a.threads_before_log = req.threads + 1;
   Progress progress(req.progress, p, req.threads, req.command, req.on_progress);
-  long video_done = -1;  // last step whose frame went to the video
-  long pushed = 0;
+  long video_done = -1, pushed = 0;  // last step whose frame went to the video; frames pushed
   auto feed_video = [&](long upto) {  // ignitions up to `upto` are final: the replay is causal
     if (!video) return;
     const ReactionResult* rr = p.with_reaction ? &a.replay.result : nullptr;

@@ -1,7 +1,7 @@
 // Progress over a whole command (`table1`, `figures`, `ensemble`): items (runs, figures) done of the
 // total, the elapsed wall time and an ETA, on stderr. A terminal gets one line refreshed in place;
 // anything else (a log file) gets one line per change, so a log stays readable. With estimated costs
-// (set_costs, docs/outputs.md "Progress and ETAs"), the ETA is the estimate of what is left scaled by what
+// (set_costs, docs/commands.md "Progress"), the ETA is the estimate of what is left scaled by what
 // the work so far took against its estimate; the current item reports the share of it that is done.
 // Without them, the items left are taken to cost what the finished ones did on average.
 #pragma once
@@ -59,7 +59,7 @@ class CommandProgress {
   std::chrono::steady_clock::time_point t0_, item_t0_, last_tick_;
 };
 
-// Estimated wall time [s] of a run before it runs (docs/outputs.md "Progress and ETAs"): the mechanics
+// Estimated wall time [s] of a run before it runs (docs/commands.md "Progress"): the mechanics
 // from `from_s` to `to_s` of simulated time at kNsPerParticleStep per particle-step and thread (0.65 of
 // it in the first four swings, 1.35 times it for the literal reading), plus 0.8 s for the replay and the
 // outputs. expected_end_s: where

@@ -91,6 +91,47 @@ void write_table(const Batch& runs, std::vector<RunSummary> sums, const fs::path
   write_file_atomic(out / "table1.csv", t.str());
 }
 
+// Estimated costs [s] (progress.h): of each run, of the command's items in the order they start (the
+// main lane's runs, then the wait for the runs beside), and of the runs beside the first.
+struct Table1Costs {
+  std::vector<double> run, items;
+  double beside_s = 0;
+};
+Table1Costs table1_costs(const Batch& runs, const TrajectoryStore& store, const std::vector<std::size_t>& mine, int threads) {
+  Table1Costs c;
+  c.run = batch_run_costs(runs, store, threads);
+  for (std::size_t g = 0; g < runs.groups.size(); ++g)  // beside the first: the log on the engine's thread
+    if (std::find(mine.begin(), mine.end(), g) == mine.end())
+      for (std::size_t k : runs.groups[g].runs) {
+        c.run[k] *= runs.scenes[k].reading == "literal" ? 2.25 : 1.92;  // docs/speed.md "Proximity log"
+        c.beside_s += c.run[k];
+      }
+  for (std::size_t g : mine)  // in the order the main lane runs them
+    for (std::size_t k : runs.groups[g].runs) c.items.push_back(c.run[k]);
+  // the wait: the other lane's whole estimate, its share done counted as it goes (it runs at a lower
+  // priority, so most of it is left when the main lane is done)
+  if (mine.size() < runs.groups.size()) c.items.push_back(c.beside_s);
+  return c;
+}
+
+// Run k of group g, on the main lane (its log on a thread of its own, the command's progress line) or beside.
+RunRequest table1_run_request(const Batch& runs, std::size_t g, std::size_t k, const Table1Request& req, const fs::path& out,
+                              bool main) {
+  RunRequest r;
+  r.scene_arg = runs.args[k], r.thresholds_m = runs.groups[g].thresholds_m, r.threads = req.threads;
+  r.out_dir = out / runs.scenes[k].name, r.verbose = false, r.keep_trajectory = true;
+  r.log_thread = main && log_thread_default(req.threads);
+  r.progress = main && req.progress;  // the progress line is the main lane's
+  return r;
+}
+
+int worst_status(const std::vector<RunSummary>& sums) {  // a run without ignition is a result, not a failure
+  int worst = kOk;
+  for (const auto& r : sums)
+    if (r.status != kOk && r.status != kNoIgnition) worst = r.status;
+  return worst;
+}
+
 }  // namespace
 
 int table1_command(const Table1Request& req) {
@@ -113,28 +154,10 @@ int table1_command(const Table1Request& req) {
   const auto mine = ThreadExecutor(two_lanes ? 2 : 1).main_jobs(costs);
   for (std::size_t g : mine) main_runs += runs.groups[g].runs.size();
   CommandProgress cp("table1", main_runs + (mine.size() < runs.groups.size() ? 1 : 0), req.progress);
-  std::vector<double> run_costs = batch_run_costs(runs, store, req.threads);
-  for (std::size_t g = 0; g < runs.groups.size(); ++g)  // beside the first: the log on the engine's thread
-    if (std::find(mine.begin(), mine.end(), g) == mine.end())
-      for (std::size_t k : runs.groups[g].runs) run_costs[k] *= runs.scenes[k].reading == "literal" ? 2.25 : 1.92;  // docs/speed.md
-  {  // estimated costs in the order the items start: the main lane's runs, then the wait for the other lane
-    std::vector<double> c;
-    double other_s = 0;
-    for (std::size_t g : mine)  // in the order the main lane runs them
-      for (std::size_t k : runs.groups[g].runs) c.push_back(run_costs[k]);
-    for (std::size_t g = 0; g < runs.groups.size(); ++g)
-      if (std::find(mine.begin(), mine.end(), g) == mine.end())
-        for (std::size_t k : runs.groups[g].runs) other_s += run_costs[k];
-    // the wait: the other lane's whole estimate, its share done counted as it goes (it runs at a lower
-    // priority, so most of it is left when the main lane is done)
-    if (mine.size() < runs.groups.size()) c.push_back(other_s);
-    cp.set_costs(c);
-  }
-  // the runs beside: their estimated costs done so far [ms], so that the wait for them has a share done
-  double beside_s = 0;
-  for (std::size_t g = 0; g < runs.groups.size(); ++g)
-    if (std::find(mine.begin(), mine.end(), g) == mine.end())
-      for (std::size_t k : runs.groups[g].runs) beside_s += run_costs[k];
+  const Table1Costs est = table1_costs(runs, store, mine, req.threads);
+  const std::vector<double>& run_costs = est.run;
+  const double beside_s = est.beside_s;
+  cp.set_costs(est.items);
   std::atomic<long> beside_done_ms{0}, beside_partial_ms{0};  // finished runs; the share of the current run
   ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t, const std::atomic<bool>& done) {
     cp.start("the other trajectories' " + std::to_string(runs.scenes.size() - main_runs) + " runs", "(run beside the first)");
@@ -150,12 +173,8 @@ int table1_command(const Table1Request& req) {
   lanes.run(costs, [&](std::size_t g, const Lane& lane) {
     TrajectoryStore own(store.dir());  // beside lanes: the same folder, the trajectories in memory their own
     for (std::size_t k : runs.groups[g].runs) {
-      RunRequest r;
-      r.scene_arg = runs.args[k], r.thresholds_m = runs.groups[g].thresholds_m, r.threads = req.threads;
-      r.out_dir = out / runs.scenes[k].name, r.verbose = false, r.keep_trajectory = true;
-      r.log_thread = lane.main && log_thread_default(req.threads);
+      RunRequest r = table1_run_request(runs, g, k, req, out, lane.main);
       r.store = lane.main ? &store : &own;
-      r.progress = lane.main && req.progress;  // the progress line is the main lane's
       if (lane.main) r.command = &cp, cp.start(runs.scenes[k].name, run_detail(runs.scenes[k]));
       const double end = expected_end_s(runs.scenes[k]);
       if (!lane.main)  // the share of this run's estimate done, as its simulated time goes to its expected end
@@ -172,10 +191,7 @@ int table1_command(const Table1Request& req) {
   write_table(runs, sums, out);
   std::printf("%zu runs from %zu trajectories in %.1f s; table in %s\n", sums.size(), runs.groups.size(), seconds_since(t0),
               (out / "table1.csv").string().c_str());
-  int worst = kOk;
-  for (const auto& r : sums)
-    if (r.status != kOk && r.status != kNoIgnition) worst = r.status;
-  return worst;
+  return worst_status(sums);
 }
 
 }  // namespace millviz

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""How good a command's overall ETA is (docs/outputs.md "Progress and ETAs"): runs the command with stderr
+"""How good a command's overall ETA is (docs/commands.md "Progress"): runs the command with stderr
 piped (so it prints plain progress lines), stamps each line, and compares every overall ETA it printed
 after the first 10 % of the wall time (and before the last 5 %) with the time that was really left.
 

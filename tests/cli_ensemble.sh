@@ -63,7 +63,7 @@ for f in ensemble_runs.csv ensemble_summary.csv ensemble_pooled.csv ensemble.md;
   cmp a/$f p/$f || { echo "FAIL: $f of the collected plan differs from the local ensemble's"; exit 1; }
 done
 for d in $(cd a/runs && find . -name manifest.json | xargs -n1 dirname); do
-  for f in $(cd "a/runs/$d" && ls | grep -v manifest.json); do
+  for f in $(cd "a/runs/$d" && find . -type f ! -name manifest.json); do
     cmp "a/runs/$d/$f" "p/runs/$d/$f" || { echo "FAIL: $d/$f differs between the local ensemble and the plan's tasks"; exit 1; }
   done
 done

@@ -22,7 +22,7 @@ if command -v script > /dev/null 2>&1; then
   script -qec "$bin ensemble small.toml --seeds 2 --out tty" tty.log > /dev/null 2>&1
   grep -q "$(printf '\r')ensemble: [0-9] of 2 done" tty.log || { echo "FAIL: no refreshed progress line on a terminal"; cat -A tty.log | head -5; fail=1; }
   script -qec "$bin run small.toml --t-end 0.03 --no-cache --out ttyrun" ttyrun.log > /dev/null 2>&1
-  grep -q "t = 0.0300 / 0.0300 s .* steps/s .*ETA" ttyrun.log || { echo "FAIL: no run progress line on a terminal"; cat -A ttyrun.log | head -5; fail=1; }
+  grep -q "t = 0.0300 s of 0.0300 (horizon 0.0300) .* steps/s .*ETA" ttyrun.log || { echo "FAIL: no run progress line on a terminal"; cat -A ttyrun.log | head -5; fail=1; }
 else
   echo "note: script(1) not found, terminal mode not checked"
 fi

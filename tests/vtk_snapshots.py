@@ -98,10 +98,18 @@ def check(out):
         fail("no snapshots in " + sdir)
     if [f[:-4] for f in vtks] != [f[:-4] for f in vtps]:
         fail("the .vtk and .vtp snapshots differ: %s against %s" % (vtks, vtps))
-    # exactly the snapshots the scene asks for within the simulated time
+    # exactly the snapshots the scene asks for within the simulated time, and [output] snapshot_count more
+    # evenly spaced from 0 to the end: each the nearest of the candidates at every 1/128 of the horizon
     asked = [float(x) for x in p["output.snapshot_times_s"].split(",") if x.strip()]
     t_sim = manifest["simulated_time_s"]
-    want_steps = sorted({round(t / dt) for t in asked if t <= t_sim + 0.5 * dt})
+    want = {round(t / dt) for t in asked if t <= t_sim + 0.5 * dt}
+    count, end = int(p["output.snapshot_count"]), manifest["steps"]
+    total = round(float(p["reaction.max_time_s"]) / dt)
+    candidates = [c for c in (round(total * k / 128) for k in range(129)) if c <= end]
+    for j in range(count):
+        target = end * j / (count - 1) if count > 1 else end
+        want.add(min(candidates, key=lambda c: (abs(c - target), c)))
+    want_steps = sorted(want)
     got_steps = sorted(int(f[len("snap_"):-4]) for f in vtks)
     if got_steps != want_steps:
         fail("snapshots at steps %s, the scene asks for %s (times %s within %g s)" % (got_steps, want_steps, asked, t_sim))
@@ -164,7 +172,10 @@ def check(out):
                 break
         th = [h for h in hist if abs(h - t) < 0.5 * dt]
         if not th:
-            fail("%s: x_histograms.csv has no histogram at t = %g s" % (f, t))
+            if any(abs(ta - t) < 0.5 * dt for ta in asked):  # the histograms are at the scene's times only
+                fail("%s: x_histograms.csv has no histogram at t = %g s" % (f, t))
+            else:
+                print("%s: %d points, arrays %s (a snapshot of the series: no histogram at its time)" % (f, n + 1, sorted(a)))
             continue
         bins = hist[th[0]]
         for b, (lo, hi, count) in enumerate(bins):
@@ -208,7 +219,7 @@ def main():
             f.write('base = "run01"\n[charge]\nparticle_count = 1000\n[contacts]\nreading = "design"\n'
                     "[reaction]\nrelaxation_periods = 0.5\n"
                     "rate_constant_per_s = 2000\nalpha_min = 0.05\nmax_time_s = 0.1\n[output]\n"
-                    "snapshot_times_s = %s\nhistogram_times_s = %s\n" % (times, times))
+                    "snapshot_times_s = %s\nhistogram_times_s = %s\nsnapshot_count = 5\n" % (times, times))
         out = os.path.join(tmp, "out")
         env = dict(os.environ, MILLVIZ_CACHE_DIR=os.path.join(tmp, "cache"))
         r = subprocess.run([binary, "run", scene, "--out", out, "--no-progress", "--no-cache"], env=env,

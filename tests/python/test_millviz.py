@@ -63,7 +63,9 @@ def test_manifest_and_parameters(cli_run):
 
 def test_snapshot_arrays(cli_run):
     run = millviz.load_run(cli_run)
-    assert run.snapshot_steps == [0, 20000, 40000, 60000]
+    # the scene's times (0, 0.1, 0.2, 0.3 s) and the 9 spread over the run ([output] snapshot_count)
+    steps = run.snapshot_steps
+    assert steps == sorted(set(steps)) and {0, 20000, 40000, 60000} <= set(steps) and len(steps) >= 9
     s = run.snapshot(40000)
     assert s["positions_m"].shape == (1000, 3) and s["velocities_m_s"].shape == (1000, 3)
     assert s["positions_m"].dtype == np.float64 and s["alpha"].shape == (1000,)
