@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "io.h"
+#include "jmak.h"
 
 namespace millviz {
 
@@ -121,9 +122,9 @@ double expected_end_s(const Scene& s) {
   if (!s.reaction_enabled) return std::max(last_output, s.t_end_s);
   const double T = s.period_s();
   const double t_first = (s.relaxation_periods + 0.5) * T;
-  // Eq. (2): alpha(t) = 1 - exp(-(k t)^n) reaches alpha_min after (-ln(1 - alpha_min))^(1/n) / k
-  const double t_window = std::pow(-std::log(1 - s.alpha_min), 1 / s.avrami_exponent) / s.rate_constant_per_s;
-  const double spread = std::max(s.ignition_gap_m < 3e-4 ? 0.25 : 0.15, 7 * t_window);
+  // Eq. (2): the time an ignited particle takes to reach alpha_min (its window opens)
+  const double t_window = jmak_time(s.rate_constant_per_s, s.avrami_exponent, s.alpha_min);
+  const double spread = std::max(s.ignition_gap_m < 3e-4 ? 0.25 : 0.15, 3.5 * t_window);
   return std::min(s.max_time_s, std::max(last_output, t_first + spread));
 }
 

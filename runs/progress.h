@@ -64,9 +64,9 @@ class CommandProgress {
 // it in the first four swings, 1.35 times it for the literal reading), plus 0.8 s for the replay and the
 // outputs. expected_end_s: where
 // a run is expected to end, the outputs' last time or, with the reaction, the first ignition (relaxation
-// + half a period) plus a spread of the larger of 0.15 s (0.25 s for d_ig below 0.3 mm) and 7 times the
-// time a particle takes to reach alpha_min (Eq. 2), at most the horizon; set by eye on 0.1.0's 16-seed
-// Table 1 ensemble (design reading): 0.72 to 1.17 of each run's median simulated time.
+// + half a period) plus a spread of the larger of 0.15 s (0.25 s for d_ig below 0.3 mm) and 3.5 times
+// the time a particle takes to reach alpha_min (Eq. 2), at most the horizon; set by eye on 0.1.0's 16-seed
+// Table 1 ensemble (design reading): 0.72 to 1.24 of each run's median simulated time.
 double expected_end_s(const Scene& s);
 double estimated_run_cost_s(const Scene& s, double from_s, double to_s, int threads);
 // A figure's drawing [s] (figure 2 renders two frames, 0.5 s; a plot 0.1 s, as measured).
