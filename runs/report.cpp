@@ -496,10 +496,10 @@ class Report {
          "img,video{max-width:100%;height:auto}img.fig{width:calc(var(--w,100%) * 1.6)}figure{margin:1em 0}"
          "figcaption{font-size:0.9em;color:#444}\n"
          ".missing{background:#fff4e0;border-left:4px solid #e0a030;padding:4px 8px}.note{color:#555}.small{font-size:0.85em}\n"
-         "code{background:#f4f4f4;padding:0 2px}#t1 td:not(.small){white-space:nowrap}\n"
+         "code{background:#f4f4f4;padding:0 2px}#t1 td:not(.small){white-space:nowrap}#t1 td.small{min-width:24em}\n"
          // print (A4): no navigation, a figure never split over pages and never taller than one, tables whole
          "@page{size:A4;margin:12mm}\n"
-         "@media print{body{max-width:none;padding:0;font-size:9pt}nav{display:none}h2{break-before:page;margin-top:0}"
+         "@media print{body{max-width:none;padding:0;font-size:9pt}nav{display:none}h2{break-before:page;margin-top:0}section:first-of-type>h2{break-before:auto}"
          "figure{break-inside:avoid}img{max-height:240mm;object-fit:contain}img.fig{width:var(--w,100%)}video{display:none}"
          "a{color:inherit;text-decoration:none}.scroll{overflow:visible}table{font-size:7pt;break-inside:auto}"
          "tr{break-inside:avoid}}\n</style>\n</head>\n<body>\n";
