@@ -589,42 +589,48 @@ std::string svg_with_text(std::string svg, const std::vector<SvgText>& texts, co
 int figure_width_px(const Figure& f) { return static_cast<int>(std::lround(f.width_cm / 2.54 * kFigurePpi)); }
 int figure_height_px(const Figure& f) { return static_cast<int>(std::lround(f.height_cm / 2.54 * kFigurePpi)); }
 
+namespace {
+// cairo objects freed however the drawing ends (a refused label throws in the middle of it).
+using Surface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
+using Context = std::unique_ptr<cairo_t, decltype(&cairo_destroy)>;
+}  // namespace
+
 void write_figure(const Figure& f, const fs::path& stem) {
   const auto lock = text_lock();  // one Pango context for every figure and the renderer's overlays
   const std::string name = stem.filename().string();
   std::string png, svg, pdf;
   {
-    cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, figure_width_px(f), figure_height_px(f));
-    cairo_t* cr = cairo_create(s);
-    cairo_scale(cr, kFigurePpi / 72, kFigurePpi / 72);
-    draw(cr, Text{cr, nullptr, name}, f);
-    cairo_destroy(cr);
-    cairo_surface_write_to_png_stream(s, append, &png);
-    cairo_surface_destroy(s);
+    Surface s(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, figure_width_px(f), figure_height_px(f)), cairo_surface_destroy);
+    {
+      Context cr(cairo_create(s.get()), cairo_destroy);
+      cairo_scale(cr.get(), kFigurePpi / 72, kFigurePpi / 72);
+      draw(cr.get(), Text{cr.get(), nullptr, name}, f);
+    }
+    cairo_surface_write_to_png_stream(s.get(), append, &png);
   }
   {
-    cairo_surface_t* s = cairo_svg_surface_create_for_stream(append, &svg, width_pt(f), height_pt(f));
-    cairo_t* cr = cairo_create(s);
+    Surface s(cairo_svg_surface_create_for_stream(append, &svg, width_pt(f), height_pt(f)), cairo_surface_destroy);
     std::vector<SvgText> texts;
-    draw(cr, Text{cr, &texts, name}, f);
-    cairo_destroy(cr);
-    cairo_surface_finish(s);
-    cairo_surface_destroy(s);
+    {
+      Context cr(cairo_create(s.get()), cairo_destroy);
+      draw(cr.get(), Text{cr.get(), &texts, name}, f);
+    }
+    cairo_surface_finish(s.get());
     svg = svg_with_text(svg, texts, f.caption);
   }
   // PDF, one page of the stated size in points, DejaVu Sans embedded as a subset, text as text. A fixed
   // creation date, so that the bytes do not depend on the day.
   {
-    cairo_surface_t* s = cairo_pdf_surface_create_for_stream(append, &pdf, width_pt(f), height_pt(f));
-    cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_CREATOR, "millviz");
-    cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_CREATE_DATE, "2020-01-01T00:00:00Z");
-    if (!f.caption.empty()) cairo_pdf_surface_set_metadata(s, CAIRO_PDF_METADATA_SUBJECT, f.caption.c_str());
-    cairo_t* cr = cairo_create(s);
-    draw(cr, Text{cr, nullptr, name}, f);
-    cairo_destroy(cr);
-    cairo_surface_finish(s);
-    const cairo_status_t st = cairo_surface_status(s);
-    cairo_surface_destroy(s);
+    Surface s(cairo_pdf_surface_create_for_stream(append, &pdf, width_pt(f), height_pt(f)), cairo_surface_destroy);
+    cairo_pdf_surface_set_metadata(s.get(), CAIRO_PDF_METADATA_CREATOR, "millviz");
+    cairo_pdf_surface_set_metadata(s.get(), CAIRO_PDF_METADATA_CREATE_DATE, "2020-01-01T00:00:00Z");
+    if (!f.caption.empty()) cairo_pdf_surface_set_metadata(s.get(), CAIRO_PDF_METADATA_SUBJECT, f.caption.c_str());
+    {
+      Context cr(cairo_create(s.get()), cairo_destroy);
+      draw(cr.get(), Text{cr.get(), nullptr, name}, f);
+    }
+    cairo_surface_finish(s.get());
+    const cairo_status_t st = cairo_surface_status(s.get());
     if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(stem.string() + ".pdf: cairo: " + cairo_status_to_string(st));
   }
   fs::path p = stem, q = stem, r = stem;
