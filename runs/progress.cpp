@@ -70,8 +70,7 @@ void CommandProgress::start(const std::string& name, const std::string& detail) 
   name_ = name;
   current_ = done_ + 1;
   item_fraction_ = 0, item_cost_ = -1;
-  last_tick_ = item_t0_;
-  item_t0_ = std::chrono::steady_clock::now();
+  item_t0_ = last_tick_ = std::chrono::steady_clock::now();  // the start's own line; a tick after the interval
   if (!on_) return;
   if (pending_newline_) std::fprintf(stderr, "\n"), pending_newline_ = false;
   std::fprintf(stderr, "%s: [%zu of %zu] %s%s%s; %s\n", command_.c_str(), current_, total_, name.c_str(),
