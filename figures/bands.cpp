@@ -183,14 +183,7 @@ void figure5(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& 
 }
 
 void figure6(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& csv, std::string& caption) {
-  struct G {
-    std::string title;
-    std::vector<std::string> runs;
-    const char* what;
-  };
-  const std::vector<G> groups = {{"(a) k (14.6 Hz, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run01", "run05", "run09"}, "k"},
-                                 {"(b) \u03bd (k = 684.5 s<sup>\u22121</sup>, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run16", "run01", "run02"}, "nu"},
-                                 {"(c) d<sub>ig</sub> (14.6 Hz, k = 684.5 s<sup>\u22121</sup>)", {"run01", "run04"}, "d_ig"}};
+  const auto& groups = figure6_panels();
   csv << "panel,series,t_s,median,q05,q95,seeds\n";
   const char* pl[] = {"a", "b", "c"};
   for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -203,13 +196,7 @@ void figure6(const std::map<std::string, Seeds>& runs, Figure& f, std::ostream& 
     int c = 0;
     for (const auto& n : groups[g].runs) {
       const Seeds& s = need(runs, n);
-      const Scene& sc = s.front().scene;
-      const char w = groups[g].what[0];
-      const std::string lab = markup_escape(n) + ": " +
-                              (w == 'k' ? "k = " + number_markup(sc.rate_constant_per_s) + " s<sup>\u22121</sup>"
-                               : w == 'n' ? "\u03bd = " + number_markup(sc.frequency_hz) + " Hz"
-                                          : "d<sub>ig</sub> = " + number_markup(sc.ignition_gap_m) + " m") +
-                              seeds_note(s);
+      const std::string lab = figure6_label(g, n, s.front().scene) + seeds_note(s);
       p.series.push_back(alpha_cum_band(s, grid(tmax, 600), lab, c++, csv, std::string(pl[g]) + "," + n));
     }
     p.ymin = -0.02, p.ymax = 1.02, p.legend_bottom_right = true;

@@ -274,13 +274,7 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
   auto& o = d.output;
   auto& f = d.figure;
   auto& csv = d.csv;
-  struct G {
-    std::string title;
-    std::vector<std::string> runs;
-  };
-  const std::vector<G> groups = {{"(a) k (14.6 Hz, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run01", "run05", "run09"}},
-                                 {"(b) \u03bd (k = 684.5 s<sup>\u22121</sup>, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run16", "run01", "run02"}},
-                                 {"(c) d<sub>ig</sub> (14.6 Hz, k = 684.5 s<sup>\u22121</sup>)", {"run01", "run04"}}};
+  const auto& groups = figure6_panels();
   csv << "panel,run,t_s,alpha_cum\n";
   const char* pl[] = {"a", "b", "c"};
   int g = 0;
@@ -293,10 +287,7 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
     double tmax = 0;
     for (const auto& n : gr.runs) {
       const RunData& r = need(runs, n);
-      std::string label = markup_escape(n) + ": ";
-      if (g == 0) label += label_k(r.scene.rate_constant_per_s);
-      else if (g == 1) label += "\u03bd = " + number_markup(r.scene.frequency_hz) + " Hz";
-      else label += "d<sub>ig</sub> = " + number_markup(r.scene.ignition_gap_m) + " m";
+      std::string label = figure6_label(g, n, r.scene);
       if (dies_out(r.ignited)) label += "\ndied out: " + std::to_string(r.ignited) + " ignited";
       if (!r.seed_note.empty()) label += "\n" + markup_escape(r.seed_note);
       p.series.push_back(curve(label, r.ac_t, r.ac, c++));
@@ -314,6 +305,21 @@ void draw_figure6(const Runs& runs, FigureDraft& d) {
 }
 
 }  // namespace
+
+const std::vector<Figure6Panel>& figure6_panels() {
+  static const std::vector<Figure6Panel> p = {
+      {"(a) k (14.6 Hz, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run01", "run05", "run09"}},
+      {"(b) \u03bd (k = 684.5 s<sup>\u22121</sup>, d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m)", {"run16", "run01", "run02"}},
+      {"(c) d<sub>ig</sub> (14.6 Hz, k = 684.5 s<sup>\u22121</sup>)", {"run01", "run04"}}};
+  return p;
+}
+
+std::string figure6_label(std::size_t g, const std::string& run, const Scene& s) {
+  const std::string v = g == 0 ? label_k(s.rate_constant_per_s)
+                        : g == 1 ? "\u03bd = " + number_markup(s.frequency_hz) + " Hz"
+                                 : "d<sub>ig</sub> = " + number_markup(s.ignition_gap_m) + " m";
+  return markup_escape(run) + ": " + v;
+}
 
 const std::vector<FigureRecipe>& figure_recipes() {
   static const std::vector<FigureRecipe> r = {

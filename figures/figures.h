@@ -31,6 +31,15 @@ struct FigureOutput {
 // Draws figure `number` into `out` from the loaded runs. Figure 2 renders its panels with the OSMesa renderer.
 FigureOutput make_figure(int number, const std::map<std::string, RunData>& runs, const std::filesystem::path& out);
 
+// Figure 6's panels, one per varied parameter (k, nu, d_ig): the panel's title (markup) and its runs;
+// figure6_label: a run's legend entry in panel g, its name and the varied parameter's value (markup).
+struct Figure6Panel {
+  std::string title;
+  std::vector<std::string> runs;
+};
+const std::vector<Figure6Panel>& figure6_panels();
+std::string figure6_label(std::size_t g, const std::string& run, const Scene& s);
+
 // Figures 3, 4(b), 5 and 6 over seeds: the median and the 5-95 % band of the seeds of each run
 // (`runs`: run name -> its seeds). Writes fig<N>_seeds.png/.svg/.pdf/.csv (fig4b_seeds for Figure 4).
 FigureOutput make_band_figure(int number, const std::map<std::string, std::vector<RunData>>& runs,

@@ -551,9 +551,10 @@ std::string svg_markup(const std::string& m, double size) {
     if (m.compare(k, 5, "<sub>") == 0 || m.compare(k, 5, "<sup>") == 0) {
       const bool sub = m[k + 3] == 'b';
       const std::size_t e = m.find(sub ? "</sub>" : "</sup>", k);
-      const double dy = (sub ? 0.22 : -0.38) * size + back;
-      o << "<tspan font-size=\"" << svg_num(0.7 * size) << "\" dy=\"" << svg_num(dy) << "\">" << m.substr(k + 5, e - k - 5) << "</tspan>";
-      back = -(sub ? 0.22 : -0.38) * size;
+      const double shift = (sub ? kSubShift : -kSupShift) * size;  // SVG's y grows downwards
+      o << "<tspan font-size=\"" << svg_num(kScriptScale * size) << "\" dy=\"" << svg_num(shift + back) << "\">" << m.substr(k + 5, e - k - 5)
+        << "</tspan>";
+      back = -shift;
       k = e == std::string::npos ? m.size() : e + 6;
       continue;
     }

@@ -21,6 +21,11 @@ std::string encode_png(const Image& img) {
 
 void write_png(const std::filesystem::path& p, const Image& img) { write_file_atomic(p, encode_png(img)); }
 
+bool image_size(const std::filesystem::path& p, int& width, int& height) {
+  int comp = 0;
+  return stbi_info(p.string().c_str(), &width, &height, &comp) != 0;
+}
+
 Image read_png(const std::filesystem::path& p) {
   Image img;
   int comp = 0;

@@ -16,6 +16,8 @@ struct Image {
 std::string encode_png(const Image& img);             // PNG file contents
 void write_png(const std::filesystem::path& p, const Image& img);  // atomic (temporary file, then rename)
 Image read_png(const std::filesystem::path& p);        // throws RenderError naming the file
+// An image file's width and height [px] from its header, without decoding it; false when unreadable.
+bool image_size(const std::filesystem::path& p, int& width, int& height);
 
 // Comparison of two images of the same size: share of pixels whose every channel is within `tol`, and
 // PSNR [dB] over the RGB channels (infinite when identical).

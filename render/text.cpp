@@ -62,8 +62,8 @@ Fonts& fonts() {
 std::string spans(const std::string& m, double size) {
   std::string o = m;
   const auto pu = [](double v) { return std::to_string(static_cast<long>(std::lround(v * PANGO_SCALE))); };
-  for (const auto& [tag, rise] : {std::pair<std::string, double>{"sub", -0.22}, {"sup", 0.38}}) {
-    const std::string open = "<span size=\"" + pu(0.7 * size) + "\" rise=\"" + pu(rise * size) + "\">";
+  for (const auto& [tag, rise] : {std::pair<std::string, double>{"sub", -kSubShift}, {"sup", kSupShift}}) {
+    const std::string open = "<span size=\"" + pu(kScriptScale * size) + "\" rise=\"" + pu(rise * size) + "\">";
     for (std::size_t k; (k = o.find("<" + tag + ">")) != std::string::npos;) o.replace(k, 5, open);
     for (std::size_t k; (k = o.find("</" + tag + ">")) != std::string::npos;) o.replace(k, 6, "</span>");
   }

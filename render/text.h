@@ -29,8 +29,11 @@ struct TextLayout {
   double w = 0, h = 0, baseline = 0;  // logical extents and the first baseline below the top [user units]
 };
 
-// `markup` laid out at `size` user units for drawing on `cr`; <sub> and <sup> as spans of 0.7 of the
-// size, shifted by 0.22 of it down or 0.38 up. Throws std::invalid_argument naming `what` when the markup
+// Sub- and superscripts: kScriptScale of the size, shifted by kSubShift of it down or kSupShift up
+// (text_layout's spans, and the figures' SVG <tspan>s).
+constexpr double kScriptScale = 0.7, kSubShift = 0.22, kSupShift = 0.38;
+
+// `markup` laid out at `size` user units for drawing on `cr`; <sub> and <sup> as spans of kScriptScale. Throws std::invalid_argument naming `what` when the markup
 // does not parse.
 TextLayout text_layout(cairo_t* cr, const std::string& markup, double size, const std::string& what);
 

@@ -33,7 +33,7 @@ namespace {
 // horizon; frames drawn from a recorded trajectory count as their own stage (frames()).
 class Progress {
  public:
-  Progress(bool enabled, const RunPlan& p, int threads, const CommandProgress* command, std::function<void(double, double)> callback = {})
+  Progress(bool enabled, const RunPlan& p, int threads, CommandProgress* command, std::function<void(double, double)> callback = {})
       : on_(enabled), tty_(isatty(STDERR_FILENO) != 0), total_(p.total_steps), dt_(p.scene.dt_s), scene_(p.scene),
         threads_(threads), command_(command), callback_(std::move(callback)), t0_(Clock::now()), last_(t0_) {
     end_ = std::min(total_, std::lround(expected_end_s(p.scene) / dt_));
@@ -97,7 +97,7 @@ class Progress {
   double dt_;
   const Scene& scene_;
   int threads_;
-  const CommandProgress* command_;
+  CommandProgress* command_;
   std::function<void(double, double)> callback_;
   Clock::time_point t0_, last_, frames_t0_;
 };

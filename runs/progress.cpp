@@ -27,7 +27,7 @@ void CommandProgress::add_item(double cost_s) {
   costs_.insert(costs_.begin() + static_cast<std::ptrdiff_t>(at), cost_s);
 }
 
-void CommandProgress::item_progress(double fraction, double cost_s) const {
+void CommandProgress::item_progress(double fraction, double cost_s) {
   item_fraction_ = std::clamp(fraction, 0.0, 1.0);
   item_cost_ = cost_s;
 }

@@ -37,7 +37,7 @@ class CommandProgress {
   // One more item of estimated cost `cost_s` (a seed tried again), inserted after the current one.
   void add_item(double cost_s);
   // The current item: the share of it done [0, 1] and its estimated cost now [s] (a run learns its end).
-  void item_progress(double fraction, double cost_s) const;
+  void item_progress(double fraction, double cost_s);
   // ETA of the whole command [s] when the current item needs `item_left_s` more; < 0: unknown.
   double eta_s(double item_left_s) const;
   // "d of N done, <elapsed>, ETA <eta>" for the refreshed line.
@@ -54,7 +54,7 @@ class CommandProgress {
   std::size_t last_printed_ = std::numeric_limits<std::size_t>::max();
   double finished_at_s_ = 0;  // [s] elapsed when the last item finished
   std::vector<double> costs_;  // estimated cost of each item [s]
-  mutable double item_fraction_ = 0, item_cost_ = -1;  // of the current item (item_progress)
+  double item_fraction_ = 0, item_cost_ = -1;  // of the current item (item_progress)
   bool on_ = true, tty_ = false, pending_newline_ = false;
   std::chrono::steady_clock::time_point t0_, item_t0_, last_tick_;
 };

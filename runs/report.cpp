@@ -21,6 +21,7 @@
 #include "figures.h"
 #include "git_revision.h"
 #include "image.h"
+#include "plot.h"
 #include "io.h"
 #include "run.h"
 #include "run_folder.h"
@@ -546,14 +547,13 @@ class Report {
     }
     return c;
   }
-  // A figure's printed width [cm] from its PNG's (300 ppi, figures/plot.h); 0 when unknown (an older PNG).
+  // A figure's printed width [cm] from its PNG's at kFigurePpi (figures/plot.h); 0 when it is not a
+  // column's width (an older millviz's PNG).
   static double printed_width_cm(const fs::path& png) {
-    std::ifstream in(png, std::ios::binary);
-    unsigned char h[24] = {};
-    if (!in.read(reinterpret_cast<char*>(h), sizeof h) || h[1] != 'P' || h[12] != 'I') return 0;
-    const unsigned w = (h[16] << 24) | (h[17] << 16) | (h[18] << 8) | h[19];
-    const double cm = w / 300.0 * 2.54;
-    return cm > 8.4 && cm < 17.6 ? cm : 0;  // the journal column widths only
+    int w = 0, h = 0;
+    if (!image_size(png, w, h)) return 0;
+    const double cm = w / kFigurePpi * 2.54;
+    return std::abs(cm - kSingleColumnCm) < 0.02 || std::abs(cm - kDoubleColumnCm) < 0.02 ? cm : 0;
   }
   void image_with_links(const fs::path& dir, const std::string& stem, const std::string& caption, const std::string& command,
                         const fs::path& sub) {

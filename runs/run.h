@@ -26,7 +26,7 @@ struct RunRequest {
   TrajectoryStore* store = nullptr;  // run_scene: the trajectory store (null: none; checkpoints go to the output folder)
   double checkpoint_every_s = 60;  // wall seconds between checkpoints of the trajectory (0: after every chunk)
   std::vector<double> thresholds_m;  // proximity thresholds (empty: every d_ig of the scenes sharing the trajectory)
-  const CommandProgress* command = nullptr;  // the command of several runs this one belongs to (its progress line names it)
+  CommandProgress* command = nullptr;  // the command of several runs this one belongs to (its progress line names it)
   bool verbose = true;             // summary lines on stdout
   bool keep_trajectory = false;    // hold the trajectory in the store's memory for the next run of this process
   bool log_thread = false;         // record the proximity log on a thread of its own (commands of one process on a multi-core machine)

@@ -1,5 +1,7 @@
 #include "trajectory_store.h"
 
+#include <nlohmann/json.hpp>
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -145,9 +147,9 @@ double TrajectoryStore::cached_seconds(const Scene& s) const {
   const fs::path f = file_for(s);
   if (auto it = held_.find(f.string()); it != held_.end()) return static_cast<double>(it->second->steps()) * s.dt_s;
   std::ifstream in(f.string() + ".json");
-  const std::string j((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto at = j.find("\"simulated_time_s\": ");
-  return at == std::string::npos || !fs::exists(f) ? 0.0 : std::atof(j.c_str() + at + 20);
+  if (!in || !fs::exists(f)) return 0;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);  // describe()'s; unreadable: none
+  return j.is_object() && j.contains("simulated_time_s") && j["simulated_time_s"].is_number() ? j["simulated_time_s"].get<double>() : 0.0;
 }
 
 fs::path TrajectoryStore::file_for(const Scene& s) const {

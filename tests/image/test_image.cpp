@@ -577,13 +577,20 @@ TEST(ImageTolerance, FallbackRejectsUniformShiftAndRecolouredParticles) {
 
 // ---- plots (figures/plot.cpp): text as text with real symbols, legends off the data, clear refusals ----
 
+// A fresh scratch folder and a one-panel figure of a single column (8.5 x 6 cm) for the plot tests.
+fs::path plot_scratch(const std::string& name, Figure& f) {
+  const fs::path dir = scratch_path(name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  f.width_cm = kSingleColumnCm, f.height_cm = 6;
+  return dir;
+}
+
 // "α" and a subscript in a label: a Pango glyph in the PNG's raster, a <text> with a <tspan> in the SVG,
 // and extractable text in the PDF.
 TEST(Plot, GreekLabelIsTextInEveryFormat) {
-  const fs::path dir = scratch_path("millviz_plot_greek");
-  fs::create_directories(dir);
   Figure f;
-  f.width_cm = kSingleColumnCm, f.height_cm = 6;
+  const fs::path dir = plot_scratch("millviz_plot_greek", f);
   Panel p;
   p.xlabel = "t [s]", p.ylabel = "\u03b1<sub>cum</sub> [\u2013]";
   p.series.push_back({"d<sub>ig</sub> = 7\u00d710<sup>\u22124</sup> m", {0, 1, 2}, {0, 0.5, 1}});
@@ -614,10 +621,8 @@ std::pair<double, double> svg_text_at(const std::string& svg, const std::string&
 // A curve along the top of the axes' left half: the legend does not go top left (its default) but to
 // a free corner; a panel with no free corner puts it below the axes.
 TEST(Plot, LegendGoesWhereNoDataIs) {
-  const fs::path dir = scratch_path("millviz_plot_legend");
-  fs::create_directories(dir);
   Figure f;
-  f.width_cm = kSingleColumnCm, f.height_cm = 6;
+  const fs::path dir = plot_scratch("millviz_plot_legend", f);
   Panel p;
   p.xlabel = "x", p.ylabel = "y", p.xmin = 0, p.xmax = 1, p.ymin = 0, p.ymax = 1;
   p.series.push_back({"upper left", {0, 0.1, 0.2, 0.3, 0.4, 0.5}, {0.98, 0.95, 0.97, 0.95, 0.97, 0.95}});
