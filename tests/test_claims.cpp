@@ -176,6 +176,37 @@ TEST(Claims, NuEffectFromTheFirstIgnition) {
   EXPECT_TRUE(from_zero_differs);  // (0.255 - 0.164) / 0.255 = 36 %
 }
 
+// alpha_min's effect (docs/claims.md): |ln| of the t05 ratio from the first ignition, alpha_min 0.3 -> 0.05 at run
+// 1's base against nu (runs 16, 2) and d_ig (runs 4/1, 3/2). Here nu: ln(0.080 / 0.070) = 0.134; d_ig: the larger
+// of ln(0.090 / 0.075) = 0.182 and ln(0.080 / 0.070): 0.182. A companion at 0.025 s: ln 3 = 1.099, 6.0 times
+// 0.182: agrees; at 0.060 s: ln 1.25 = 0.223, 1.2 times: differs (the rule asks for twice).
+TEST(Claims, AlphaMinEffectAgainstNuAndDigAtRunOnesBase) {
+  auto rows_with = [](double companion_t05) {
+    std::vector<RunRecord> rs;
+    for (int seed = 1; seed <= 3; ++seed) {
+      rs.push_back(record("run16", seed, 0.175, 0.175 + 0.080));
+      rs.push_back(record("run02", seed, 0.094, 0.094 + 0.070));
+      rs.push_back(record("run01", seed, 0.139, 0.139 + 0.075));
+      rs.push_back(record("run04", seed, 0.139, 0.139 + 0.090));
+      rs.push_back(record("run03", seed, 0.094, 0.094 + 0.080));
+      if (companion_t05 > 0) {
+        RunRecord c = record("run01", seed, 0.139, 0.139 + companion_t05);
+        c.run = "run01_alpha_min_0.05", c.scene.alpha_min = 0.05;
+        rs.push_back(c);
+      }
+    }
+    return evaluate_claims(rs);
+  };
+  const auto fast = rows_with(0.025), slow = rows_with(0.060), none = rows_with(0);
+  const ClaimValue* a = value(fast, "alpha_min_effect", true);
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(a->verdict, "agrees");
+  EXPECT_NEAR(a->value, std::log(3.0) / std::log(0.090 / 0.075), 1e-9);
+  EXPECT_EQ(value(slow, "alpha_min_effect", true)->verdict, "differs");
+  EXPECT_NEAR(value(slow, "alpha_min_effect", true)->value, std::log(1.25) / std::log(1.2), 1e-9);
+  EXPECT_EQ(value(none, "alpha_min_effect", true)->verdict, "not shown");  // no companion run
+}
+
 TEST(Claims, OneSeedGivesTheValueAndNoInterval) {
   std::vector<RunRecord> rs = {record("run01", 1, 0.139, 0.2), record("run05", 1, 0.139, 0.33), record("run09", 1, 0.139, 0.75)};
   const auto rows = evaluate_claims(rs);

@@ -6,6 +6,7 @@
 #include "claims.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -328,28 +329,82 @@ ClaimRow d_ig_row(const Runs& runs) {
   return c;
 }
 
+// The run (name) of `runs` whose scene has these Table 1 parameters [Hz, 1/s, m, -]; with several, the
+// longest horizon (a companion scene of a longer max_time_s beside the embedded one). Empty: none.
+std::string run_with(const Runs& runs, double nu, double k, double d_ig, double alpha_min) {
+  std::string best;
+  double horizon = -1;
+  for (const auto& [name, seeds] : runs) {
+    const Scene& s = seeds.begin()->second->scene;
+    if (s.frequency_hz == nu && s.rate_constant_per_s == k && s.ignition_gap_m == d_ig && s.alpha_min == alpha_min &&
+        s.max_time_s > horizon)
+      best = name, horizon = s.max_time_s;
+  }
+  return best;
+}
+
+// |ln(t05(a) / t05(b))|, the size of a parameter's effect on t(alpha_cum = 0.5) (medians over all seeds, not
+// reached counted as later): NaN when a median is missing or both are not reached, +inf when one is.
+double log_effect(const Runs& runs, const std::string& a, const std::string& b, bool from_ignition) {
+  if (a.empty() || b.empty()) return kNaN;
+  const double ta = t05_stat(runs, a, from_ignition, true).median, tb = t05_stat(runs, b, from_ignition, true).median;
+  if (!(ta > 0) || !(tb > 0) || (std::isinf(ta) && std::isinf(tb))) return kNaN;
+  return std::abs(std::log(ta / tb));
+}
+
+// Primary (docs/claims.md "alpha_min's effect"): alpha_min 0.3 -> 0.05 at run 1's base (run 1 and its companion
+// scene validation/scenes/run01_alpha_min_0.05.toml, replayed on run 1's trajectories) against nu 11.6 -> 21.6 Hz
+// (runs 16, 2) and d_ig 7e-5 -> 7e-4 m (runs 4/1, 3/2), each as |ln| of the ratio of t(alpha_cum = 0.5) medians.
+// "much more influential": alpha_min's at least twice the larger of the other two.
+ClaimValue alpha_min_at_run1(const Runs& runs, bool from_ignition, bool primary) {
+  const std::string r1 = run_with(runs, 14.6, 684.5, 7e-4, 0.3), c1 = run_with(runs, 14.6, 684.5, 7e-4, 0.05);
+  const std::string r2 = run_with(runs, 21.6, 684.5, 7e-4, 0.3), r3 = run_with(runs, 21.6, 684.5, 7e-5, 0.3);
+  const std::string r4 = run_with(runs, 14.6, 684.5, 7e-5, 0.3), r16 = run_with(runs, 11.6, 684.5, 7e-4, 0.3);
+  const double ea = log_effect(runs, r1, c1, from_ignition), en = log_effect(runs, r16, r2, from_ignition);
+  const double ed = std::max(log_effect(runs, r4, r1, from_ignition), log_effect(runs, r3, r2, from_ignition));
+  const char* def = from_ignition ? "|ln t05 ratio| from the first ignition, median over all seeds: alpha_min 0.3 -> 0.05 at run 1's base "
+                                    "against nu 11.6 -> 21.6 Hz and d_ig 7e-5 -> 7e-4 m"
+                                  : "the same from t = 0";
+  const int n = c1.empty() ? 0 : static_cast<int>(runs.at(c1).size());
+  if (c1.empty()) return {def, primary, kNaN, kNaN, kNaN, 0, "run 1 at alpha_min = 0.05 (validation/scenes/run01_alpha_min_0.05.toml) not run", "not shown"};
+  const double other = std::max(en, ed), ratio = ea / other;
+  auto e = [](double x) { return std::isnan(x) ? std::string("-") : (std::isinf(x) ? std::string("inf") : f("%.2f", x)); };
+  const std::string text = "alpha_min " + e(ea) + " (t05 " + sec(t05_median(runs, r1, from_ignition, true)) + " -> " +
+                           sec(t05_median(runs, c1, from_ignition, true)) + "), nu " + e(en) + ", d_ig " + e(ed) + ": " +
+                           (std::isfinite(ratio) ? f("%.1f", ratio) + " times the larger" : std::string("ratio ") + e(ratio));
+  std::string verdict = std::isnan(ea) || std::isnan(other) ? "not shown" : (n < 2 ? kSingle : (ea >= 2 * other ? "agrees" : "differs"));
+  return {def, primary, ratio, kNaN, kNaN, n, text, verdict};
+}
+
+// The paper's own pair, runs 14 and 15 (k = 0.06845 1/s): alpha_cum at the horizon. nu and d_ig were not varied
+// at this k, so there is nothing to compare it with; and before run 14's window opens (tau(0.3) after an
+// ignition) the pair shows nothing.
+ClaimValue alpha_min_runs14_15(const Runs& runs) {
+  const std::string a = run_with(runs, 14.6, 0.06845, 7e-5, 0.3), b = run_with(runs, 14.6, 0.06845, 7e-5, 0.05);
+  const char* def = "final alpha_cum of run 14 (alpha_min = 0.3) and run 15 (0.05), k = 0.06845 1/s";
+  if (a.empty() || b.empty()) return {def, false, kNaN, kNaN, kNaN, 0, "runs 14 and 15 not run", "not shown"};
+  const RunRecord& r = *runs.at(a).begin()->second;
+  const double tau = jmak_time(r.scene.rate_constant_per_s, r.scene.avrami_exponent, r.scene.alpha_min);
+  std::vector<double> f14, f15;
+  bool open = false;  // in some seed, run 14's first window opens within the horizon
+  for (const auto& [s, x] : runs.at(a)) f14.push_back(x->alpha_cum_final), open |= std::isfinite(x->t_first_s) && x->t_first_s + tau <= x->scene.max_time_s;
+  for (const auto& [s, x] : runs.at(b)) f15.push_back(x->alpha_cum_final);
+  const Stat sa = stat(f14), sb = stat(f15);
+  return value_of(def, false, sb, with_interval(sa, "%.4f") + " and " + with_interval(sb, "%.4f") +
+                      f(" at %.2f s; run 14's window opens %.2f s after an ignition", r.scene.max_time_s, tau),
+                  open ? "no comparator (nu and d_ig not varied at this k)" : "not testable at this horizon");
+}
+
 ClaimRow alpha_min_row(const Runs& runs) {
-  ClaimRow c{"alpha_min_effect", "alpha_min more influential than nu and d_ig (runs 14, 15)",
+  ClaimRow c{"alpha_min_effect", "alpha_min more influential than nu and d_ig (run 1's base; runs 14, 15)",
              "The frequencies of the reactor swing, nu, and the ignition distance, d_ig, are much less influential than the minimum "
              "threshold for individual particle ignition, alpha_min",
              "Sec. 2, paragraph \"The frequencies of the reactor swing\"",
-             "testable only when run 14's ignition window (tau(alpha_min) after an ignition) opens within the horizon", "", {}, ""};
-  if (!runs.count("run14") || !runs.count("run15")) {
-    c.values.push_back({"final alpha_cum of runs 14 and 15", true, kNaN, kNaN, kNaN, 0, "runs 14 and 15 not run", "not shown"});
-    return c;
-  }
-  const RunRecord& r = *runs.at("run14").begin()->second;
-  const double tau = jmak_time(r.scene.rate_constant_per_s, r.scene.avrami_exponent, r.scene.alpha_min);
-  std::vector<double> f14, f15;
-  for (const auto& [s, x] : runs.at("run14")) f14.push_back(x->alpha_cum_final);
-  for (const auto& [s, x] : runs.at("run15")) f15.push_back(x->alpha_cum_final);
-  const Stat a = stat(f14), b = stat(f15);
-  bool open = false;  // in some seed, run 14's first window opens within the horizon
-  for (const auto& [s, x] : runs.at("run14")) open |= std::isfinite(x->t_first_s) && x->t_first_s + tau <= x->scene.max_time_s;
-  c.values.push_back(value_of("final alpha_cum of run 14 (alpha_min = 0.3) and run 15 (0.05)", true, b,
-                              with_interval(a, "%.4f") + " and " + with_interval(b, "%.4f") +
-                                  f("; run 14's window opens %.2f s after an ignition, horizon %.2f s", tau, r.scene.max_time_s),
-                              open ? "not shown (the window opens within the horizon; no rule is fixed for that case)" : "not testable at this horizon"));
+             "agrees when alpha_min's effect on t(alpha_cum = 0.5), |ln| of the ratio 0.3 -> 0.05 at run 1's base, is at least twice "
+             "the larger of nu's (11.6 -> 21.6 Hz) and d_ig's (7e-5 -> 7e-4 m)", "", {}, ""};
+  c.values.push_back(alpha_min_at_run1(runs, true, true));
+  c.values.push_back(alpha_min_at_run1(runs, false, false));
+  c.values.push_back(alpha_min_runs14_15(runs));
   return c;
 }
 
@@ -665,8 +720,10 @@ std::vector<ClaimRow> read_claims_json_text(const std::string& text) {
 int typical_seed(const std::vector<RunRecord>& runs, const std::string& reading) {
   std::map<std::string, std::map<int, double>> t05;  // run -> seed -> t
   std::set<int> seeds;
-  for (const auto& r : runs)
-    if (r.reading == reading) t05[r.run][r.seed] = r.t05_s, seeds.insert(r.seed);
+  for (const auto& r : runs)  // the Table 1 runs only (run01 ... run16), not companions such as validation/scenes/
+    if (r.reading == reading && r.run.size() == 5 && r.run.rfind("run", 0) == 0 && std::isdigit(static_cast<unsigned char>(r.run[3])) &&
+        std::isdigit(static_cast<unsigned char>(r.run[4])))
+      t05[r.run][r.seed] = r.t05_s, seeds.insert(r.seed);
   std::map<int, double> score;
   for (int s : seeds) score[s] = 0;
   for (const auto& [run, by] : t05) {
