@@ -362,8 +362,8 @@ ClaimValue alpha_min_at_run1(const Runs& runs, bool from_ignition, bool primary)
   const std::string r4 = run_with(runs, 14.6, 684.5, 7e-5, 0.3), r16 = run_with(runs, 11.6, 684.5, 7e-4, 0.3);
   const double ea = log_effect(runs, r1, c1, from_ignition), en = log_effect(runs, r16, r2, from_ignition);
   const double ed = std::max(log_effect(runs, r4, r1, from_ignition), log_effect(runs, r3, r2, from_ignition));
-  const char* def = from_ignition ? "|ln t05 ratio| from the first ignition, median over all seeds: alpha_min 0.3 -> 0.05 at run 1's base "
-                                    "against nu 11.6 -> 21.6 Hz and d_ig 7e-5 -> 7e-4 m"
+  const char* def = from_ignition ? "effect = abs(ln) of the ratio of t(alpha_cum = 0.5) medians from the first ignition, over all seeds: "
+                                    "alpha_min 0.3 -> 0.05 at run 1's base against nu 11.6 -> 21.6 Hz and d_ig 7e-5 -> 7e-4 m"
                                   : "the same from t = 0";
   const int n = c1.empty() ? 0 : static_cast<int>(runs.at(c1).size());
   if (c1.empty()) return {def, primary, kNaN, kNaN, kNaN, 0, "run 1 at alpha_min = 0.05 (validation/scenes/run01_alpha_min_0.05.toml) not run", "not shown"};
