@@ -14,6 +14,7 @@
 #include "ensemble.h"
 #include "io.h"
 #include "jmak.h"
+#include "plot.h"
 #include "run_folder.h"
 #include "stats.h"
 
@@ -192,6 +193,55 @@ std::string typical_seed_md(const std::vector<EnsembleRow>& rows) {
 
 }  // namespace
 
+namespace {
+
+// The alpha_min claim's picture (docs/claims.md "alpha_min's effect"), when the ensemble holds run 1's
+// companion at alpha_min = 0.05: per seed, t(alpha_cum = 0.5) from the first ignition [s] of run 1 and its
+// companion (the same trajectory: the pair is a paired comparison) beside the runs that carry nu's and
+// d_ig's effects (runs 16, 2 and 4); one panel per reading; seeds that never reach 0.5 are left out.
+void write_alpha_min_plot(const std::vector<EnsembleRow>& rows, const fs::path& out) {
+  struct Run {
+    const char* label;
+    double nu, d_ig, alpha_min;
+  };
+  const Run runs[] = {{"run 1 (&#945;<sub>min</sub> = 0.3)", 14.6, 7e-4, 0.3},
+                      {"run 1 at &#945;<sub>min</sub> = 0.05", 14.6, 7e-4, 0.05},
+                      {"run 4 (d<sub>ig</sub> = 7&#215;10<sup>&#8722;5</sup> m)", 14.6, 7e-5, 0.3},
+                      {"run 16 (11.6 Hz)", 11.6, 7e-4, 0.3},
+                      {"run 2 (21.6 Hz)", 21.6, 7e-4, 0.3}};
+  auto is = [](const EnsembleRow& r, const Run& x) {
+    return r.nu_hz == x.nu && r.k_per_s == 684.5 && r.d_ig_m == x.d_ig && r.alpha_min == x.alpha_min;
+  };
+  if (std::none_of(rows.begin(), rows.end(), [&](const EnsembleRow& r) { return is(r, runs[1]); })) return;
+  std::set<std::string> readings;
+  for (const auto& r : rows) readings.insert(r.reading);
+  Figure f;
+  f.width_cm = kDoubleColumnCm, f.height_cm = 7, f.cols = static_cast<int>(readings.size());
+  for (const auto& rd : readings) {
+    Panel p;
+    p.title = markup_escape(rd) + " reading", p.xlabel = "seed";
+    p.ylabel = "t<sub>0.5</sub> &#8722; t<sub>first ignition</sub> [s]";
+    int colour = 0;
+    for (const Run& x : runs) {
+      Series sr;
+      sr.label = x.label, sr.style = Series::Points, sr.colour = colour++;
+      for (const auto& r : rows)
+        if (r.reading == rd && is(r, x) && std::isfinite(r.t05_s - r.t_first_s)) sr.x.push_back(r.seed), sr.y.push_back(r.t05_s - r.t_first_s);
+      if (!sr.x.empty()) p.series.push_back(std::move(sr));
+    }
+    double hi = 0, last_seed = 1;  // [s], seeds: the axes from 0, room above the points for the legend
+    for (const auto& sr : p.series)
+      for (std::size_t k = 0; k < sr.y.size(); ++k) hi = std::max(hi, sr.y[k]), last_seed = std::max(last_seed, sr.x[k]);
+    if (hi > 0) p.ymin = 0, p.ymax = hi * 1.7, p.xmin = 0.5, p.xmax = last_seed + 0.5;
+    f.panels.push_back(std::move(p));
+  }
+  f.caption = "alpha_min's effect beside nu's and d_ig's: t(alpha_cum = 0.5) from the first ignition per seed; seeds that never reach 0.5 are not drawn.";
+  fs::create_directories(out / "plots");
+  write_figure(f, out / "plots" / "alpha_min_effect");
+}
+
+}  // namespace
+
 void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const fs::path& out) {
   const std::vector<ClaimRow> claims = ensemble_claims(rows);
   write_file_atomic(out / "ensemble.md", summary_md(rows) + typical_seed_md(rows) +
@@ -202,6 +252,7 @@ void write_ensemble_outputs(const std::vector<EnsembleRow>& rows, const fs::path
   write_file_atomic(out / "ensemble_runs.csv", runs_csv(rows));
   write_file_atomic(out / "ensemble_summary.csv", summary_csv(rows));
   write_file_atomic(out / "ensemble_pooled.csv", pooled_csv(rows));
+  write_alpha_min_plot(rows, out);
 }
 
 }  // namespace millviz
