@@ -195,7 +195,7 @@ std::string typical_seed_md(const std::vector<EnsembleRow>& rows) {
 
 namespace {
 
-// The alpha_min claim's picture (docs/claims.md "alpha_min's effect"), when the ensemble holds run 1's
+// The alpha_min claim's picture (docs/claims.md "α_min's effect, measured"), when the ensemble holds run 1's
 // companion at alpha_min = 0.05: per seed, t(alpha_cum = 0.5) from the first ignition [s] of run 1 and its
 // companion (the same trajectory: the pair is a paired comparison) beside the runs that carry nu's and
 // d_ig's effects (runs 16, 2 and 4); one panel per reading; seeds that never reach 0.5 are left out.

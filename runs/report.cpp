@@ -410,12 +410,27 @@ class Report {
       const fs::path cj = e.parent_path() / "claims.json";
       if (fs::exists(cj)) body_ << "<h3>The paper's claims over the seeds</h3>\n" << claims_table(read_claims_json(cj));
       else missing("the claims over the seeds (ensemble/claims.json, written since the claims module)", "millviz collect " + (out_ / "ensemble").string());
+      alpha_min_figure(e.parent_path());
     } else {
       missing("the ensemble over seeds (ensemble/ensemble.md)", cmd_.with("ensemble table1 --seeds 8", "ensemble"));
     }
     body_ << "</section>\n";
   }
 
+  // The alpha_min claim's picture of an ensemble that holds run 1's companion (docs/claims.md "α_min's effect, measured").
+  void alpha_min_figure(const fs::path& ensemble_dir) {
+    const fs::path am = ensemble_dir / "plots" / "alpha_min_effect.png";  // with run 1's alpha_min companion (docs/claims.md)
+    if (fs::exists(am)) {
+      const double cm = printed_width_cm(am);
+      body_ << "<figure><a href=\"" << esc(url(am, dir_)) << "\"><img class=\"fig\" src=\"" << esc(url(am, dir_)) << "\" alt=\"alpha_min_effect\"";
+      if (cm > 0) body_ << " style=\"--w:" << fmt_sig(cm, 3) << "cm\"";
+      body_ << "></a>\n<figcaption>alpha_min's effect beside nu's and d_ig's: t(alpha_cum = 0.5) from the first ignition per seed "
+               "(run 1 and its companion at alpha_min = 0.05 share each seed's trajectory). Files:";
+      for (const char* ext : {".png", ".svg", ".pdf"})
+        body_ << " <a href=\"" << esc(url(am.parent_path() / (std::string("alpha_min_effect") + ext), dir_)) << "\">alpha_min_effect" << ext << "</a>";
+      body_ << "</figcaption></figure>\n";
+    }
+  }
   // Each study folder under out/study/ (millviz study's default): its study.md, and links to its plots.
   void studies() {
     body_ << "<section id=\"studies\"><h2>Studies</h2>\n";

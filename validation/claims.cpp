@@ -352,7 +352,7 @@ double log_effect(const Runs& runs, const std::string& a, const std::string& b, 
   return std::abs(std::log(ta / tb));
 }
 
-// Primary (docs/claims.md "alpha_min's effect"): alpha_min 0.3 -> 0.05 at run 1's base (run 1 and its companion
+// Primary (docs/claims.md "α_min's effect, measured"): alpha_min 0.3 -> 0.05 at run 1's base (run 1 and its companion
 // scene validation/scenes/run01_alpha_min_0.05.toml, replayed on run 1's trajectories) against nu 11.6 -> 21.6 Hz
 // (runs 16, 2) and d_ig 7e-5 -> 7e-4 m (runs 4/1, 3/2), each as |ln| of the ratio of t(alpha_cum = 0.5) medians.
 // "much more influential": alpha_min's at least twice the larger of the other two.
