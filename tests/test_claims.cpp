@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "constants.h"
 #include "claims.h"
@@ -177,34 +178,51 @@ TEST(Claims, NuEffectFromTheFirstIgnition) {
 }
 
 // alpha_min's effect (docs/claims.md): |ln| of the t05 ratio from the first ignition, alpha_min 0.3 -> 0.05 at run
-// 1's base against nu (runs 16, 2) and d_ig (runs 4/1, 3/2). Here nu: ln(0.080 / 0.070) = 0.134; d_ig: the larger
-// of ln(0.090 / 0.075) = 0.182 and ln(0.080 / 0.070): 0.182. A companion at 0.025 s: ln 3 = 1.099, 6.0 times
-// 0.182: agrees; at 0.060 s: ln 1.25 = 0.223, 1.2 times: differs (the rule asks for twice).
-TEST(Claims, AlphaMinEffectAgainstNuAndDigAtRunOnesBase) {
-  auto rows_with = [](double companion_t05) {
-    std::vector<RunRecord> rs;
-    for (int seed = 1; seed <= 3; ++seed) {
-      rs.push_back(record("run16", seed, 0.175, 0.175 + 0.080));
-      rs.push_back(record("run02", seed, 0.094, 0.094 + 0.070));
-      rs.push_back(record("run01", seed, 0.139, 0.139 + 0.075));
-      rs.push_back(record("run04", seed, 0.139, 0.139 + 0.090));
-      rs.push_back(record("run03", seed, 0.094, 0.094 + 0.080));
-      if (companion_t05 > 0) {
-        RunRecord c = record("run01", seed, 0.139, 0.139 + companion_t05);
-        c.run = "run01_alpha_min_0.05", c.scene.alpha_min = 0.05;
-        rs.push_back(c);
-      }
+// 1's base against nu (runs 16, 2) and d_ig (the larger of runs 4/1 and 3/2); agrees at twice the larger.
+// Times after the first ignition [s]; run 1 at 0.075 throughout.
+struct Effects {
+  double run16 = 0.080, run02 = 0.070, run04 = 0.090, run03 = 0.080, companion = 0;  // 0: not run
+};
+std::vector<ClaimRow> alpha_min_rows(const Effects& e) {
+  std::vector<RunRecord> rs;
+  for (int seed = 1; seed <= 3; ++seed) {
+    rs.push_back(record("run16", seed, 0.175, 0.175 + e.run16));
+    rs.push_back(record("run02", seed, 0.094, 0.094 + e.run02));
+    rs.push_back(record("run01", seed, 0.139, 0.139 + 0.075));
+    if (e.run04 > 0) rs.push_back(record("run04", seed, 0.139, 0.139 + e.run04));
+    rs.push_back(record("run03", seed, 0.094, 0.094 + e.run03));
+    if (e.companion > 0) {
+      RunRecord c = record("run01", seed, 0.139, 0.139 + e.companion);
+      c.run = "run01_alpha_min_0.05", c.scene.alpha_min = 0.05;
+      rs.push_back(c);
     }
-    return evaluate_claims(rs);
-  };
-  const auto fast = rows_with(0.025), slow = rows_with(0.060), none = rows_with(0);
-  const ClaimValue* a = value(fast, "alpha_min_effect", true);
-  ASSERT_NE(a, nullptr);
-  EXPECT_EQ(a->verdict, "agrees");
-  EXPECT_NEAR(a->value, std::log(3.0) / std::log(0.090 / 0.075), 1e-9);
-  EXPECT_EQ(value(slow, "alpha_min_effect", true)->verdict, "differs");
-  EXPECT_NEAR(value(slow, "alpha_min_effect", true)->value, std::log(1.25) / std::log(1.2), 1e-9);
-  EXPECT_EQ(value(none, "alpha_min_effect", true)->verdict, "not shown");  // no companion run
+  }
+  return evaluate_claims(rs);
+}
+const ClaimValue& alpha_min_value(const Effects& e) {
+  static std::vector<ClaimRow> rows;
+  rows = alpha_min_rows(e);
+  const ClaimValue* v = value(rows, "alpha_min_effect", true);
+  if (!v) throw std::runtime_error("no alpha_min_effect row");
+  return *v;
+}
+
+TEST(Claims, AlphaMinEffectAgainstNuAndDigAtRunOnesBase) {
+  // d_ig the larger (4/1: ln(0.090 / 0.075) = 0.182 against nu's ln(0.080 / 0.070) = 0.134): the threshold is
+  // 2 x 0.182, a companion faster by a factor 1.2^2 = 1.44 sits on it; 1.2^1.9 just below, 1.2^2.1 just above
+  const double l = std::log(1.2);
+  EXPECT_EQ(alpha_min_value({.companion = 0.075 / std::exp(1.9 * l)}).verdict, "differs");
+  EXPECT_EQ(alpha_min_value({.companion = 0.075 / std::exp(2.1 * l)}).verdict, "agrees");
+  EXPECT_NEAR(alpha_min_value({.companion = 0.075 / std::exp(2.1 * l)}).value, 2.1, 1e-9);
+  // nu the larger (ln(0.100 / 0.070) = 0.357): the same companion (0.382) now differs, at 1.07 times
+  EXPECT_EQ(alpha_min_value({.run16 = 0.100, .companion = 0.075 / std::exp(2.1 * l)}).verdict, "differs");
+  EXPECT_NEAR(alpha_min_value({.run16 = 0.100, .companion = 0.075 / std::exp(2.1 * l)}).value, 2.1 * l / std::log(0.100 / 0.070), 1e-9);
+  // 3/2 the larger (ln(0.100 / 0.070) = 0.357 against 4/1's 0.182)
+  EXPECT_EQ(alpha_min_value({.run03 = 0.100, .companion = 0.075 / std::exp(2.1 * l)}).verdict, "differs");
+  EXPECT_EQ(alpha_min_value({.run03 = 0.100, .companion = 0.075 / std::exp(4.2 * l)}).verdict, "agrees");  // 4.2 l / 0.357 = 2.14
+  // no companion, or run 4 missing (d_ig's effect incomplete): not shown
+  EXPECT_EQ(alpha_min_value({}).verdict, "not shown");
+  EXPECT_EQ(alpha_min_value({.run04 = 0, .companion = 0.010}).verdict, "not shown");
 }
 
 TEST(Claims, OneSeedGivesTheValueAndNoInterval) {

@@ -6,7 +6,6 @@
 #include "claims.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -329,15 +328,17 @@ ClaimRow d_ig_row(const Runs& runs) {
   return c;
 }
 
-// The run (name) of `runs` whose scene has these Table 1 parameters [Hz, 1/s, m, -]; with several, the
-// longest horizon (a companion scene of a longer max_time_s beside the embedded one). Empty: none.
-std::string run_with(const Runs& runs, double nu, double k, double d_ig, double alpha_min) {
+// The run (name) of `runs` whose scene has these Table 1 parameters [Hz, 1/s, m, -] (within a relative 1e-9)
+// and, when `horizon_s` > 0, that horizon [s]; with several, the longest horizon (a companion scene of a
+// longer max_time_s beside the embedded one). Empty: none.
+bool same(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
+std::string run_with(const Runs& runs, double nu, double k, double d_ig, double alpha_min, double horizon_s = 0) {
   std::string best;
   double horizon = -1;
   for (const auto& [name, seeds] : runs) {
     const Scene& s = seeds.begin()->second->scene;
-    if (s.frequency_hz == nu && s.rate_constant_per_s == k && s.ignition_gap_m == d_ig && s.alpha_min == alpha_min &&
-        s.max_time_s > horizon)
+    if (same(s.frequency_hz, nu) && same(s.rate_constant_per_s, k) && same(s.ignition_gap_m, d_ig) && same(s.alpha_min, alpha_min) &&
+        (horizon_s <= 0 || same(s.max_time_s, horizon_s)) && s.max_time_s > horizon)
       best = name, horizon = s.max_time_s;
   }
   return best;
@@ -361,18 +362,20 @@ ClaimValue alpha_min_at_run1(const Runs& runs, bool from_ignition, bool primary)
   const std::string r2 = run_with(runs, 21.6, 684.5, 7e-4, 0.3), r3 = run_with(runs, 21.6, 684.5, 7e-5, 0.3);
   const std::string r4 = run_with(runs, 14.6, 684.5, 7e-5, 0.3), r16 = run_with(runs, 11.6, 684.5, 7e-4, 0.3);
   const double ea = log_effect(runs, r1, c1, from_ignition), en = log_effect(runs, r16, r2, from_ignition);
-  const double ed = std::max(log_effect(runs, r4, r1, from_ignition), log_effect(runs, r3, r2, from_ignition));
+  const double e41 = log_effect(runs, r4, r1, from_ignition), e32 = log_effect(runs, r3, r2, from_ignition);
+  const double ed = std::isnan(e41) || std::isnan(e32) ? kNaN : std::max(e41, e32);  // both pairs needed
   const char* def = from_ignition ? "effect = abs(ln) of the ratio of t(alpha_cum = 0.5) medians from the first ignition, over all seeds: "
                                     "alpha_min 0.3 -> 0.05 at run 1's base against nu 11.6 -> 21.6 Hz and d_ig 7e-5 -> 7e-4 m"
                                   : "the same from t = 0";
   const int n = c1.empty() ? 0 : static_cast<int>(runs.at(c1).size());
   if (c1.empty()) return {def, primary, kNaN, kNaN, kNaN, 0, "run 1 at alpha_min = 0.05 (validation/scenes/run01_alpha_min_0.05.toml) not run", "not shown"};
-  const double other = std::max(en, ed), ratio = ea / other;
+  const double other = std::isnan(en) || std::isnan(ed) ? kNaN : std::max(en, ed), ratio = ea / other;
   auto e = [](double x) { return std::isnan(x) ? std::string("-") : (std::isinf(x) ? std::string("inf") : f("%.2f", x)); };
   const std::string text = "alpha_min " + e(ea) + " (t05 " + sec(t05_median(runs, r1, from_ignition, true)) + " -> " +
                            sec(t05_median(runs, c1, from_ignition, true)) + "), nu " + e(en) + ", d_ig " + e(ed) + ": " +
                            (std::isfinite(ratio) ? f("%.1f", ratio) + " times the larger" : std::string("ratio ") + e(ratio));
-  std::string verdict = std::isnan(ea) || std::isnan(other) ? "not shown" : (n < 2 ? kSingle : (ea >= 2 * other ? "agrees" : "differs"));
+  // not shown without every effect, or when alpha_min's and the larger other are both infinite (no ratio)
+  const std::string verdict = std::isnan(ratio) ? "not shown" : (n < 2 ? kSingle : (ea >= 2 * other ? "agrees" : "differs"));
   return {def, primary, ratio, kNaN, kNaN, n, text, verdict};
 }
 
@@ -380,7 +383,8 @@ ClaimValue alpha_min_at_run1(const Runs& runs, bool from_ignition, bool primary)
 // at this k, so there is nothing to compare it with; and before run 14's window opens (tau(0.3) after an
 // ignition) the pair shows nothing.
 ClaimValue alpha_min_runs14_15(const Runs& runs) {
-  const std::string a = run_with(runs, 14.6, 0.06845, 7e-5, 0.3), b = run_with(runs, 14.6, 0.06845, 7e-5, 0.05);
+  const std::string a = run_with(runs, 14.6, 0.06845, 7e-5, 0.3);  // run 15 at run 14's horizon: alpha_cum at one time
+  const std::string b = a.empty() ? std::string() : run_with(runs, 14.6, 0.06845, 7e-5, 0.05, runs.at(a).begin()->second->scene.max_time_s);
   const char* def = "final alpha_cum of run 14 (alpha_min = 0.3) and run 15 (0.05), k = 0.06845 1/s";
   if (a.empty() || b.empty()) return {def, false, kNaN, kNaN, kNaN, 0, "runs 14 and 15 not run", "not shown"};
   const RunRecord& r = *runs.at(a).begin()->second;
@@ -720,10 +724,11 @@ std::vector<ClaimRow> read_claims_json_text(const std::string& text) {
 int typical_seed(const std::vector<RunRecord>& runs, const std::string& reading) {
   std::map<std::string, std::map<int, double>> t05;  // run -> seed -> t
   std::set<int> seeds;
-  for (const auto& r : runs)  // the Table 1 runs only (run01 ... run16), not companions such as validation/scenes/
-    if (r.reading == reading && r.run.size() == 5 && r.run.rfind("run", 0) == 0 && std::isdigit(static_cast<unsigned char>(r.run[3])) &&
-        std::isdigit(static_cast<unsigned char>(r.run[4])))
-      t05[r.run][r.seed] = r.t05_s, seeds.insert(r.seed);
+  std::set<std::string> table1;  // the embedded Table 1 runs only, not companions such as validation/scenes/
+  for (const auto& n : embedded_scene_names())
+    if (n.rfind("run", 0) == 0) table1.insert(n);
+  for (const auto& r : runs)
+    if (r.reading == reading && table1.count(r.run)) t05[r.run][r.seed] = r.t05_s, seeds.insert(r.seed);
   std::map<int, double> score;
   for (int s : seeds) score[s] = 0;
   for (const auto& [run, by] : t05) {
