@@ -182,7 +182,7 @@ std::string typical_seed_md(const std::vector<EnsembleRow>& rows) {
   std::set<std::string> readings;
   for (const auto& r : rows) rec.push_back(r.record), readings.insert(r.reading);
   std::ostringstream o;
-  o << "\n## Typical seed\n\nThe seed whose t(alpha_cum = 0.5) lies nearest the medians over the seeds: over the runs whose "
+  o << "\n## Typical seed\n\nThe seed whose t(alpha_cum = 0.5) lies nearest the medians over the seeds: over the Table 1 runs (not companions) whose "
        "median is reached, the smallest sum of |ln(t05(seed) / median)|; a seed that does not reach 0.5 in such a run is not typical.\n\n";
   for (const auto& rd : readings) {
     const int s = typical_seed(rec, rd);
