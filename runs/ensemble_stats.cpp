@@ -209,10 +209,7 @@ void write_alpha_min_plot(const std::vector<EnsembleRow>& rows, const fs::path& 
                       {"run 4 (d<sub>ig</sub> = 7&#215;10<sup>&#8722;5</sup> m)", 14.6, 7e-5, 0.3},
                       {"run 16 (11.6 Hz)", 11.6, 7e-4, 0.3},
                       {"run 2 (21.6 Hz)", 21.6, 7e-4, 0.3}};
-  auto same = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); };
-  auto is = [&](const EnsembleRow& r, const Run& x) {
-    return same(r.nu_hz, x.nu) && same(r.k_per_s, 684.5) && same(r.d_ig_m, x.d_ig) && same(r.alpha_min, x.alpha_min);
-  };
+  auto is = [](const EnsembleRow& r, const Run& x) { return has_table1_parameters(r.record.scene, x.nu, 684.5, x.d_ig, x.alpha_min); };
   if (std::none_of(rows.begin(), rows.end(), [&](const EnsembleRow& r) { return is(r, runs[1]); })) return;
   std::set<std::string> readings;
   for (const auto& r : rows) readings.insert(r.reading);

@@ -72,5 +72,8 @@ double estimated_run_cost_s(const Scene& s, double from_s, double to_s, int thre
 // A figure's drawing [s] (figure 2 renders two frames, 0.5 s; a plot 0.1 s, as measured).
 double estimated_figure_cost_s(int number);
 constexpr double kNsPerParticleStep = 40;  // [ns] one thread, a step of a run past its first swings (with its log)
+// How much dearer a run is with its proximity log on the engine's thread than on a thread of its own
+// (docs/speed.md "Proximity log": 1.92 design, 2.25 literal), for the runs a command runs beside its first.
+inline double log_on_engine_thread_factor(const Scene& s) { return s.reading == "literal" ? 2.25 : 1.92; }
 
 }  // namespace millviz

@@ -10,10 +10,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <initializer_list>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -419,17 +419,14 @@ class Report {
 
   // The alpha_min claim's picture of an ensemble that holds run 1's companion (docs/claims.md "α_min's effect, measured").
   void alpha_min_figure(const fs::path& ensemble_dir) {
-    const fs::path am = ensemble_dir / "plots" / "alpha_min_effect.png";  // with run 1's alpha_min companion (docs/claims.md)
-    if (fs::exists(am)) {
-      const double cm = printed_width_cm(am);
-      body_ << "<figure><a href=\"" << esc(url(am, dir_)) << "\"><img class=\"fig\" src=\"" << esc(url(am, dir_)) << "\" alt=\"alpha_min_effect\"";
-      if (cm > 0) body_ << " style=\"--w:" << fmt_sig(cm, 3) << "cm\"";
-      body_ << "></a>\n<figcaption>alpha_min's effect beside nu's and d_ig's: t(alpha_cum = 0.5) from the first ignition per seed "
-               "(run 1 and its companion at alpha_min = 0.05 share each seed's trajectory). Files:";
-      for (const char* ext : {".png", ".svg", ".pdf"})
-        body_ << " <a href=\"" << esc(url(am.parent_path() / (std::string("alpha_min_effect") + ext), dir_)) << "\">alpha_min_effect" << ext << "</a>";
-      body_ << "</figcaption></figure>\n";
-    }
+    if (!fs::exists(ensemble_dir / "plots" / "alpha_min_effect.png")) return;
+    body_ << "<figure>\n";
+    image_with_links(ensemble_dir / "plots", "alpha_min_effect",
+                     "alpha_min's effect beside nu's and d_ig's: t(alpha_cum = 0.5) from the first ignition per seed (run 1 and its "
+                     "companion at alpha_min = 0.05 share each seed's trajectory).",
+                     "ensemble table1 validation/scenes/run01_alpha_min_0.05.toml --seeds 16 --reading both", "ensemble",
+                     {".png", ".svg", ".pdf"});
+    body_ << "</figure>\n";
   }
   // Each study folder under out/study/ (millviz study's default): its study.md, and links to its plots.
   void studies() {
@@ -570,15 +567,17 @@ class Report {
     const double cm = w / kFigurePpi * 2.54;
     return std::abs(cm - kSingleColumnCm) < 0.02 || std::abs(cm - kDoubleColumnCm) < 0.02 ? cm : 0;
   }
+  // A figure's PNG with links to its files `exts`; a file missing among them is listed as not made, with
+  // `command` (in `sub`) to make it.
   void image_with_links(const fs::path& dir, const std::string& stem, const std::string& caption, const std::string& command,
-                        const fs::path& sub) {
+                        const fs::path& sub, std::initializer_list<const char*> exts = {".png", ".svg", ".pdf", ".csv"}) {
     const double cm = printed_width_cm(dir / (stem + ".png"));
     body_ << "<a href=\"" << esc(url(dir / (stem + ".png"), dir_)) << "\"><img class=\"fig\" src=\"" << esc(url(dir / (stem + ".png"), dir_))
           << "\" alt=\"" << esc(stem) << "\"";
     if (cm > 0) body_ << " style=\"--w:" << fmt_sig(cm, 3) << "cm\"";  // its size in print, 1.6 times that on screen
     body_ << "></a>\n<figcaption>" << esc(caption) << "<br>Files:";
     std::vector<std::string> absent;
-    for (const char* ext : {".png", ".svg", ".pdf", ".csv"}) {
+    for (const char* ext : exts) {
       const fs::path f = dir / (stem + ext);
       if (fs::exists(f)) body_ << " <a href=\"" << esc(url(f, dir_)) << "\">" << esc(stem + ext) << "</a>";
       else absent.push_back(stem + ext);

@@ -103,7 +103,7 @@ Table1Costs table1_costs(const Batch& runs, const TrajectoryStore& store, const 
   for (std::size_t g = 0; g < runs.groups.size(); ++g)  // beside the first: the log on the engine's thread
     if (std::find(mine.begin(), mine.end(), g) == mine.end())
       for (std::size_t k : runs.groups[g].runs) {
-        c.run[k] *= runs.scenes[k].reading == "literal" ? 2.25 : 1.92;  // docs/speed.md "Proximity log"
+        c.run[k] *= log_on_engine_thread_factor(runs.scenes[k]);
         c.beside_s += c.run[k];
       }
   for (std::size_t g : mine)  // in the order the main lane runs them

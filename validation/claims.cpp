@@ -337,8 +337,7 @@ std::string run_with(const Runs& runs, double nu, double k, double d_ig, double 
   double horizon = -1;
   for (const auto& [name, seeds] : runs) {
     const Scene& s = seeds.begin()->second->scene;
-    if (same(s.frequency_hz, nu) && same(s.rate_constant_per_s, k) && same(s.ignition_gap_m, d_ig) && same(s.alpha_min, alpha_min) &&
-        (horizon_s <= 0 || same(s.max_time_s, horizon_s)) && s.max_time_s > horizon)
+    if (has_table1_parameters(s, nu, k, d_ig, alpha_min) && (horizon_s <= 0 || same(s.max_time_s, horizon_s)) && s.max_time_s > horizon)
       best = name, horizon = s.max_time_s;
   }
   return best;
@@ -606,6 +605,10 @@ std::vector<double> neighbour_pairs_kept(const SnapshotFile& s0, const std::vect
     shares.push_back(pairs.empty() ? 0 : static_cast<double>(kept) / pairs.size());
   }
   return shares;
+}
+
+bool has_table1_parameters(const Scene& s, double nu_hz, double k_per_s, double d_ig_m, double alpha_min) {
+  return same(s.frequency_hz, nu_hz) && same(s.rate_constant_per_s, k_per_s) && same(s.ignition_gap_m, d_ig_m) && same(s.alpha_min, alpha_min);
 }
 
 const std::vector<std::string>& fixed_claim_ids() {

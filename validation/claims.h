@@ -62,6 +62,11 @@ struct ClaimRow {
 bool is_claim_id(const std::string& id);
 const std::vector<std::string>& fixed_claim_ids();  // every id but the per-frequency impacts ones, in the rows' order
 
+// Whether a scene has these Table 1 parameters (each within a relative 1e-9): nu [Hz], k [1/s], d_ig [m],
+// alpha_min [-]. How the claims find a run by what it is rather than by its name (a companion scene such as
+// validation/scenes/run01_alpha_min_0.05.toml beside the embedded ones).
+bool has_table1_parameters(const Scene& s, double nu_hz, double k_per_s, double d_ig_m, double alpha_min);
+
 // Every claim for every reading present in `runs` (seeds: the distinct seeds of each reading).
 std::vector<ClaimRow> evaluate_claims(const std::vector<RunRecord>& runs);
 
