@@ -49,7 +49,6 @@ ProximityRecorder::ProximityRecorder(std::vector<double> thresholds_m, double r,
   sx_.resize(n_), sy_.resize(n_), sz_.resize(n_);
   mark_.assign(n_, 0);
   mark_pair_.assign(n_, -1);
-  place_of_.assign(n_, 0);
   // The build's grid: cells of at least the reach 2 r + d_max + skin [m] over the vial (centred on the
   // origin, bases at x = -+hx, radius hr), so a pair within reach lies in cells at most one apart.
   const double reach = two_r + d_.back() + skin_;  // [m]
@@ -103,16 +102,11 @@ void ProximityRecorder::sort_bodies_by_cell() {
   grid_.sort(cell_scratch_);
   const std::vector<int>& order = grid_.order();
   for (int k = 0; k < n_; ++k) sx_[k] = px_[order[k]], sy_[k] = py_[order[k]], sz_[k] = pz_[order[k]];
-  for (int k = 0; k < n_; ++k) place_of_[order[k]] = k;
 }
 
 std::size_t ProximityRecorder::sweep(double reach2) {
-  // The sweep: each pair once, found from the body that comes first in the cell order. Per body: the
-  // bodies after it in its cell and the next cell along x, then the rows of cells after its row (x
-  // fastest, then y, then z): half of the 3 x 3 x 3 cells around its cell, a cell being at least the
-  // reach. The rows are found once per cell (its bodies are consecutive in the cell order).
-  const int* __restrict order = grid_.order().data();
-  const int* __restrict cell_of = cell_scratch_.data();
+  // The sweep: each pair once, found from the body that comes first in the cell order.
+  const std::vector<int>& order = grid_.order();
   found_.clear();
   std::size_t carried = 0;  // open pairs of the old list found again
   hits_.resize(static_cast<std::size_t>(n_));
@@ -120,35 +114,10 @@ std::size_t ProximityRecorder::sweep(double reach2) {
   const double* __restrict Y = sy_.data();
   const double* __restrict Z = sz_.data();
   int* __restrict hit = hits_.data();
-  std::uint64_t* __restrict mark = mark_.data();  // by place: read at the hits' places, near k in memory
-  std::int32_t* __restrict mark_pair = mark_pair_.data();
-  const int* __restrict place_of = place_of_.data();
-  const std::int64_t* __restrict open_head = open_head_.data();
-  const std::int32_t* __restrict open_other = open_other_.data();
-  const std::int32_t* __restrict open_pair = open_pair_.data();
   const auto& dims = grid_.dims();
   const int nx = dims[0], ny = dims[1], nz = dims[2];
-  long cur = -1;      // the cell of the rows below
-  int row_end = 0;    // the end of the first range: the body's own row of cells up to x + 1
-  int rows = 0;       // the rows after it: [row_lo[q], row_hi[q])
-  int row_lo[4], row_hi[4];
   for (int k = 0; k < n_; ++k) {
     const int a = order[k];
-    if (cell_of[a] != cur) {
-      cur = cell_of[a];
-      const int cx = static_cast<int>(cur % nx), cy = static_cast<int>((cur / nx) % ny);
-      const int cz = static_cast<int>(cur / (static_cast<long>(nx) * ny));
-      const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
-      row_end = grid_.cell_start(grid_.index(x1, cy, cz) + 1);
-      rows = 0;
-      auto row = [&](int y, int z) {
-        row_lo[rows] = grid_.cell_start(grid_.index(x0, y, z));
-        row_hi[rows++] = grid_.cell_start(grid_.index(x1, y, z) + 1);
-      };
-      if (cy + 1 < ny) row(cy + 1, cz);
-      if (cz + 1 < nz)
-        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y) row(y, cz + 1);
-    }
     const double xa = X[k], ya = Y[k], za = Z[k];
     int nh = 0;
     auto visit = [&](int m0, int m1) {  // the places [m0, m1) of the cell order within reach, into hit[]
@@ -158,22 +127,24 @@ std::size_t ProximityRecorder::sweep(double reach2) {
         nh += ex * ex + ey * ey + ez * ez <= reach2;
       }
     };
-    visit(k + 1, row_end);
-    for (int q = 0; q < rows; ++q) visit(row_lo[q], row_hi[q]);
+    // The bodies after a in its cell and the next cell along x, then the rows of cells after a's row (x
+    // fastest, then y, then z): half of the 3 x 3 x 3 cells around a's cell, a cell being at least the reach.
+    const long c = cell_scratch_[a];
+    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny), cz = static_cast<int>(c / (static_cast<long>(nx) * ny));
+    const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
+    visit(k + 1, grid_.cell_start(grid_.index(x1, cy, cz) + 1));
+    if (cy + 1 < ny) visit(grid_.cell_start(grid_.index(x0, cy + 1, cz)), grid_.cell_start(grid_.index(x1, cy + 1, cz) + 1));
+    if (cz + 1 < nz)
+      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y)
+        visit(grid_.cell_start(grid_.index(x0, y, cz + 1)), grid_.cell_start(grid_.index(x1, y, cz + 1) + 1));
     if (nh == 0) continue;
-    const std::uint64_t stamp = ++stamp_;  // a's open pairs of the old list, marked at their other bodies' places
-    for (std::int64_t e = open_head[a]; e < open_head[a + 1]; ++e) {
-      const int m = place_of[open_other[e]];
-      mark[m] = stamp, mark_pair[m] = open_pair[e];
-    }
-    const std::size_t base = found_.size();
-    found_.resize(base + static_cast<std::size_t>(nh));
-    Found* __restrict out = found_.data() + base;
+    ++stamp_;  // a's open pairs of the old list, marked on their other bodies
+    for (std::int64_t e = open_head_[a]; e < open_head_[a + 1]; ++e) mark_[open_other_[e]] = stamp_, mark_pair_[open_other_[e]] = open_pair_[e];
     for (int h = 0; h < nh; ++h) {
-      const int m = hit[h], b = order[m];
-      const bool was_open = mark[m] == stamp;
+      const int b = order[hit[h]];
+      const bool was_open = mark_[b] == stamp_;
       carried += was_open;
-      out[h] = {std::min(a, b), std::max(a, b), was_open ? mark_pair[m] : -1};
+      found_.push_back({std::min(a, b), std::max(a, b), was_open ? mark_pair_[b] : -1});
     }
   }
   return carried;

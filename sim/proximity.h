@@ -129,9 +129,8 @@ class ProximityRecorder {
   std::vector<std::uint32_t> open_scratch_;       // the old list's open pairs
   std::vector<std::int64_t> open_head_, open_fill_;  // per body: its open pairs of the old list, [head[i], head[i + 1])
   std::vector<std::int32_t> open_other_, open_pair_;  // those pairs' other body and index in the old list
-  std::vector<int> place_of_;                     // per body: its place in the cell order of the build
-  std::vector<std::uint64_t> mark_;               // per place: stamp of the body whose open pairs are marked
-  std::vector<std::int32_t> mark_pair_;           // per place: the marked old pair
+  std::vector<std::uint64_t> mark_;               // per body: stamp of the body whose open pairs are marked
+  std::vector<std::int32_t> mark_pair_;           // per body: the marked old pair
   std::uint64_t stamp_ = 0;
   std::vector<int> hits_;                         // places in the cell order within reach of one body
   struct Found {
