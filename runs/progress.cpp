@@ -32,9 +32,54 @@ void CommandProgress::item_progress(double fraction, double cost_s) {
   item_cost_ = cost_s;
 }
 
+void CommandProgress::set_beside(double cost_s, std::function<double()> done_s) {
+  beside_cost_ = cost_s;
+  beside_done_ = std::move(done_s);
+}
+
+double two_lane_eta_s(const TwoLanes& l) {
+  const double main_left = std::max(0.0, l.main_left_est_s), main_done = std::max(0.0, l.main_done_est_s);
+  const double beside_left = std::max(0.0, l.beside_left_est_s), beside_done = std::max(0.0, l.beside_done_est_s);
+  // the main lane's wall time per second of estimate (1 until some of it is done)
+  const double pace = main_done > 0 && l.main_elapsed_s > 0 ? std::clamp(l.main_elapsed_s / main_done, 0.05, 20.0) : 1.0;
+  if (l.main_done) {
+    if (l.after_s >= 5.0 && l.beside_after_est_s > 0) return beside_left * l.after_s / l.beside_after_est_s;
+    return beside_left * pace;
+  }
+  const double main_wall = main_left * pace;  // [s] until the main lane is done
+  const double beside_rate = l.elapsed_s > 0 ? beside_done / l.elapsed_s : 0.0;  // [s of estimate / s] beside it
+  const double beside_rest = std::max(0.0, beside_left - beside_rate * main_wall);  // left when the main lane is done
+  return main_wall + beside_rest * pace;
+}
+
+double CommandProgress::beside_eta_s() const {
+  // The items before the last are the main lane; the last is the wait for the lane beside.
+  const std::size_t main_items = total_ - 1;
+  const std::size_t cur = current_ > 0 ? current_ - 1 : done_;  // index of the current (or next) item
+  const bool in_main = current_ > 0 && cur < main_items;
+  TwoLanes l;
+  l.elapsed_s = elapsed_s();
+  l.main_done = cur >= main_items;
+  for (std::size_t k = 0; k < main_items; ++k) {
+    const double c = (in_main && k == cur && item_cost_ >= 0) ? item_cost_ : costs_[k];
+    if (k < cur) l.main_done_est_s += c;
+    else l.main_left_est_s += c;
+  }
+  if (in_main) l.main_done_est_s += item_fraction_ * (item_cost_ >= 0 ? item_cost_ : costs_[cur]),
+               l.main_left_est_s -= item_fraction_ * (item_cost_ >= 0 ? item_cost_ : costs_[cur]);
+  const double main_end = main_end_s_ >= 0 ? main_end_s_ : l.elapsed_s;  // (between its last item and the wait: now)
+  l.main_elapsed_s = l.main_done ? main_end : l.elapsed_s;
+  const double b = beside_done_ ? beside_done_() : 0.0;
+  l.beside_done_est_s = b;
+  l.beside_left_est_s = beside_cost_ - b;
+  if (l.main_done && main_end_s_ >= 0) l.after_s = l.elapsed_s - main_end_s_, l.beside_after_est_s = b - beside_at_main_end_s_;
+  return two_lane_eta_s(l);
+}
+
 double CommandProgress::eta_s(double item_left_s) const {
   const std::size_t left = total_ > done_ ? total_ - done_ : 0;
   if (left == 0) return 0;
+  if (beside_cost_ > 0 && costs_.size() == total_ && total_ >= 1) return beside_eta_s();
   if (costs_.size() == total_) {  // estimated costs: what is left, scaled by measured over estimated so far
     const std::size_t cur = current_ > 0 ? current_ - 1 : done_;  // index of the current (or next) item
     const double cur_cost = current_ > 0 && item_cost_ >= 0 ? item_cost_ : costs_[cur];
@@ -69,6 +114,10 @@ std::string CommandProgress::prefix() const {
 void CommandProgress::start(const std::string& name, const std::string& detail) {
   name_ = name;
   current_ = done_ + 1;
+  if (beside_cost_ > 0 && current_ == total_ && main_end_s_ < 0) {  // the wait for the lane beside: the main lane is done
+    main_end_s_ = elapsed_s();
+    beside_at_main_end_s_ = beside_done_ ? beside_done_() : 0.0;
+  }
   item_fraction_ = 0, item_cost_ = -1;
   item_t0_ = last_tick_ = std::chrono::steady_clock::now();  // the start's own line; a tick after the interval
   if (!on_) return;

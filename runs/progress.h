@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -38,6 +39,11 @@ class CommandProgress {
   void add_item(double cost_s);
   // The current item: the share of it done [0, 1] and its estimated cost now [s] (a run learns its end).
   void item_progress(double fraction, double cost_s);
+  // Work that runs beside the items, on a lane of its own (`table1`'s second lane), counted as the last
+  // item: its estimated cost [s] and a function that returns the estimate of it done so far [s] (called
+  // from the thread that asks for the ETA; it reads atomics). The ETA is then the later of the two lanes'
+  // ends (two_lane_eta_s).
+  void set_beside(double cost_s, std::function<double()> done_s);
   // ETA of the whole command [s] when the current item needs `item_left_s` more; < 0: unknown.
   double eta_s(double item_left_s) const;
   // "d of N done, <elapsed>, ETA <eta>" for the refreshed line.
@@ -49,15 +55,35 @@ class CommandProgress {
 
  private:
   double elapsed_s() const;
+  double beside_eta_s() const;
   std::string command_, name_;
   std::size_t total_ = 0, done_ = 0, done0_ = 0, current_ = 0;
   std::size_t last_printed_ = std::numeric_limits<std::size_t>::max();
   double finished_at_s_ = 0;  // [s] elapsed when the last item finished
   std::vector<double> costs_;  // estimated cost of each item [s]
   double item_fraction_ = 0, item_cost_ = -1;  // of the current item (item_progress)
+  double beside_cost_ = 0;                 // [s] estimate of the work beside the items (0: none)
+  std::function<double()> beside_done_;    // [s] its estimate done so far
+  double main_end_s_ = -1, beside_at_main_end_s_ = 0;  // [s] when the items before it were done, and its share then
   bool on_ = true, tty_ = false, pending_newline_ = false;
   std::chrono::steady_clock::time_point t0_, item_t0_, last_tick_;
 };
+
+// ETA [s] of two lanes that run at the same time (docs/commands.md "Progress"): the main lane's items,
+// `main_left_est_s` of estimate left after `main_done_est_s` done in `main_elapsed_s` of wall time, and
+// the lane beside them, `beside_left_est_s` left after `beside_done_est_s` done. While the main lane runs,
+// the lane beside goes on at the rate it has had so far (its share of the cores); once the main lane is
+// done, the rest of it runs at the main lane's measured pace (its estimate times the main lane's wall over
+// estimate), or at its own pace since then (`after_s` of wall time, `beside_after_est_s` done in it) once
+// that has lasted 5 s or more. Negative estimates count as 0.
+struct TwoLanes {
+  double main_left_est_s = 0, main_done_est_s = 0, main_elapsed_s = 0;
+  double beside_left_est_s = 0, beside_done_est_s = 0;
+  double elapsed_s = 0;                              // [s] wall time of the command so far
+  bool main_done = false;
+  double after_s = 0, beside_after_est_s = 0;        // [s] since the main lane was done, and the estimate done since
+};
+double two_lane_eta_s(const TwoLanes& l);
 
 // Estimated wall time [s] of a run before it runs (docs/commands.md "Progress"): the mechanics
 // from `from_s` to `to_s` of simulated time at kNsPerParticleStep per particle-step and thread (0.65 of

@@ -159,11 +159,12 @@ int table1_command(const Table1Request& req) {
   const double beside_s = est.beside_s;
   cp.set_costs(est.items);
   std::atomic<long> beside_done_ms{0}, beside_partial_ms{0};  // finished runs; the share of the current run
+  const auto beside_done_s = [&] { return 1e-3 * static_cast<double>(beside_done_ms.load() + beside_partial_ms.load()); };
+  if (mine.size() < runs.groups.size()) cp.set_beside(beside_s, beside_done_s);  // ETA: the later lane's end
   ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t, const std::atomic<bool>& done) {
     cp.start("the other trajectories' " + std::to_string(runs.scenes.size() - main_runs) + " runs", "(run beside the first)");
     while (!done) {
-      const double d = 1e-3 * static_cast<double>(beside_done_ms.load() + beside_partial_ms.load());
-      cp.item_progress(beside_s > 0 ? d / beside_s : 0, beside_s);
+      cp.item_progress(beside_s > 0 ? beside_done_s() / beside_s : 0, beside_s);
       cp.tick();
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }

@@ -14,8 +14,8 @@ math(EXPR MILLVIZ_TIMEOUT_300 "300 * ${MILLVIZ_TIMEOUT_SCALE}")
 add_executable(millviz_unit_tests test_kinematics.cpp test_contacts.cpp test_energy.cpp test_frames.cpp
                                   test_stiff.cpp test_determinism.cpp test_scenes.cpp test_reaction.cpp
                                   test_replay.cpp test_engine_parts.cpp test_proximity.cpp test_ignition.cpp
-                                  test_format.cpp test_claims.cpp)
-target_link_libraries(millviz_unit_tests PRIVATE millviz_validation millviz_output millviz_sim GTest::gtest_main)
+                                  test_format.cpp test_claims.cpp test_progress.cpp)
+target_link_libraries(millviz_unit_tests PRIVATE millviz_runs millviz_validation millviz_output millviz_sim GTest::gtest_main)
 target_compile_definitions(millviz_unit_tests PRIVATE MILLVIZ_TEST_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 gtest_discover_tests(millviz_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
