@@ -61,12 +61,11 @@ double CommandProgress::beside_eta_s() const {
   l.elapsed_s = elapsed_s();
   l.main_done = cur >= main_items;
   for (std::size_t k = 0; k < main_items; ++k) {
-    const double c = (in_main && k == cur && item_cost_ >= 0) ? item_cost_ : costs_[k];
-    if (k < cur) l.main_done_est_s += c;
-    else l.main_left_est_s += c;
+    const double c = (in_main && k == cur && item_cost_ >= 0) ? item_cost_ : costs_[k];  // the current run's own estimate
+    const double done = in_main && k == cur ? item_fraction_ * c : (k < cur ? c : 0.0);
+    l.main_done_est_s += done;
+    l.main_left_est_s += c - done;
   }
-  if (in_main) l.main_done_est_s += item_fraction_ * (item_cost_ >= 0 ? item_cost_ : costs_[cur]),
-               l.main_left_est_s -= item_fraction_ * (item_cost_ >= 0 ? item_cost_ : costs_[cur]);
   const double main_end = main_end_s_ >= 0 ? main_end_s_ : l.elapsed_s;  // (between its last item and the wait: now)
   l.main_elapsed_s = l.main_done ? main_end : l.elapsed_s;
   const double b = beside_done_ ? beside_done_() : 0.0;
