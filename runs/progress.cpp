@@ -43,7 +43,8 @@ double two_lane_eta_s(const TwoLanes& l) {
   // the main lane's wall time per second of estimate (1 until some of it is done)
   const double pace = main_done > 0 && l.main_elapsed_s > 0 ? std::clamp(l.main_elapsed_s / main_done, 0.05, 20.0) : 1.0;
   if (l.main_done) {
-    if (l.after_s >= 5.0 && l.beside_after_est_s > 0) return beside_left * l.after_s / l.beside_after_est_s;
+    if (l.after_s >= kOwnPaceAfterS && l.beside_after_est_s > 0)
+      return beside_left * std::clamp(l.after_s / l.beside_after_est_s, 0.05, 20.0);
     return beside_left * pace;
   }
   const double main_wall = main_left * pace;  // [s] until the main lane is done

@@ -64,7 +64,8 @@ class CommandProgress {
   double item_fraction_ = 0, item_cost_ = -1;  // of the current item (item_progress)
   double beside_cost_ = 0;                 // [s] estimate of the work beside the items (0: none)
   std::function<double()> beside_done_;    // [s] its estimate done so far
-  double main_end_s_ = -1, beside_at_main_end_s_ = 0;  // [s] when the items before it were done, and its share then
+  double main_end_s_ = -1;            // [s] elapsed when the main lane's items were done (the wait started)
+  double beside_at_main_end_s_ = 0;   // [s] of estimate the lane beside had done then
   bool on_ = true, tty_ = false, pending_newline_ = false;
   std::chrono::steady_clock::time_point t0_, item_t0_, last_tick_;
 };
@@ -72,10 +73,12 @@ class CommandProgress {
 // ETA [s] of two lanes that run at the same time (docs/commands.md "Progress"): the main lane's items,
 // `main_left_est_s` of estimate left after `main_done_est_s` done in `main_elapsed_s` of wall time, and
 // the lane beside them, `beside_left_est_s` left after `beside_done_est_s` done. While the main lane runs,
-// the lane beside goes on at the rate it has had so far (its share of the cores); once the main lane is
-// done, the rest of it runs at the main lane's measured pace (its estimate times the main lane's wall over
+// the lane beside goes on at the rate it has had so far (its share of the cores; 0 until it has reported
+// progress, so the first ETAs count it as starting after the main lane); once the main lane is done, the
+// rest of it runs at the main lane's measured pace (its estimate times the main lane's wall over
 // estimate), or at its own pace since then (`after_s` of wall time, `beside_after_est_s` done in it) once
-// that has lasted 5 s or more. Negative estimates count as 0.
+// that has lasted kOwnPaceAfterS (two of a run's 10 s progress reports in a log). Paces are clamped to
+// 0.05-20 s of wall time per second of estimate. Negative estimates count as 0.
 struct TwoLanes {
   double main_left_est_s = 0, main_done_est_s = 0, main_elapsed_s = 0;
   double beside_left_est_s = 0, beside_done_est_s = 0;
@@ -84,6 +87,7 @@ struct TwoLanes {
   double after_s = 0, beside_after_est_s = 0;        // [s] since the main lane was done, and the estimate done since
 };
 double two_lane_eta_s(const TwoLanes& l);
+constexpr double kOwnPaceAfterS = 20;  // [s]
 
 // Estimated wall time [s] of a run before it runs (docs/commands.md "Progress"): the mechanics
 // from `from_s` to `to_s` of simulated time at kNsPerParticleStep per particle-step and thread (0.65 of

@@ -125,6 +125,16 @@ RunRequest table1_run_request(const Batch& runs, std::size_t g, std::size_t k, c
   return r;
 }
 
+// [ms] of estimate the lane beside the first has done: its finished runs (finished_ms, written by that
+// lane only) and the share of its current run, kept as one value so that a reader never counts a run twice.
+struct BesideDone {
+  long finished_ms = 0;
+  std::atomic<long> total_ms{0};
+  double s() const { return 1e-3 * static_cast<double>(total_ms.load()); }  // [s]
+  void progress(double current_ms) { total_ms = finished_ms + std::lround(current_ms); }
+  void finished(double run_ms) { finished_ms += std::lround(run_ms), total_ms = finished_ms; }
+};
+
 int worst_status(const std::vector<RunSummary>& sums) {  // a run without ignition is a result, not a failure
   int worst = kOk;
   for (const auto& r : sums)
@@ -155,16 +165,14 @@ int table1_command(const Table1Request& req) {
   for (std::size_t g : mine) main_runs += runs.groups[g].runs.size();
   CommandProgress cp("table1", main_runs + (mine.size() < runs.groups.size() ? 1 : 0), req.progress);
   const Table1Costs est = table1_costs(runs, store, mine, req.threads);
-  const std::vector<double>& run_costs = est.run;
   const double beside_s = est.beside_s;
   cp.set_costs(est.items);
-  std::atomic<long> beside_done_ms{0}, beside_partial_ms{0};  // finished runs; the share of the current run
-  const auto beside_done_s = [&] { return 1e-3 * static_cast<double>(beside_done_ms.load() + beside_partial_ms.load()); };
-  if (mine.size() < runs.groups.size()) cp.set_beside(beside_s, beside_done_s);  // ETA: the later lane's end
+  BesideDone beside;
+  if (mine.size() < runs.groups.size()) cp.set_beside(beside_s, [&] { return beside.s(); });  // ETA: the later lane's end
   ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t, const std::atomic<bool>& done) {
     cp.start("the other trajectories' " + std::to_string(runs.scenes.size() - main_runs) + " runs", "(run beside the first)");
     while (!done) {
-      cp.item_progress(beside_s > 0 ? beside_done_s() / beside_s : 0, beside_s);
+      cp.item_progress(beside_s > 0 ? beside.s() / beside_s : 0, beside_s);
       cp.tick();
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
@@ -180,11 +188,11 @@ int table1_command(const Table1Request& req) {
       const double end = expected_end_s(runs.scenes[k]);
       if (!lane.main)  // the share of this run's estimate done, as its simulated time goes to its expected end
         r.on_progress = [&, end, k](double t_s, double) {
-          beside_partial_ms = std::lround(1e3 * run_costs[k] * std::min(1.0, t_s / std::max(end, 1e-9)));
+          beside.progress(1e3 * est.run[k] * std::min(1.0, t_s / std::max(end, 1e-9)));
         };
       sums[k] = run_scene(r);
       if (lane.main) cp.finish();
-      else beside_done_ms += std::lround(1e3 * run_costs[k]), beside_partial_ms = 0;
+      else beside.finished(1e3 * est.run[k]);
     }
     return kOk;
   });
