@@ -37,14 +37,17 @@ void CommandProgress::set_beside(double cost_s, std::function<double()> done_s) 
   beside_done_ = std::move(done_s);
 }
 
+namespace {
+// Wall time per second of estimate [s/s] of work measured so far, clamped to 0.05-20; 1 before any.
+double measured_pace(double wall_s, double est_s) { return est_s > 0 && wall_s > 0 ? std::clamp(wall_s / est_s, 0.05, 20.0) : 1.0; }
+}  // namespace
+
 double two_lane_eta_s(const TwoLanes& l) {
   const double main_left = std::max(0.0, l.main_left_est_s), main_done = std::max(0.0, l.main_done_est_s);
   const double beside_left = std::max(0.0, l.beside_left_est_s), beside_done = std::max(0.0, l.beside_done_est_s);
-  // the main lane's wall time per second of estimate (1 until some of it is done)
-  const double pace = main_done > 0 && l.main_elapsed_s > 0 ? std::clamp(l.main_elapsed_s / main_done, 0.05, 20.0) : 1.0;
+  const double pace = measured_pace(l.main_elapsed_s, main_done);  // the main lane's
   if (l.main_done) {
-    if (l.after_s >= kOwnPaceAfterS && l.beside_after_est_s > 0)
-      return beside_left * std::clamp(l.after_s / l.beside_after_est_s, 0.05, 20.0);
+    if (l.after_s >= kOwnPaceAfterS && l.beside_after_est_s > 0) return beside_left * measured_pace(l.after_s, l.beside_after_est_s);
     return beside_left * pace;
   }
   const double main_wall = main_left * pace;  // [s] until the main lane is done
@@ -79,7 +82,7 @@ double CommandProgress::beside_eta_s() const {
 double CommandProgress::eta_s(double item_left_s) const {
   const std::size_t left = total_ > done_ ? total_ - done_ : 0;
   if (left == 0) return 0;
-  if (beside_cost_ > 0 && costs_.size() == total_ && total_ >= 1) return beside_eta_s();
+  if (beside_cost_ > 0 && costs_.size() == total_) return beside_eta_s();
   if (costs_.size() == total_) {  // estimated costs: what is left, scaled by measured over estimated so far
     const std::size_t cur = current_ > 0 ? current_ - 1 : done_;  // index of the current (or next) item
     const double cur_cost = current_ > 0 && item_cost_ >= 0 ? item_cost_ : costs_[cur];
@@ -87,9 +90,7 @@ double CommandProgress::eta_s(double item_left_s) const {
     double est_done = cur_done, est_left = -cur_done;
     for (std::size_t k = done0_; k < cur; ++k) est_done += costs_[k];
     for (std::size_t k = cur; k < total_; ++k) est_left += k == cur ? cur_cost : costs_[k];
-    const double el = elapsed_s();
-    const double scale = est_done > 0 && el > 0 ? std::clamp(el / est_done, 0.05, 20.0) : 1.0;
-    return std::max(0.0, est_left * scale);
+    return std::max(0.0, est_left * measured_pace(elapsed_s(), est_done));
   }
   const std::size_t finished = done_ - done0_;  // done by this command (not found done at its start)
   if (finished == 0) return -1;

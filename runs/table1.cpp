@@ -165,14 +165,12 @@ int table1_command(const Table1Request& req) {
   for (std::size_t g : mine) main_runs += runs.groups[g].runs.size();
   CommandProgress cp("table1", main_runs + (mine.size() < runs.groups.size() ? 1 : 0), req.progress);
   const Table1Costs est = table1_costs(runs, store, mine, req.threads);
-  const double beside_s = est.beside_s;
   cp.set_costs(est.items);
   BesideDone beside;
-  if (mine.size() < runs.groups.size()) cp.set_beside(beside_s, [&] { return beside.s(); });  // ETA: the later lane's end
+  if (mine.size() < runs.groups.size()) cp.set_beside(est.beside_s, [&] { return beside.s(); });  // ETA: the later lane's end
   ThreadExecutor lanes(two_lanes ? 2 : 1, [&](std::size_t, const std::atomic<bool>& done) {
     cp.start("the other trajectories' " + std::to_string(runs.scenes.size() - main_runs) + " runs", "(run beside the first)");
-    while (!done) {
-      cp.item_progress(beside_s > 0 ? beside.s() / beside_s : 0, beside_s);
+    while (!done) {  // the ETA reads the lane beside's progress (set_beside)
       cp.tick();
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
