@@ -3,7 +3,7 @@
 # Idempotent: packages already present are left as they are. Run as root.
 set -eu
 PACKAGES="
-  build-essential cmake pkg-config git ca-certificates
+  build-essential cmake ninja-build pkg-config git ca-certificates
   libeigen3-dev libglm-dev libstb-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev

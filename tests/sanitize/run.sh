@@ -36,7 +36,9 @@
 #                                    into Python. The C++ it calls (the readers, run_scene, replay_run)
 #                                    runs under both sanitizers in the CLI tests and Replay.*; only: the
 #                                    pybind11 glue (python/millviz_module.cpp)
-# The build has line tables only (-g1: file and line in every report, half the compile time of -g), is a
+# The build is at -O1 (what ASan's documentation advises for usable speed; a quarter less compile time than
+# -O2 for about as long a test run: 331 against 447 core-seconds, 259 against 251 s of tests), has line
+# tables only (-g1: file and line in every report, half the compile time of -g), is a
 # unity build (8 sources per translation unit: the heavy headers, nlohmann/json and toml++ above all, are
 # parsed and their templates compiled once per batch rather than once per file; render/ is left out of
 # it) and has only the targets the tests run (no benchmarks, no Python module). Timeouts are scaled for the sanitizers' slowdown in
@@ -45,9 +47,9 @@
 set -eu
 src=$1; build=$2
 here=$(cd "$(dirname "$0")" && pwd)
-cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+sh "$src/scripts/configure.sh" "$build" -S "$src" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8 \
-  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DMILLVIZ_SANITIZE=ON > "$build.configure.log" 2>&1 \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DMILLVIZ_SANITIZE=ON > "$build.configure.log" 2>&1 \
   || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target millviz millviz_unit_tests millviz_image_tests millviz_report_fixture > "$build.build.log" 2>&1 || { tail -30 "$build.build.log"; exit 1; }
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
