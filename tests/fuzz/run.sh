@@ -13,6 +13,7 @@ cmake --build "$build" -j "$(nproc)" --target millviz_fuzz_scene millviz_fuzz_tr
   || { tail -30 "$build.build.log"; exit 1; }
 # The trajectory harness writes each input to a file in the temporary folder: one of the build's own,
 # emptied here, so that no run leaves files behind elsewhere.
+[ -n "$build" ] || { echo "run.sh: no build folder given"; exit 1; }
 export TMPDIR="$build/tmp"; rm -rf "$TMPDIR"; mkdir -p "$TMPDIR"
 # One harness: its corpus copied, then fuzzed for <seconds>; its messages into $build/fuzz_<h>.summary.
 fuzz_one() {
