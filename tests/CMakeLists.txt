@@ -140,3 +140,15 @@ set_tests_properties(cli_progress PROPERTIES LABELS unit)
 
 add_test(NAME cli_gl_backends COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_gl_backends.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/gl_backends_scratch)
 set_tests_properties(cli_gl_backends PROPERTIES LABELS image)
+
+# Seconds the longest tests take (in the sanitized build where they run there, else in this one; 2 cores):
+# with no measured costs (a fresh build folder) ctest starts the costliest first, so that no long test is
+# left to run alone at the end while the other core idles (docs/testing.md "Time of the whole suite").
+set(millviz_test_costs stiff_suite 60 cli_study 72 cli_ensemble 55 cli_table1 53 python_module 36 cli_cluster 33
+                       browser_report 23 cli_shared_cache 21 cli_resume 20 cli_progress 18 cli_determinism 15)
+while(millviz_test_costs)
+  list(POP_FRONT millviz_test_costs name cost)
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES COST ${cost})
+  endif()
+endwhile()
