@@ -92,8 +92,8 @@ if(NOT MILLVIZ_SANITIZE)
   set_tests_properties(sanitized_suite PROPERTIES LABELS sanitize TIMEOUT 3600 RUN_SERIAL TRUE)
 endif()
 
-# libFuzzer harnesses of the scene and trajectory loaders under ASan + UBSan, about a minute in all (the two harnesses fuzz at once, 30 s each)
-# (tests/fuzz/run.sh builds them with clang in build-fuzz/)
+# libFuzzer harnesses of the scene and trajectory loaders under ASan + UBSan, about a minute in all (both
+# fuzz at once, 30 s each; tests/fuzz/run.sh builds them with clang in build-fuzz/)
 add_test(NAME fuzz_loaders COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/../build-fuzz 30)
 set_tests_properties(fuzz_loaders PROPERTIES LABELS fuzz TIMEOUT 1800 RUN_SERIAL TRUE)  # builds on every core
 

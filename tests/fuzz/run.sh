@@ -7,13 +7,13 @@
 # Usage: run.sh <source folder> <build folder> <seconds per harness>
 set -eu
 src=$1; build=$2; secs=$3
+[ -n "$build" ] || { echo "run.sh: no build folder given"; exit 1; }
 sh "$src/scripts/configure.sh" "$build" -S "$src" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DMILLVIZ_FUZZ=ON > "$build.configure.log" 2>&1 \
   || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target millviz_fuzz_scene millviz_fuzz_trajectory millviz_fuzz_seed > "$build.build.log" 2>&1 \
   || { tail -30 "$build.build.log"; exit 1; }
 # The trajectory harness writes each input to a file in the temporary folder: one of the build's own,
 # emptied here, so that no run leaves files behind elsewhere.
-[ -n "$build" ] || { echo "run.sh: no build folder given"; exit 1; }
 export TMPDIR="$build/tmp"; rm -rf "$TMPDIR"; mkdir -p "$TMPDIR"
 # One harness: its corpus copied, then fuzzed for <seconds>; its messages into $build/fuzz_<h>.summary.
 fuzz_one() {
