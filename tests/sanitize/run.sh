@@ -52,11 +52,13 @@ sh "$src/scripts/configure.sh" "$build" -S "$src" -DCMAKE_BUILD_TYPE=RelWithDebI
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DMILLVIZ_SANITIZE=ON > "$build.configure.log" 2>&1 \
   || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target millviz millviz_unit_tests millviz_image_tests millviz_report_fixture > "$build.build.log" 2>&1 || { tail -30 "$build.build.log"; exit 1; }
-# intercept_tls_get_addr=0: GCC 12's sanitizer runtime takes a dynamic TLS block whose start lies 16 bytes
-# past a page boundary for one with a glibc 2.19 header, reads a garbage range from the two words before it,
-# and LeakSanitizer's tracer dies on it at exit ("Tracer caught signal 11", "DTLS ... at 0x1409-..."). Seen
-# in 8 of 18 runs of egl.Image.FigureChecksumsOnASmallRun beside another test (EGL loads libraries with TLS
-# by dlopen), in none of 16 with this flag. Without the interceptor, dynamic TLS is not scanned as a root:
+# intercept_tls_get_addr=0: GCC 12's sanitizer runtime (DTLS_on_tls_get_addr, sanitizer_tls_get_addr.cpp)
+# takes a dynamic TLS block whose start lies 16 bytes past a page boundary for one with a glibc 2.19
+# header and reads its range from the two words before it; since glibc 2.25 there is no such header, so
+# a block that lands there by chance gives a garbage range, and LeakSanitizer's tracer dies scanning it
+# at exit ("Tracer caught signal 11" after "DTLS ... at 0x1409-..."; google/sanitizers#1322). Seen in 8
+# of 18 runs of egl.Image.FigureChecksumsOnASmallRun beside another test (EGL loads libraries with TLS by
+# dlopen), in none of 16 with this flag. Without the interceptor, dynamic TLS is not scanned as a root:
 # that can only add leak reports, never hide one.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:intercept_tls_get_addr=0"
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
