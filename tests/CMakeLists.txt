@@ -44,7 +44,7 @@ set_tests_properties(cli_convergence PROPERTIES LABELS unit)
 add_test(NAME cli_compare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_compare.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/compare_scratch)
 set_tests_properties(cli_compare PROPERTIES LABELS unit)
 add_test(NAME cli_study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_study.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/study_scratch)
-set_tests_properties(cli_study PROPERTIES LABELS unit)
+set_tests_properties(cli_study PROPERTIES LABELS unit ENVIRONMENT MILLVIZ_TIMEOUT_SCALE=${MILLVIZ_TIMEOUT_SCALE})
 
 add_test(NAME cli_cache COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_cache.sh $<TARGET_FILE:millviz> ${CMAKE_CURRENT_BINARY_DIR}/cache_scratch)
 set_tests_properties(cli_cache PROPERTIES LABELS unit)

@@ -141,14 +141,17 @@ async def browse(index, shot):
     cmd = ["chromium", "--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run", "--no-default-browser-check",
            "--disable-extensions", "--disable-background-networking", "--mute-audio", "--remote-debugging-port=0",
            "--user-data-dir=" + prof, "about:blank"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # its log goes to a file, not a pipe nobody reads while it runs (a full pipe would stop chromium)
+    err = tempfile.TemporaryFile()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
     try:
         port_file = os.path.join(prof, "DevToolsActivePort")
         for _ in range(300):
             if os.path.exists(port_file) and len(open(port_file).read().split()) >= 2:
                 break
             if proc.poll() is not None:
-                raise RuntimeError("chromium exited: " + proc.stderr.read().decode(errors="replace")[-2000:])
+                err.seek(0)
+                raise RuntimeError("chromium exited: " + err.read().decode(errors="replace")[-2000:])
             time.sleep(0.1)
         port, path = open(port_file).read().split()[:2]
         async with websockets.connect("ws://127.0.0.1:%s%s" % (port, path), max_size=2**27) as ws:
@@ -195,6 +198,7 @@ async def browse(index, shot):
             proc.wait(10)
         except subprocess.TimeoutExpired:
             proc.kill()
+        err.close()
         shutil.rmtree(prof, ignore_errors=True)
 
 

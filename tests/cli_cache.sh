@@ -23,10 +23,14 @@ printf 'base = "run01"\n[charge]\nparticle_count = 300\n[integration]\nseed = 8\
 "$bin" run "$tmp/other.toml" --t-end 0.1 --out "$tmp/b" --no-progress > "$tmp/b.log" 2>&1 || { cat "$tmp/b.log"; echo "FAIL: the second run"; exit 1; }
 busy=$(grep -l '"seed": 8' "$tmp/cache"/*.json | sed 's/\.json$//')
 [ -f "$busy" ] || { echo "FAIL: no cache entry of the second run"; exit 1; }
-flock "$busy.lock" sleep 3 &
+# the holder says when it has the lock and keeps it until told to let go (no sleep-length guess)
+rm -f "$tmp/held" "$tmp/release"
+flock "$busy.lock" sh -c ': > "$1"; i=0; while [ ! -e "$2" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done' sh "$tmp/held" "$tmp/release" &
 pid=$!
-sleep 0.5
+i=0; while [ ! -e "$tmp/held" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
+[ -e "$tmp/held" ] || { echo "FAIL: flock did not take the entry's lock within 60 s"; exit 1; }
 "$bin" cache clean --all > "$tmp/clean" 2>&1
+: > "$tmp/release"
 wait "$pid"
 grep -q "kept .*another millviz process is using it" "$tmp/clean" || { cat "$tmp/clean"; echo "FAIL: clean --all did not keep the entry in use"; fail=1; }
 grep -q "removed 1 trajectories" "$tmp/clean" || { cat "$tmp/clean"; echo "FAIL: clean --all did not remove the idle entry"; fail=1; }
