@@ -153,6 +153,9 @@ async def browse(index, shot):
                 err.seek(0)
                 raise RuntimeError("chromium exited: " + err.read().decode(errors="replace")[-2000:])
             time.sleep(0.1)
+        else:
+            err.seek(0)
+            raise RuntimeError("chromium wrote no DevToolsActivePort in 30 s: " + err.read().decode(errors="replace")[-2000:])
         port, path = open(port_file).read().split()[:2]
         async with websockets.connect("ws://127.0.0.1:%s%s" % (port, path), max_size=2**27) as ws:
             cdp = Cdp(ws)

@@ -25,7 +25,8 @@ busy=$(grep -l '"seed": 8' "$tmp/cache"/*.json | sed 's/\.json$//')
 [ -f "$busy" ] || { echo "FAIL: no cache entry of the second run"; exit 1; }
 # the holder says when it has the lock and keeps it until told to let go (no sleep-length guess)
 rm -f "$tmp/held" "$tmp/release"
-flock "$busy.lock" sh -c ': > "$1"; i=0; while [ ! -e "$2" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done' sh "$tmp/held" "$tmp/release" &
+trap ': > "$tmp/release"' EXIT  # every exit lets the holder go
+flock -w 60 "$busy.lock" sh -c ': > "$1"; i=0; while [ ! -e "$2" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done' sh "$tmp/held" "$tmp/release" &
 pid=$!
 i=0; while [ ! -e "$tmp/held" ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i + 1)); done
 [ -e "$tmp/held" ] || { echo "FAIL: flock did not take the entry's lock within 60 s"; exit 1; }

@@ -35,7 +35,7 @@ pid=$!
 # 60 s, times the timeout scale of the sanitized build (the first point takes about 20 s there)
 lim=$((60 * ${MILLVIZ_TIMEOUT_SCALE:-1}))
 i=0; while [ ! -e b/points/p01/claims.json ] && [ $i -lt $((20 * lim)) ]; do sleep 0.05; i=$((i + 1)); done
-[ -e b/points/p01/claims.json ] || { cat b1.log; fail "the first point was not collected within $lim s"; }
+[ -e b/points/p01/claims.json ] || { cat b1.log; kill -9 "-$pid" 2> /dev/null; fail "the first point was not collected within $lim s"; }
 kill -9 "-$pid" 2> /dev/null || fail "could not kill the study's process group"; wait "$pid" 2> /dev/null
 [ -e b/study.csv ] && fail "the study ended before it was killed; the resumption proves nothing"
 stamp() { find b/points/p01/runs -name manifest.json -exec stat -c '%n %Y.%y' {} + | sort; }

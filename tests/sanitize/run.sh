@@ -57,9 +57,12 @@ cmake --build "$build" -j "$(nproc)" --target millviz millviz_unit_tests millviz
 # header and reads its range from the two words before it; since glibc 2.25 there is no such header, so
 # a block that lands there by chance gives a garbage range, and LeakSanitizer's tracer dies scanning it
 # at exit ("Tracer caught signal 11" after "DTLS ... at 0x1409-..."; google/sanitizers#1322). Seen in 8
-# of 18 runs of egl.Image.FigureChecksumsOnASmallRun beside another test (EGL loads libraries with TLS by
-# dlopen), in none of 16 with this flag. Without the interceptor, dynamic TLS is not scanned as a root:
-# that can only add leak reports, never hide one.
+# of 18 runs of egl.Image.FigureChecksumsOnASmallRun beside another test (millviz loads its GL library,
+# OSMesa or EGL, by dlopen, and EGL's libraries have dynamic TLS), in none of 16 with this flag. It is set
+# for every process of the suite. Without the interceptor the dynamic TLS of dlopen'd libraries is not
+# scanned as a root (millviz's own thread_locals are in static TLS, still scanned; ASan's memory-error
+# checks do not use it): that can only add leak reports, never hide one; a new one reachable only from
+# Mesa's or glvnd's thread-locals would need a suppression in lsan.supp, not a fix in millviz.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:intercept_tls_get_addr=0"
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
